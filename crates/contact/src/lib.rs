@@ -1,0 +1,3 @@
+//! # voxrs-contact
+//!
+//! Contact between the two deformable vocal folds.

@@ -1,0 +1,212 @@
+//! Newton's method with a backtracking line search on a fixed sparse pattern.
+//!
+//! The system supplies its residual and Jacobian values; [`Newton`] owns the
+//! linear solver (symbolic analysis once), decides when to refactor (every
+//! iteration, or every `refactor_every` iterations for modified Newton) and
+//! reports the residual history. Divergence (non-finite residual, stagnating
+//! line search, iteration limit) is an error that carries the history.
+
+use crate::error::{FemError, Result};
+use crate::linsolve::{LinearSolver, SolverKind};
+use crate::sparse::{norm2, SparsityPattern};
+use std::sync::Arc;
+
+/// A nonlinear system `r(x) = 0` with a Jacobian on a fixed pattern.
+pub trait NonlinearSystem {
+    /// Evaluates the residual `r(x)` and, if `jacobian` is given, `dr/dx` on the pattern.
+    /// Constrained dofs must have zero residual and identity-like Jacobian rows.
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        residual: &mut [f64],
+        jacobian: Option<&mut [f64]>,
+    ) -> Result<()>;
+}
+
+/// Newton options.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonOptions {
+    /// Maximum number of iterations.
+    pub max_iterations: usize,
+    /// Converged when `|r| <= rtol |r_0|` ...
+    pub rtol: f64,
+    /// ... or `|r| <= atol`.
+    pub atol: f64,
+    /// ... or the increment `|dx| <= xtol (1 + |x|)` together with `|r| <= sqrt(rtol) |r_0|`.
+    pub xtol: f64,
+    /// Backtracking line search on `|r|` (halving, Armijo with c = 1e-4).
+    pub line_search: bool,
+    /// Largest number of halvings in the line search.
+    pub max_backtracks: usize,
+    /// Refactor the Jacobian every this many iterations (1 = full Newton).
+    pub refactor_every: usize,
+}
+
+impl Default for NewtonOptions {
+    fn default() -> Self {
+        NewtonOptions {
+            max_iterations: 25,
+            rtol: 1e-10,
+            atol: 1e-14,
+            xtol: 1e-12,
+            line_search: true,
+            max_backtracks: 8,
+            refactor_every: 1,
+        }
+    }
+}
+
+/// What a converged Newton solve reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewtonReport {
+    /// Iterations taken (linear solves).
+    pub iterations: usize,
+    /// Residual norm before each iteration and after the last.
+    pub residual_history: Vec<f64>,
+    /// Number of numeric factorizations.
+    pub factorizations: usize,
+}
+
+/// Newton solver owning its linear solver and work vectors.
+pub struct Newton {
+    pub options: NewtonOptions,
+    solver: LinearSolver,
+    jac: Vec<f64>,
+    r: Vec<f64>,
+    r_trial: Vec<f64>,
+    dx: Vec<f64>,
+    x_trial: Vec<f64>,
+}
+
+impl Newton {
+    /// A Newton solver for systems on `pattern`, using the direct solver `kind`.
+    pub fn new(
+        pattern: Arc<SparsityPattern>,
+        kind: SolverKind,
+        options: NewtonOptions,
+    ) -> Result<Self> {
+        let n = pattern.n();
+        let nnz = pattern.nnz();
+        Ok(Newton {
+            options,
+            solver: LinearSolver::new(kind, pattern)?,
+            jac: vec![0.0; nnz],
+            r: vec![0.0; n],
+            r_trial: vec![0.0; n],
+            dx: vec![0.0; n],
+            x_trial: vec![0.0; n],
+        })
+    }
+
+    /// Solves `r(x) = 0` starting from `x` (overwritten with the solution).
+    ///
+    /// On failure `x` holds the last accepted iterate and the error carries the history.
+    pub fn solve<S: NonlinearSystem>(
+        &mut self,
+        system: &mut S,
+        x: &mut [f64],
+    ) -> Result<NewtonReport> {
+        let o = self.options;
+        if x.len() != self.r.len() {
+            return Err(FemError::InvalidInput(format!(
+                "Newton: state of length {} for a system of {} unknowns",
+                x.len(),
+                self.r.len()
+            )));
+        }
+        let mut history = Vec::new();
+        let mut factorizations = 0;
+        system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
+        let mut rnorm = norm2(&self.r);
+        let r0 = rnorm;
+        history.push(rnorm);
+        let diverged = |reason: String, h: &Vec<f64>| FemError::NewtonDiverged {
+            reason,
+            history: h.clone(),
+        };
+        if !rnorm.is_finite() {
+            return Err(diverged(
+                "the initial residual is not finite".into(),
+                &history,
+            ));
+        }
+        let mut jac_fresh = true;
+        for it in 0..o.max_iterations {
+            if rnorm <= o.atol || rnorm <= o.rtol * r0 {
+                return Ok(NewtonReport {
+                    iterations: it,
+                    residual_history: history,
+                    factorizations,
+                });
+            }
+            if it % o.refactor_every.max(1) == 0 {
+                if !jac_fresh {
+                    system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
+                }
+                self.solver
+                    .factorize(&self.jac)
+                    .map_err(|e| diverged(format!("iteration {it}: {e}"), &history))?;
+                factorizations += 1;
+            }
+            jac_fresh = false;
+            for (d, r) in self.dx.iter_mut().zip(&self.r) {
+                *d = -r;
+            }
+            self.solver
+                .solve_in_place(&mut self.dx)
+                .map_err(|e| diverged(format!("iteration {it}: {e}"), &history))?;
+            // Backtracking line search on |r|.
+            let mut step = 1.0;
+            let mut accepted = false;
+            let tries = if o.line_search { o.max_backtracks } else { 0 };
+            for _ in 0..=tries {
+                for ((xt, xi), di) in self.x_trial.iter_mut().zip(x.iter()).zip(&self.dx) {
+                    *xt = xi + step * di;
+                }
+                let ok = system
+                    .evaluate(&self.x_trial, &mut self.r_trial, None)
+                    .is_ok();
+                let rt = if ok {
+                    norm2(&self.r_trial)
+                } else {
+                    f64::INFINITY
+                };
+                if rt.is_finite() && (!o.line_search || rt <= (1.0 - 1e-4 * step) * rnorm) {
+                    accepted = true;
+                    rnorm = rt;
+                    break;
+                }
+                step *= 0.5;
+            }
+            if !accepted {
+                return Err(diverged(
+                    format!("iteration {it}: the line search found no decrease of the residual"),
+                    &history,
+                ));
+            }
+            x.copy_from_slice(&self.x_trial);
+            std::mem::swap(&mut self.r, &mut self.r_trial);
+            history.push(rnorm);
+            let dxn = step * norm2(&self.dx);
+            let xn = norm2(x);
+            if rnorm <= o.atol
+                || rnorm <= o.rtol * r0
+                || (dxn <= o.xtol * (1.0 + xn) && rnorm <= o.rtol.sqrt() * r0)
+            {
+                return Ok(NewtonReport {
+                    iterations: it + 1,
+                    residual_history: history,
+                    factorizations,
+                });
+            }
+            if o.refactor_every <= 1 || (it + 1) % o.refactor_every == 0 {
+                system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
+                jac_fresh = true;
+            }
+        }
+        Err(diverged(
+            format!("no convergence in {} iterations", o.max_iterations),
+            &history,
+        ))
+    }
+}

@@ -1,0 +1,5 @@
+//! # voxrs-flow
+//!
+//! Airflow on moving 2D meshes: ALE Navier–Stokes with one pressure-based
+//! continuity equation for both the compressible and the incompressible air,
+//! pseudo-elastic mesh motion, and acoustic (Helmholtz) modal analysis.

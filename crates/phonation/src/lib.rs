@@ -1,0 +1,5 @@
+//! # voxrs-phonation
+//!
+//! The geometry of the phonation model: parametric M5 vocal folds with four
+//! layers, the trachea and a vocal tract built from an area function, their
+//! meshes with tagged boundaries and probe points, and the case-file format.

@@ -1,0 +1,280 @@
+//! `voxrs.Mesh`: a validated mesh with cached read-only numpy arrays.
+
+use crate::errors::{fem_err, InputError};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::sync::Arc;
+use voxrs_fem::mesh::{structured_rectangle, CellKind, Mesh};
+
+/// A 2D mesh of tri3/quad4 cells with regions, tagged boundary edges and node sets.
+///
+/// Arrays (``nodes``, ``cells``, ...) are read-only views held by the Mesh object.
+#[pyclass(name = "Mesh", module = "voxrs._core", frozen)]
+pub struct PyMesh {
+    pub inner: Arc<Mesh>,
+    nodes: Py<PyArray2<f64>>,
+    cells: Py<PyArray2<i64>>,
+    cell_types: Py<PyArray1<u8>>,
+    regions: Py<PyArray1<u32>>,
+}
+
+/// Marks a freshly built array read-only (it is a view of the mesh's data).
+pub fn readonly<'py, T>(a: Bound<'py, T>) -> PyResult<Bound<'py, T>> {
+    let kw = PyDict::new(a.py());
+    kw.set_item("write", false)?;
+    a.as_any().call_method("setflags", (), Some(&kw))?;
+    Ok(a)
+}
+
+impl PyMesh {
+    /// Wraps a core mesh, building its cached arrays.
+    pub fn from_mesh(py: Python<'_>, mesh: Mesh) -> PyResult<Self> {
+        let n = mesh.n_nodes();
+        let flat: Vec<f64> = mesh.nodes().iter().flat_map(|p| [p[0], p[1]]).collect();
+        let nodes = readonly(PyArray1::from_vec(py, flat).reshape([n, 2])?)?;
+        let nc = mesh.n_cells();
+        let mut cells = vec![-1i64; nc * 4];
+        for c in 0..nc {
+            for (k, &v) in mesh.cell(c).iter().enumerate() {
+                cells[c * 4 + k] = v as i64;
+            }
+        }
+        let cells = readonly(PyArray1::from_vec(py, cells).reshape([nc, 4])?)?;
+        let types: Vec<u8> = mesh.cell_kinds().iter().map(|k| k.vtk_id()).collect();
+        let cell_types = readonly(PyArray1::from_vec(py, types))?;
+        let regions = readonly(PyArray1::from_vec(py, mesh.regions().to_vec()))?;
+        Ok(PyMesh {
+            inner: Arc::new(mesh),
+            nodes: nodes.unbind(),
+            cells: cells.unbind(),
+            cell_types: cell_types.unbind(),
+            regions: regions.unbind(),
+        })
+    }
+}
+
+#[pymethods]
+impl PyMesh {
+    /// Builds a mesh from ``nodes`` (n x 2, metres), ``cells`` (m x 3 or m x 4, or
+    /// m x 4 with -1 padding for triangles) and ``regions`` (m ids, default 0).
+    #[new]
+    #[pyo3(signature = (nodes, cells, regions=None))]
+    fn new(
+        py: Python<'_>,
+        nodes: PyReadonlyArray2<'_, f64>,
+        cells: PyReadonlyArray2<'_, i64>,
+        regions: Option<PyReadonlyArray1<'_, i64>>,
+    ) -> PyResult<Self> {
+        let na = nodes.as_array();
+        if na.ncols() != 2 {
+            return Err(InputError::new_err(format!(
+                "nodes must have shape (n, 2), got (n, {})",
+                na.ncols()
+            )));
+        }
+        let pts: Vec<[f64; 2]> = na.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+        let ca = cells.as_array();
+        if ca.ncols() != 3 && ca.ncols() != 4 {
+            return Err(InputError::new_err(format!(
+                "cells must have 3 or 4 columns, got {}",
+                ca.ncols()
+            )));
+        }
+        let mut list = Vec::with_capacity(ca.nrows());
+        for (i, r) in ca.rows().into_iter().enumerate() {
+            let v: Vec<i64> = r.iter().copied().filter(|&x| x >= 0).collect();
+            if v.len() != r.len() && r.iter().take(v.len()).any(|&x| x < 0) {
+                return Err(InputError::new_err(format!(
+                    "cell {i}: -1 padding only at the end"
+                )));
+            }
+            let kind = match v.len() {
+                3 => CellKind::Tri3,
+                4 => CellKind::Quad4,
+                k => {
+                    return Err(InputError::new_err(format!(
+                        "cell {i} has {k} nodes (3 or 4 allowed)"
+                    )))
+                }
+            };
+            list.push((kind, v.iter().map(|&x| x as usize).collect::<Vec<_>>()));
+        }
+        let regs: Vec<u32> = match regions {
+            Some(r) => {
+                let r = r.as_array();
+                let mut out = Vec::with_capacity(r.len());
+                for (i, &x) in r.iter().enumerate() {
+                    if x < 0 || x > u32::MAX as i64 {
+                        return Err(InputError::new_err(format!(
+                            "region id {x} of cell {i} out of range"
+                        )));
+                    }
+                    out.push(x as u32);
+                }
+                out
+            }
+            None => vec![0; list.len()],
+        };
+        let mesh = Mesh::new(pts, &list, regs).map_err(fem_err)?;
+        PyMesh::from_mesh(py, mesh)
+    }
+
+    /// A structured ``nx`` x ``ny`` mesh of a rectangle with sides tagged
+    /// ``left``, ``right``, ``bottom``, ``top``; ``kind`` is ``"quad"`` or ``"tri"``.
+    #[staticmethod]
+    #[pyo3(signature = (nx, ny, origin=(0.0, 0.0), size=(1.0, 1.0), kind="quad"))]
+    fn rectangle(
+        py: Python<'_>,
+        nx: usize,
+        ny: usize,
+        origin: (f64, f64),
+        size: (f64, f64),
+        kind: &str,
+    ) -> PyResult<Self> {
+        let k = match kind {
+            "quad" => CellKind::Quad4,
+            "tri" => CellKind::Tri3,
+            other => {
+                return Err(InputError::new_err(format!(
+                    "kind must be 'quad' or 'tri', got '{other}'"
+                )))
+            }
+        };
+        let m = structured_rectangle(nx, ny, [origin.0, origin.1], [size.0, size.1], k)
+            .map_err(fem_err)?;
+        PyMesh::from_mesh(py, m)
+    }
+
+    /// Node coordinates, shape (n_nodes, 2), metres.
+    #[getter]
+    fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        self.nodes.bind(py).clone()
+    }
+    /// Cell connectivity, shape (n_cells, 4); triangles are padded with -1.
+    #[getter]
+    fn cells<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<i64>> {
+        self.cells.bind(py).clone()
+    }
+    /// VTK cell type of each cell (5 = triangle, 9 = quad).
+    #[getter]
+    fn cell_types<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
+        self.cell_types.bind(py).clone()
+    }
+    /// Region id of each cell.
+    #[getter]
+    fn regions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+        self.regions.bind(py).clone()
+    }
+    /// Region names by id.
+    #[getter]
+    fn region_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in self.inner.region_names() {
+            d.set_item(*k, v)?;
+        }
+        Ok(d)
+    }
+    /// Boundary tag names.
+    #[getter]
+    fn tag_names(&self) -> Vec<String> {
+        self.inner.tag_names().to_vec()
+    }
+    /// Tagged boundary edges by tag: ``{name: array (k, 2) of node pairs}``, oriented with
+    /// the domain on the left.
+    #[getter]
+    fn tags<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for name in self.inner.tag_names() {
+            let e = self.inner.edges_with_tag(name).map_err(fem_err)?;
+            let flat: Vec<i64> = e
+                .iter()
+                .flat_map(|x| [x.nodes[0] as i64, x.nodes[1] as i64])
+                .collect();
+            let arr = readonly(PyArray1::from_vec(py, flat).reshape([e.len(), 2])?)?;
+            d.set_item(name, arr)?;
+        }
+        Ok(d)
+    }
+    /// Nodes on the edges of boundary tag ``name`` (sorted).
+    fn tag_nodes<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let n = self.inner.tag_nodes(name).map_err(fem_err)?;
+        Ok(PyArray1::from_vec(
+            py,
+            n.into_iter().map(|x| x as i64).collect(),
+        ))
+    }
+    /// Named node sets: ``{name: array of node indices}``.
+    #[getter]
+    fn node_sets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in self.inner.node_sets() {
+            d.set_item(
+                k,
+                PyArray1::from_vec(py, v.iter().map(|&x| x as i64).collect()),
+            )?;
+        }
+        Ok(d)
+    }
+    /// Number of nodes.
+    #[getter]
+    fn n_nodes(&self) -> usize {
+        self.inner.n_nodes()
+    }
+    /// Number of cells.
+    #[getter]
+    fn n_cells(&self) -> usize {
+        self.inner.n_cells()
+    }
+    /// Total area (m^2).
+    fn area(&self) -> f64 {
+        self.inner.area()
+    }
+    /// Per-cell quality: array (n_cells, 2) of (edge aspect ratio, minimum angle in degrees).
+    fn quality<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.inner.n_cells();
+        let flat: Vec<f64> = (0..n)
+            .flat_map(|c| {
+                let (a, b) = self.inner.cell_quality(c);
+                [a, b]
+            })
+            .collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([n, 2])?)
+    }
+    /// A new mesh with tag ``name`` added on the exterior edges whose midpoint satisfies
+    /// ``predicate(x, y) -> bool``.
+    fn with_boundary_tag(
+        &self,
+        py: Python<'_>,
+        name: &str,
+        predicate: Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let mut m = (*self.inner).clone();
+        let faces = m.exterior_faces();
+        let mut sel = Vec::new();
+        for f in faces {
+            let (p, q) = (m.node(f.nodes[0]), m.node(f.nodes[1]));
+            let hit: bool = predicate
+                .call1(((p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0))?
+                .is_truthy()?;
+            if hit {
+                sel.push(f.nodes);
+            }
+        }
+        m.add_tagged_edges(name, &sel).map_err(fem_err)?;
+        PyMesh::from_mesh(py, m)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Mesh(n_nodes={}, n_cells={}, regions={:?}, tags={:?})",
+            self.inner.n_nodes(),
+            self.inner.n_cells(),
+            self.inner.region_ids(),
+            self.inner.tag_names()
+        )
+    }
+    /// Names of the node sets.
+    fn node_set_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        PyList::new(py, self.inner.node_sets().keys())
+    }
+}
