@@ -44,7 +44,7 @@ pub struct EigenPairs {
     pub values: Vec<f64>,
     pub vectors: Vec<f64>,
     pub n: usize,
-    /// Relative residual `|K x - lambda M x| / |lambda M x|` of each pair, computed.
+    /// Relative residual `|K x - lambda M x| / (max(|lambda|, |sigma|) |M x|)` of each pair, computed.
     pub residuals: Vec<f64>,
 }
 
@@ -213,7 +213,8 @@ fn lanczos(
             .map(|(a, b)| (a - lambda * b).powi(2))
             .sum::<f64>()
             .sqrt();
-        let den = (lambda.abs() * dot(&mx, &mx).sqrt()).max(1e-300);
+        // Relative to |lambda| (or |sigma| for eigenvalues near zero, e.g. rigid-body modes).
+        let den = (lambda.abs().max(options.shift.abs()) * dot(&mx, &mx).sqrt()).max(1e-300);
         values.push(lambda);
         residuals.push(num / den);
     }

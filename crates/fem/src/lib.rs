@@ -11,6 +11,7 @@
 //! Units are SI throughout.
 
 pub mod assembly;
+pub mod bench;
 pub mod dirichlet;
 pub mod dofmap;
 pub mod eigen;
