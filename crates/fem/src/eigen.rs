@@ -133,7 +133,7 @@ fn lanczos(
     let mut mbasis: Vec<Vec<f64>> = Vec::with_capacity(steps + 1);
     mul_vec(pattern, &m.values, &q, &mut mq);
     let nrm = dot(&q, &mq).sqrt();
-    if !(nrm > 0.0) {
+    if nrm.is_nan() || nrm <= 0.0 {
         return Err(FemError::Eigen(
             "the mass matrix is not positive definite".into(),
         ));

@@ -10,6 +10,10 @@
 //!
 //! Units are SI throughout.
 
+// Index loops mirror the index notation of the weak forms (i, j over shape
+// functions, a, b over components); iterator rewrites would obscure them.
+#![allow(clippy::needless_range_loop)]
+
 pub mod assembly;
 pub mod bench;
 pub mod dirichlet;

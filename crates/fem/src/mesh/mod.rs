@@ -92,6 +92,9 @@ pub struct Mesh {
     node_sets: BTreeMap<String, Vec<usize>>,
 }
 
+/// Undirected face (min node, max node) -> (cell, first node, second node) of each use.
+type FaceMap = HashMap<(usize, usize), Vec<(usize, usize, usize)>>;
+
 /// Relative tolerance under which a corner Jacobian counts as degenerate.
 const DEGENERATE_RTOL: f64 = 1e-12;
 
@@ -511,8 +514,8 @@ impl Mesh {
 
     /// Map from undirected face (min, max) to the cells using it, with the face's
     /// counter-clockwise orientation in each cell.
-    fn face_map(&self) -> HashMap<(usize, usize), Vec<(usize, usize, usize)>> {
-        let mut m: HashMap<(usize, usize), Vec<(usize, usize, usize)>> = HashMap::new();
+    fn face_map(&self) -> FaceMap {
+        let mut m = FaceMap::new();
         for c in 0..self.n_cells() {
             let conn = self.cell(c);
             for le in self.cell_kinds[c].local_edges() {
