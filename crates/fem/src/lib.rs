@@ -32,3 +32,4 @@ pub use linsolve::{LinearSolver, SolverKind, SparseCholesky, SparseLu};
 pub use mesh::{BoundaryEdge, CellKind, EdgeKind, Mesh};
 pub use newton::{Newton, NewtonOptions, NewtonReport, NonlinearSystem};
 pub use sparse::{CscMatrix, SparsityPattern};
+pub mod solid;

@@ -1,0 +1,343 @@
+//! Transient dynamics by the HHT-alpha method (Hilber, Hughes & Taylor 1977).
+//!
+//! Semi-discrete equations `M a + C v + f_int(u) = f_ext(u, t)`. With `alpha` in
+//! `[-1/3, 0]`, `gamma = (1 - 2 alpha)/2`, `beta = (1 - alpha)^2 / 4` (second order,
+//! unconditionally stable; `alpha = 0` is the trapezoidal rule, which conserves the
+//! energy of a linear undamped system; `alpha < 0` damps high frequencies, with
+//! spectral radius `(1 + alpha)/(1 - alpha)` as `omega dt -> infinity`), a step solves
+//!
+//! `M a_{n+1} + (1 + alpha) g_{n+1} - alpha g_n = 0`, `g = C v + f_int(u) - f_ext(u, t)`,
+//!
+//! `u_{n+1} = u_n + dt v_n + dt^2 ((1/2 - beta) a_n + beta a_{n+1})`,
+//! `v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_{n+1})`
+//!
+//! for `u_{n+1}` by Newton with the tangent
+//! `M / (beta dt^2) + (1 + alpha) (gamma C / (beta dt) + K_T - K_ext)`.
+//! The force at the previous step, `g_n`, is kept, so a step costs the Newton
+//! iterations only. External loads (pressure values, nodal forces, prescribed
+//! displacements) may be changed between steps through [`HhtIntegrator::model_mut`];
+//! the values set before a step are those at `t_{n+1}`. All work vectors are
+//! allocated in [`HhtIntegrator::new`]: a step allocates nothing but the Newton
+//! residual history.
+
+use super::model::SolidModel;
+use crate::error::{FemError, Result};
+use crate::linsolve::{SolverKind, SparseLu};
+use crate::newton::{Newton, NewtonOptions, NonlinearSystem};
+
+/// Options of the HHT-alpha integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HhtOptions {
+    /// HHT parameter in `[-1/3, 0]` (0 = trapezoidal rule).
+    pub alpha: f64,
+    /// Time step [s].
+    pub dt_s: f64,
+    /// Newton options of each step.
+    pub newton: NewtonOptions,
+}
+
+impl HhtOptions {
+    /// Options with the default Newton settings.
+    pub fn new(alpha: f64, dt_s: f64) -> Self {
+        HhtOptions {
+            alpha,
+            dt_s,
+            newton: NewtonOptions::default(),
+        }
+    }
+    /// Newmark `(gamma, beta)` of this alpha.
+    pub fn newmark(&self) -> (f64, f64) {
+        let a = self.alpha;
+        (0.5 * (1.0 - 2.0 * a), 0.25 * (1.0 - a) * (1.0 - a))
+    }
+    fn validate(&self) -> Result<()> {
+        if !(self.alpha >= -1.0 / 3.0 && self.alpha <= 0.0) {
+            return Err(FemError::InvalidInput(format!(
+                "HHT alpha = {} is not allowed (must be in [-1/3, 0])",
+                self.alpha
+            )));
+        }
+        if !(self.dt_s > 0.0 && self.dt_s.is_finite()) {
+            return Err(FemError::InvalidInput(format!(
+                "time step dt = {} s is not allowed (must be finite and > 0)",
+                self.dt_s
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// State of a transient solid: displacement [m], velocity [m/s], acceleration
+/// [m/s^2] (interleaved per node) and time [s].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolidState {
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub a: Vec<f64>,
+    pub t_s: f64,
+}
+
+impl SolidState {
+    /// Rest at `t = 0`.
+    pub fn zeros(n_dofs: usize) -> Self {
+        SolidState {
+            u: vec![0.0; n_dofs],
+            v: vec![0.0; n_dofs],
+            a: vec![0.0; n_dofs],
+            t_s: 0.0,
+        }
+    }
+}
+
+/// What one step reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepReport {
+    pub newton_iterations: usize,
+    pub factorizations: usize,
+    /// Residual norm per Newton iteration.
+    pub residual_history: Vec<f64>,
+}
+
+/// Work vectors of a step.
+#[derive(Debug, Clone)]
+struct Work {
+    a1: Vec<f64>,
+    v1: Vec<f64>,
+    fint: Vec<f64>,
+    fext: Vec<f64>,
+    tmp: Vec<f64>,
+    tmp2: Vec<f64>,
+    last_x: Vec<f64>,
+}
+
+/// HHT-alpha integrator owning its model, state, Newton solver and work vectors.
+pub struct HhtIntegrator {
+    model: SolidModel,
+    options: HhtOptions,
+    state: SolidState,
+    /// `g_n = C v_n + f_int(u_n) - f_ext(u_n, t_n)`.
+    g_prev: Vec<f64>,
+    newton: Newton,
+    work: Work,
+    x: Vec<f64>,
+}
+
+struct HhtSystem<'a> {
+    model: &'a mut SolidModel,
+    state: &'a SolidState,
+    g_prev: &'a [f64],
+    work: &'a mut Work,
+    alpha: f64,
+    gamma: f64,
+    dt: f64,
+    c0: f64,
+    c1: f64,
+    c2: f64,
+    damped: bool,
+}
+
+impl NonlinearSystem for HhtSystem<'_> {
+    fn evaluate(&mut self, x: &[f64], r: &mut [f64], mut jac: Option<&mut [f64]>) -> Result<()> {
+        let s = self.state;
+        let w = &mut *self.work;
+        for i in 0..x.len() {
+            w.a1[i] = self.c0 * (x[i] - s.u[i]) - self.c1 * s.v[i] - self.c2 * s.a[i];
+            w.v1[i] = s.v[i] + self.dt * ((1.0 - self.gamma) * s.a[i] + self.gamma * w.a1[i]);
+        }
+        self.model
+            .internal_force(x, Some(&mut w.fint), jac.as_deref_mut())?;
+        self.model
+            .external_force(x, 1.0, &mut w.fext, jac.as_deref_mut());
+        w.last_x.copy_from_slice(x);
+        let ap = 1.0 + self.alpha;
+        self.model.mass_matrix().mul_vec(&w.a1, &mut w.tmp);
+        if self.damped {
+            self.model.damping_matrix().mul_vec(&w.v1, &mut w.tmp2);
+        } else {
+            w.tmp2.iter_mut().for_each(|v| *v = 0.0);
+        }
+        for i in 0..x.len() {
+            r[i] =
+                w.tmp[i] + ap * (w.tmp2[i] + w.fint[i] - w.fext[i]) - self.alpha * self.g_prev[i];
+        }
+        if let Some(j) = jac.as_deref_mut() {
+            let m = &self.model.mass_matrix().values;
+            let c = &self.model.damping_matrix().values;
+            let cg = ap * self.gamma * self.c1;
+            for k in 0..j.len() {
+                j[k] = ap * j[k] + self.c0 * m[k] + if self.damped { cg * c[k] } else { 0.0 };
+            }
+        }
+        self.model.apply_constraints(jac, Some(r));
+        Ok(())
+    }
+}
+
+impl HhtIntegrator {
+    /// An integrator from `initial` (its acceleration is recomputed from the equation
+    /// of motion, zero at constrained dofs).
+    pub fn new(model: SolidModel, initial: SolidState, options: HhtOptions) -> Result<Self> {
+        options.validate()?;
+        let n = model.n_dofs();
+        for (name, v) in [("u", &initial.u), ("v", &initial.v), ("a", &initial.a)] {
+            if v.len() != n {
+                return Err(FemError::InvalidInput(format!(
+                    "initial state '{name}' of length {} for a model with {n} dofs",
+                    v.len()
+                )));
+            }
+        }
+        let newton = Newton::new(model.pattern().clone(), SolverKind::Lu, options.newton)?;
+        let work = Work {
+            a1: vec![0.0; n],
+            v1: vec![0.0; n],
+            fint: vec![0.0; n],
+            fext: vec![0.0; n],
+            tmp: vec![0.0; n],
+            tmp2: vec![0.0; n],
+            last_x: vec![0.0; n],
+        };
+        let mut it = HhtIntegrator {
+            model,
+            options,
+            state: initial,
+            g_prev: vec![0.0; n],
+            newton,
+            work,
+            x: vec![0.0; n],
+        };
+        it.refresh_force()?;
+        // Consistent initial acceleration: M a_0 = -g_0 on the free dofs.
+        let mut mvals = it.model.mass_matrix().values.clone();
+        it.model.apply_constraints(Some(&mut mvals), None);
+        let mut lu = SparseLu::new(it.model.pattern().clone())?;
+        lu.factorize(&mvals)?;
+        let mut a0: Vec<f64> = it.g_prev.iter().map(|g| -g).collect();
+        it.model.apply_constraints(None, Some(&mut a0));
+        lu.solve_in_place(&mut a0)?;
+        it.state.a = a0;
+        Ok(it)
+    }
+
+    /// Recomputes `g_n` from the current state.
+    fn refresh_force(&mut self) -> Result<()> {
+        let w = &mut self.work;
+        let s = &self.state;
+        self.model.internal_force(&s.u, Some(&mut w.fint), None)?;
+        self.model.external_force(&s.u, 1.0, &mut w.fext, None);
+        if self.model.is_damped() {
+            self.model.damping_matrix().mul_vec(&s.v, &mut w.tmp2);
+        } else {
+            w.tmp2.iter_mut().for_each(|v| *v = 0.0);
+        }
+        for i in 0..self.g_prev.len() {
+            self.g_prev[i] = w.tmp2[i] + w.fint[i] - w.fext[i];
+        }
+        Ok(())
+    }
+
+    /// Advances one time step.
+    ///
+    /// On failure (Newton divergence, inverted element) the state is left at `t_n`.
+    pub fn step(&mut self) -> Result<StepReport> {
+        let (gamma, beta) = self.options.newmark();
+        let dt = self.options.dt_s;
+        self.x.copy_from_slice(&self.state.u);
+        self.model.set_prescribed(&mut self.x, 1.0);
+        let damped = self.model.is_damped();
+        let mut sys = HhtSystem {
+            model: &mut self.model,
+            state: &self.state,
+            g_prev: &self.g_prev,
+            work: &mut self.work,
+            alpha: self.options.alpha,
+            gamma,
+            dt,
+            c0: 1.0 / (beta * dt * dt),
+            c1: 1.0 / (beta * dt),
+            c2: 0.5 / beta - 1.0,
+            damped,
+        };
+        let rep = self
+            .newton
+            .solve(&mut sys, &mut self.x)
+            .map_err(|e| match e {
+                FemError::NewtonDiverged { reason, history } => FemError::NewtonDiverged {
+                    reason: format!("HHT step to t = {:.6e} s: {reason}", self.state.t_s + dt),
+                    history,
+                },
+                other => other,
+            })?;
+        // Forces at the accepted iterate (reuse the last evaluation if it was there).
+        if self.work.last_x != self.x {
+            let w = &mut self.work;
+            self.model
+                .internal_force(&self.x, Some(&mut w.fint), None)?;
+            self.model.external_force(&self.x, 1.0, &mut w.fext, None);
+        }
+        let w = &mut self.work;
+        let s = &mut self.state;
+        let (c0, c1, c2) = (1.0 / (beta * dt * dt), 1.0 / (beta * dt), 0.5 / beta - 1.0);
+        for i in 0..self.x.len() {
+            let a1 = c0 * (self.x[i] - s.u[i]) - c1 * s.v[i] - c2 * s.a[i];
+            s.v[i] += dt * ((1.0 - gamma) * s.a[i] + gamma * a1);
+            s.a[i] = a1;
+        }
+        s.u.copy_from_slice(&self.x);
+        s.t_s += dt;
+        if damped {
+            self.model.damping_matrix().mul_vec(&s.v, &mut w.tmp2);
+        } else {
+            w.tmp2.iter_mut().for_each(|v| *v = 0.0);
+        }
+        for i in 0..self.g_prev.len() {
+            self.g_prev[i] = w.tmp2[i] + w.fint[i] - w.fext[i];
+        }
+        Ok(StepReport {
+            newton_iterations: rep.iterations,
+            factorizations: rep.factorizations,
+            residual_history: rep.residual_history,
+        })
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &SolidState {
+        &self.state
+    }
+
+    /// Restores a saved state (as returned by [`HhtIntegrator::state`]); the previous-step
+    /// force is recomputed from it with the model's current loads.
+    pub fn set_state(&mut self, state: SolidState) -> Result<()> {
+        let n = self.model.n_dofs();
+        if state.u.len() != n || state.v.len() != n || state.a.len() != n {
+            return Err(FemError::InvalidInput(format!(
+                "state vectors of lengths {}, {}, {} for a model with {n} dofs",
+                state.u.len(),
+                state.v.len(),
+                state.a.len()
+            )));
+        }
+        self.state = state;
+        self.refresh_force()
+    }
+
+    /// The model (loads and constraints may be changed between steps).
+    pub fn model(&self) -> &SolidModel {
+        &self.model
+    }
+    /// Mutable model.
+    pub fn model_mut(&mut self) -> &mut SolidModel {
+        &mut self.model
+    }
+    /// Options.
+    pub fn options(&self) -> &HhtOptions {
+        &self.options
+    }
+
+    /// `(kinetic, strain)` energy [J/m] of the current state.
+    pub fn energies(&mut self) -> Result<(f64, f64)> {
+        let k = self.model.kinetic_energy(&self.state.v, &mut self.work.tmp);
+        let w = self.model.strain_energy(&self.state.u)?;
+        Ok((k, w))
+    }
+}
