@@ -287,6 +287,41 @@ impl SolidModel {
         self.rebuild_bc()
     }
 
+    /// Prescribes component `component` of each of `nodes` to its own value [m]
+    /// (`values[k]` for `nodes[k]`), e.g. a displacement field sampled on a boundary.
+    pub fn prescribe_node_values(
+        &mut self,
+        nodes: &[usize],
+        component: usize,
+        values_m: &[f64],
+    ) -> Result<()> {
+        Self::check_components(&[component])?;
+        if nodes.len() != values_m.len() {
+            return Err(FemError::InvalidInput(format!(
+                "{} nodes but {} prescribed values",
+                nodes.len(),
+                values_m.len()
+            )));
+        }
+        for (&n, &v) in nodes.iter().zip(values_m) {
+            if n >= self.mesh.n_nodes() {
+                return Err(FemError::InvalidInput(format!(
+                    "node {n} out of range (mesh has {} nodes)",
+                    self.mesh.n_nodes()
+                )));
+            }
+            if !v.is_finite() {
+                return Err(FemError::InvalidInput(format!(
+                    "prescribed displacement {v} m at node {n} is not finite"
+                )));
+            }
+        }
+        for (&n, &v) in nodes.iter().zip(values_m) {
+            self.constraints.insert(self.dofmap.dof(n, component), v);
+        }
+        self.rebuild_bc()
+    }
+
     /// Fixes the given components of `nodes` (zero displacement).
     pub fn fix_nodes(&mut self, nodes: &[usize], components: &[usize]) -> Result<()> {
         Self::check_components(components)?;
