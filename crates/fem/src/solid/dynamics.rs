@@ -11,7 +11,7 @@
 //! `u_{n+1} = u_n + dt v_n + dt^2 ((1/2 - beta) a_n + beta a_{n+1})`,
 //! `v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_{n+1})`
 //!
-//! for `u_{n+1}` by Newton with the tangent
+//! for `u_{n+1}` by Newton (from the constant-acceleration predictor) with the tangent
 //! `M / (beta dt^2) + (1 + alpha) (gamma C / (beta dt) + K_T - K_ext)`.
 //! The force at the previous step, `g_n`, is kept, so a step costs the Newton
 //! iterations only. External loads (pressure values, nodal forces, prescribed
@@ -242,7 +242,24 @@ impl HhtIntegrator {
     pub fn step(&mut self) -> Result<StepReport> {
         let (gamma, beta) = self.options.newmark();
         let dt = self.options.dt_s;
-        self.x.copy_from_slice(&self.state.u);
+        // Absolute residual tolerance on the scale of the forces at t_n, so that a good
+        // predictor (small initial residual) does not make the relative test
+        // unreachable below round-off: `rtol` times the force scale, or `rtol` times
+        // `|M u_n| / (beta dt^2)`, the residual of a relative displacement change of
+        // `rtol` through the inertia term (whose acceleration is a difference of
+        // displacements times `1 / (beta dt^2)`: its round-off sets the floor).
+        let (forces, inertia) = self.force_scale(1.0 / (beta * dt * dt));
+        self.newton.options.atol = self
+            .options
+            .newton
+            .atol
+            .max(self.options.newton.rtol * forces)
+            .max(self.options.newton.rtol * inertia);
+        // Predictor: constant acceleration, u_n + dt v_n + dt^2 a_n / 2.
+        for i in 0..self.x.len() {
+            let s = &self.state;
+            self.x[i] = s.u[i] + dt * s.v[i] + 0.5 * dt * dt * s.a[i];
+        }
         self.model.set_prescribed(&mut self.x, 1.0);
         let damped = self.model.is_damped();
         let mut sys = HhtSystem {
@@ -298,6 +315,25 @@ impl HhtIntegrator {
             factorizations: rep.factorizations,
             residual_history: rep.residual_history,
         })
+    }
+
+    /// `(|M a_n| + |f_int(u_n)| + |f_ext(u_n)|, c0 |M u_n|)` over the free dofs [N/m]
+    /// (`work` holds the forces of the last converged step).
+    fn force_scale(&mut self, c0: f64) -> (f64, f64) {
+        let w = &mut self.work;
+        let bc = self.model.dirichlet();
+        let norm = |v: &[f64]| -> f64 {
+            v.iter()
+                .enumerate()
+                .filter(|(i, _)| !bc.is_constrained(*i))
+                .map(|(_, x)| x * x)
+                .sum::<f64>()
+                .sqrt()
+        };
+        self.model.mass_matrix().mul_vec(&self.state.a, &mut w.tmp);
+        let forces = norm(&w.tmp) + norm(&w.fint) + norm(&w.fext);
+        self.model.mass_matrix().mul_vec(&self.state.u, &mut w.tmp);
+        (forces, c0 * norm(&w.tmp))
     }
 
     /// The current state.

@@ -38,6 +38,14 @@ impl Modes {
     }
 }
 
+/// Relative eigen-residual tolerance `|K phi - lambda M phi| / |lambda M phi|`.
+///
+/// The core's default (1e-10) is below what round-off allows for slender structures:
+/// a shape exact to machine precision has a residual of about `eps |K| / lambda_1`,
+/// which reaches 1e-8 for a beam of a few hundred elements. The Rayleigh quotient is
+/// quadratically accurate, so 1e-7 still gives the frequencies to about 1e-12.
+pub const MODAL_TOLERANCE: f64 = 1e-7;
+
 fn solve(model: &SolidModel, k: &CscMatrix, n_modes: usize) -> Result<Modes> {
     let free = model.free_dofs();
     if n_modes == 0 || n_modes > free.len() {
@@ -47,7 +55,10 @@ fn solve(model: &SolidModel, k: &CscMatrix, n_modes: usize) -> Result<Modes> {
         )));
     }
     let m = model.mass_matrix();
-    let mut opts = EigenOptions::default();
+    let mut opts = EigenOptions {
+        tol: MODAL_TOLERANCE,
+        ..EigenOptions::default()
+    };
     if model.dirichlet().dofs().is_empty() {
         // Rigid-body modes make K singular: shift slightly below zero, on the scale of
         // the stiffness-to-mass ratio of the diagonal.
