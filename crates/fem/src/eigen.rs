@@ -94,11 +94,14 @@ pub fn lowest_eigenpairs(
     let max_basis = options.max_basis.min(n).max(n_modes);
     let mut basis_size = (2 * n_modes + 20).min(max_basis);
     loop {
-        let res = lanczos(&pattern, k, m, &mut lu, n_modes, basis_size, options)?;
+        let (res, at_floor) = lanczos(&pattern, k, m, &mut lu, n_modes, basis_size, options)?;
+        // Converged when each pair meets the tolerance or sits at the round-off floor
+        // (for stiff, multi-scale systems `eps |K| / lambda_1` can exceed `tol`).
         let done = res
             .residuals
             .iter()
-            .all(|r| *r <= options.tol.max(1e-13) * 10.0);
+            .zip(&at_floor)
+            .all(|(r, f)| *r <= options.tol.max(1e-13) * 10.0 || *f);
         if done || basis_size >= max_basis {
             if !done {
                 let worst = res.residuals.iter().cloned().fold(0.0, f64::max);
@@ -120,8 +123,20 @@ fn lanczos(
     n_modes: usize,
     steps: usize,
     options: EigenOptions,
-) -> Result<EigenPairs> {
+) -> Result<(EigenPairs, Vec<bool>)> {
     let n = k.n();
+    // 1-norms (max column sums) of K and M, for the round-off floor of the residuals.
+    let col_norm = |a: &CscMatrix| -> f64 {
+        (0..n)
+            .map(|j| {
+                (a.pattern.col_ptr()[j]..a.pattern.col_ptr()[j + 1])
+                    .map(|p| a.values[p].abs())
+                    .sum::<f64>()
+            })
+            .fold(0.0, f64::max)
+    };
+    let (norm_k, norm_m) = (col_norm(k), col_norm(m));
+    let mut at_floor = Vec::new();
     // Deterministic start vector with content in every dof.
     let mut q: Vec<f64> = (0..n)
         .map(|i| 1.0 + ((i * 7919) % 101) as f64 / 101.0)
@@ -216,6 +231,10 @@ fn lanczos(
         let den = (lambda.abs() * dot(&mx, &mx).sqrt()).max(1e-300);
         values.push(lambda);
         residuals.push(num / den);
+        // Backward-error floor: |K x - lambda M x| <= 1e5 eps (|K|_1 + |lambda| |M|_1) |x|,
+        // a backward error of about 2e-11, where the computed residual is round-off.
+        let xn = dot(v, v).sqrt();
+        at_floor.push(num <= 1e5 * f64::EPSILON * (norm_k + lambda.abs() * norm_m) * xn);
     }
     // Ascending eigenvalues.
     let mut idx: Vec<usize> = (0..take).collect();
@@ -230,6 +249,7 @@ fn lanczos(
         n,
         residuals: idx.iter().map(|&i| residuals[i]).collect(),
     };
+    let at_floor: Vec<bool> = idx.iter().map(|&i| at_floor[i]).collect();
     for (slot, &i) in idx.iter().enumerate() {
         out.vectors[slot * n..(slot + 1) * n].copy_from_slice(&vectors[i * n..(i + 1) * n]);
     }
@@ -238,7 +258,7 @@ fn lanczos(
             "the Krylov space broke down after {msize} vectors; only {take} of {n_modes} modes found"
         )));
     }
-    Ok(out)
+    Ok((out, at_floor))
 }
 
 /// Eigenpairs of the system restricted to the `free` dofs (sorted), with the vectors
