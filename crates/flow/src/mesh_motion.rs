@@ -1,0 +1,254 @@
+//! Pseudo-elastic motion of the fluid mesh, stiffer where cells are small.
+//!
+//! The mesh is a linear elastic solid (plane strain, Poisson ratio `nu_m`) on its
+//! reference configuration, with a Young modulus per cell
+//! `E_e = (A_0 / A_e)^chi`, `A_0` the mean cell area (Jacobian-based stiffening,
+//! Stein, Tezduyar & Benney, J. Appl. Mech. 70 (2003) 58): small cells (the
+//! glottis) are stiff and move almost rigidly, large ones absorb the deformation.
+//! The nodes of the constrained set (by default every node on the mesh boundary)
+//! get prescribed displacements; the interior follows from `K u = 0`.
+//!
+//! Assembled on the reference mesh, `K` is constant: it is reduced by the strong
+//! conditions and factored once (sparse Cholesky); each motion costs one lifting
+//! product and one back-substitution. Before a motion is accepted every cell's
+//! quality `q` is checked (quads: the smallest corner Jacobian over the mean one,
+//! `min_i ((x_{i+1}-x_i) × (x_{i-1}-x_i)) / A_e`; triangles: `4 sqrt(3) A / sum l^2`;
+//! `q = 1` for a rectangle or an equilateral triangle, `q <= 0` for an inverted
+//! cell): a motion with `q < min_quality` anywhere is refused with
+//! [`FlowError::MeshQuality`] naming the cell, before any cell can invert.
+
+use crate::error::{FlowError, Result};
+use std::sync::Arc;
+use voxrs_fem::{Assembler, CellKind, CellValues, DirichletBc, DofMap, FemError, Mesh, SparseCholesky};
+
+/// Options of the mesh motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshMotionOptions {
+    /// Stiffening exponent chi (0: uniform stiffness; 1 to 2 typical).
+    pub stiffening_exponent: f64,
+    /// Poisson ratio of the pseudo-solid, in [0, 0.5).
+    pub poisson_ratio: f64,
+    /// Smallest accepted cell quality, in (0, 1).
+    pub min_quality: f64,
+}
+
+impl Default for MeshMotionOptions {
+    fn default() -> Self {
+        MeshMotionOptions {
+            stiffening_exponent: 1.5,
+            poisson_ratio: 0.3,
+            min_quality: 0.02,
+        }
+    }
+}
+
+/// Shape quality of a cell with `corners` (see the module documentation).
+pub fn cell_quality(kind: CellKind, corners: &[[f64; 2]]) -> f64 {
+    let n = corners.len();
+    let mut area2 = 0.0;
+    for i in 0..n {
+        let (p, q) = (corners[i], corners[(i + 1) % n]);
+        area2 += p[0] * q[1] - q[0] * p[1];
+    }
+    let area = 0.5 * area2;
+    match kind {
+        CellKind::Tri3 => {
+            let mut l2 = 0.0;
+            for i in 0..3 {
+                let (p, q) = (corners[i], corners[(i + 1) % 3]);
+                l2 += (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
+            }
+            4.0 * 3f64.sqrt() * area / l2
+        }
+        CellKind::Quad4 => {
+            let mut cmin = f64::INFINITY;
+            for i in 0..4 {
+                let p = corners[i];
+                let a = corners[(i + 1) % 4];
+                let b = corners[(i + 3) % 4];
+                let c = (a[0] - p[0]) * (b[1] - p[1]) - (a[1] - p[1]) * (b[0] - p[0]);
+                cmin = cmin.min(c);
+            }
+            if area <= 0.0 {
+                cmin.min(0.0) - area.abs()
+            } else {
+                cmin / area
+            }
+        }
+    }
+}
+
+/// The pseudo-elastic mesh motion, factored once.
+pub struct MeshMotion {
+    mesh: Arc<Mesh>,
+    opts: MeshMotionOptions,
+    constrained_nodes: Vec<usize>,
+    stiffness: Vec<f64>,
+    dirichlet: DirichletBc,
+    chol: SparseCholesky,
+    pattern: Arc<voxrs_fem::SparsityPattern>,
+}
+
+impl MeshMotion {
+    /// Builds and factors the mesh-motion operator; `constrained_nodes = None` means
+    /// every node on the mesh boundary.
+    pub fn new(mesh: Arc<Mesh>, opts: MeshMotionOptions, constrained_nodes: Option<&[usize]>) -> Result<Self> {
+        let bad = |field: &'static str, v: f64, allowed: &str| FlowError::InvalidParameter {
+            field,
+            value: format!("{v}"),
+            allowed: allowed.into(),
+        };
+        if !(opts.stiffening_exponent.is_finite() && opts.stiffening_exponent >= 0.0) {
+            return Err(bad("stiffening_exponent", opts.stiffening_exponent, "must be finite and >= 0"));
+        }
+        if !(0.0..0.5).contains(&opts.poisson_ratio) {
+            return Err(bad("poisson_ratio", opts.poisson_ratio, "must lie in [0, 0.5)"));
+        }
+        if !(opts.min_quality > 0.0 && opts.min_quality < 1.0) {
+            return Err(bad("min_quality", opts.min_quality, "must lie in (0, 1)"));
+        }
+        let nodes: Vec<usize> = match constrained_nodes {
+            Some(n) => {
+                let mut v = n.to_vec();
+                v.sort_unstable();
+                v.dedup();
+                v
+            }
+            None => {
+                let mut v: Vec<usize> = mesh.exterior_faces().iter().flat_map(|e| e.nodes).collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            }
+        };
+        if let Some(&b) = nodes.iter().find(|&&n| n >= mesh.n_nodes()) {
+            return Err(bad("constrained_nodes", b as f64, "node indices must be < the number of nodes"));
+        }
+        let dm = DofMap::new(mesh.n_nodes(), 2).map_err(FlowError::Fem)?;
+        let (flat, offs) = dm.cell_dofs(&mesh);
+        let mut asm = Assembler::new(dm.n_dofs(), &flat, &offs, &[]).map_err(FlowError::Fem)?;
+        let pattern = asm.pattern().clone();
+        let a0 = mesh.area() / mesh.n_cells() as f64;
+        let (chi, nu) = (opts.stiffening_exponent, opts.poisson_ratio);
+        let m = &mesh;
+        let mut values = vec![0.0; pattern.nnz()];
+        asm.assemble(
+            Some(&mut values),
+            None,
+            || (CellValues::new(2), Vec::with_capacity(4)),
+            |(cv, buf): &mut (CellValues, Vec<[f64; 2]>), local| {
+                let e = local.element;
+                buf.clear();
+                buf.extend(m.cell(e).iter().map(|&i| m.node(i)));
+                cv.reinit(m.cell_kind(e), buf)?;
+                let area: f64 = (0..cv.n_points()).map(|q| cv.jxw(q)).sum();
+                let young = (a0 / area).powf(chi);
+                let lambda = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+                let mu = young / (2.0 * (1.0 + nu));
+                let nn = buf.len();
+                for q in 0..cv.n_points() {
+                    let g = cv.gradients(q);
+                    let dx = cv.jxw(q);
+                    for a in 0..nn {
+                        for b in 0..nn {
+                            for i in 0..2 {
+                                for j in 0..2 {
+                                    // lambda div div + mu (grad + grad^T)
+                                    let mut k = lambda * g[a][i] * g[b][j] + mu * g[a][j] * g[b][i];
+                                    if i == j {
+                                        k += mu * (g[a][0] * g[b][0] + g[a][1] * g[b][1]);
+                                    }
+                                    local.add(2 * a + i, 2 * b + j, k * dx);
+                                }
+                            }
+                        }
+                    }
+                }
+                Ok(())
+            },
+        )
+        .map_err(FlowError::Fem)?;
+        let dofs: Vec<usize> = nodes.iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
+        let dirichlet = DirichletBc::new(&pattern, &dofs).map_err(FlowError::Fem)?;
+        let stiffness = values.clone();
+        dirichlet.apply(&pattern, &mut values, None, None);
+        let mut chol = SparseCholesky::new(pattern.clone()).map_err(FlowError::Fem)?;
+        chol.factorize(&values).map_err(FlowError::Fem)?;
+        Ok(MeshMotion {
+            mesh,
+            opts,
+            constrained_nodes: nodes,
+            stiffness,
+            dirichlet,
+            chol,
+            pattern,
+        })
+    }
+
+    /// The nodes whose displacement is prescribed.
+    pub fn constrained_nodes(&self) -> &[usize] {
+        &self.constrained_nodes
+    }
+
+    /// Node positions for the prescribed displacements `u_boundary` [m] (one per mesh
+    /// node; only the constrained nodes' entries are read), after the quality check.
+    pub fn positions(&mut self, u_boundary: &[[f64; 2]]) -> Result<Vec<[f64; 2]>> {
+        let n = self.mesh.n_nodes();
+        if u_boundary.len() != n {
+            return Err(FlowError::InvalidParameter {
+                field: "boundary displacements",
+                value: format!("{} entries", u_boundary.len()),
+                allowed: format!("one per mesh node ({n})"),
+            });
+        }
+        let mut g = vec![0.0; 2 * n];
+        for &c in &self.constrained_nodes {
+            g[2 * c] = u_boundary[c][0];
+            g[2 * c + 1] = u_boundary[c][1];
+        }
+        // Lifting: b_f = -K_fc g, b_c = d_c g_c (d_c = diagonal kept by DirichletBc).
+        let mut kg = vec![0.0; 2 * n];
+        voxrs_fem::sparse::mul_vec(&self.pattern, &self.stiffness, &g, &mut kg);
+        let mut rhs: Vec<f64> = kg.iter().map(|v| -v).collect();
+        let (cp, ri) = (self.pattern.col_ptr(), self.pattern.row_idx());
+        for &d in self.dirichlet.dofs() {
+            let diag = (cp[d]..cp[d + 1]).find(|&p| ri[p] == d).map(|p| self.stiffness[p].abs()).unwrap_or(1.0);
+            let diag = if diag != 0.0 { diag } else { 1.0 };
+            rhs[d] = diag * g[d];
+        }
+        self.chol.solve_in_place(&mut rhs).map_err(FlowError::Fem)?;
+        let pos: Vec<[f64; 2]> = (0..n)
+            .map(|i| {
+                let x = self.mesh.node(i);
+                [x[0] + rhs[2 * i], x[1] + rhs[2 * i + 1]]
+            })
+            .collect();
+        let (cell, q) = self.worst_cell(&pos);
+        if q < self.opts.min_quality {
+            return Err(FlowError::MeshQuality {
+                cell,
+                quality: q,
+                limit: self.opts.min_quality,
+            });
+        }
+        Ok(pos)
+    }
+
+    /// The cell of lowest quality at positions `x`, and its quality.
+    pub fn worst_cell(&self, x: &[[f64; 2]]) -> (usize, f64) {
+        let mut worst = (0, f64::INFINITY);
+        let mut buf = Vec::with_capacity(4);
+        for c in 0..self.mesh.n_cells() {
+            buf.clear();
+            buf.extend(self.mesh.cell(c).iter().map(|&i| x[i]));
+            let q = cell_quality(self.mesh.cell_kind(c), &buf);
+            if q < worst.1 {
+                worst = (c, q);
+            }
+        }
+        worst
+    }
+}
+
+#[allow(dead_code)]
+fn _assert_send(_: &FemError) {}

@@ -1,0 +1,247 @@
+//! Stabilized ALE Navier–Stokes element kernel (equal-order Q1/Q1 and P1/P1).
+//!
+//! Unknowns per node: `(v_x, v_y, p)` (m/s, m/s, Pa gauge). On the configuration
+//! `x_{n+alpha_f}` of the moving mesh, with mesh velocity `w` and advective velocity
+//! `a = v - w`, the strong residuals are
+//!
+//! ```text
+//! r_M = rho(p) (dv/dt|_chi + (a·grad) v) + grad p - f          (momentum, N/m^3)
+//! r_C = (1/K) (dp/dt|_chi + a·grad p) + div v - s              (continuity, 1/s)
+//! ```
+//!
+//! (`rho(p) = rho_0 (1 + p/K)`; the viscous term `mu lap v` of `r_M` is dropped, it
+//! vanishes on affine cells for linear elements). The weak form, for test functions
+//! `(q_v, q_p)`:
+//!
+//! ```text
+//! (q_v, rho(dv/dt + a·grad v) - f) + (mu grad q_v, grad v) - (div q_v, p) - <q_v, t>_N
+//!   + sum_e (tau_M a~·grad q_v, r_M)_e              SUPG
+//!   + sum_e (rho_0 tau_C div q_v, r_C)_e            LSIC (grad-div on the full r_C)
+//! (q_p, r_C) + sum_e (tau_M / rho_0 grad q_p, r_M)_e  PSPG
+//! ```
+//!
+//! The viscous term is the "Laplacian" form `mu grad v : grad q`, whose natural
+//! condition `mu dv/dn - p n = t` is the one a plane Poiseuille profile satisfies at a
+//! pressure outlet. Stabilization parameters follow Tezduyar (Adv. Appl. Mech. 28,
+//! 1992) and Tezduyar & Osawa (CMAME 190, 2000, 411):
+//!
+//! ```text
+//! tau_M = [ (2/dt)^2 + (2|a~|/h_UGN)^2 + (4 nu / h^2)^2 ]^(-1/2)
+//! tau_C = (h/2) |a~| z(Re),  Re = |a~| h / (2 nu),  z = Re/3 (Re <= 3), 1 otherwise
+//! ```
+//!
+//! with `h_UGN = 2|a~| / sum_a |a~·grad N_a|` (length in the flow direction) and
+//! `h` the cell size (sqrt of the area for quads, sqrt(2 area) for triangles). The
+//! parameters are evaluated with the advective velocity `a~` of the start of the step
+//! (frozen during the Newton iterations), so the Jacobian below is exactly the
+//! derivative of the discrete residual (checked by finite differences in the tests).
+
+use voxrs_fem::CellValues;
+
+/// Parameters of one residual/Jacobian evaluation (constant over the mesh).
+#[derive(Debug, Clone, Copy)]
+pub struct KernelParams {
+    /// Reference density rho_0 [kg/m^3].
+    pub rho0: f64,
+    /// Bulk modulus K [Pa].
+    pub bulk_modulus: f64,
+    /// Dynamic viscosity mu [Pa s].
+    pub mu: f64,
+    /// Time step [s] (enters tau_M).
+    pub dt: f64,
+    /// d(ẏ_{n+alpha_m}) / d(y_{n+1}) = alpha_m / (gamma dt) [1/s].
+    pub c_rate: f64,
+    /// d(y_{n+alpha_f}) / d(y_{n+1}) = alpha_f.
+    pub c_state: f64,
+    /// Scale of the SUPG/PSPG terms (1 = on, 0 = off; for studies only).
+    pub supg_pspg: f64,
+    /// Scale of the LSIC term.
+    pub lsic: f64,
+}
+
+/// Nodal input of one cell.
+pub struct CellInput<'a> {
+    /// Node coordinates at t_{n+alpha_f} [m].
+    pub coords: &'a [[f64; 2]],
+    /// Nodal `(v_x, v_y, p)` at t_{n+alpha_f}, node-major.
+    pub state: &'a [f64],
+    /// Nodal rates at t_{n+alpha_m}, node-major.
+    pub rate: &'a [f64],
+    /// Nodal mesh velocity [m/s].
+    pub mesh_velocity: &'a [[f64; 2]],
+    /// Nodal velocity used for the stabilization parameters (start of the step) [m/s].
+    pub tau_velocity: &'a [[f64; 2]],
+    /// Body force per volume at each quadrature point [N/m^3] and mass source [1/s],
+    /// or `None`.
+    pub sources: Option<&'a [[f64; 3]]>,
+}
+
+/// Stabilization parameters `(tau_M [s], tau_C [m^2/s])` at one point.
+pub fn stabilization(
+    a: [f64; 2],
+    grads: &[[f64; 2]],
+    h: f64,
+    nu: f64,
+    dt: f64,
+) -> (f64, f64) {
+    let speed = a[0].hypot(a[1]);
+    let mut s = 0.0;
+    for g in grads {
+        s += (a[0] * g[0] + a[1] * g[1]).abs();
+    }
+    let h_ugn = if speed > 0.0 && s > 0.0 {
+        2.0 * speed / s
+    } else {
+        h
+    };
+    let inv2 = (2.0 / dt).powi(2) + (2.0 * speed / h_ugn).powi(2) + (4.0 * nu / (h * h)).powi(2);
+    let tau_m = 1.0 / inv2.sqrt();
+    let re = if nu > 0.0 {
+        speed * h / (2.0 * nu)
+    } else {
+        f64::INFINITY
+    };
+    let z = if re <= 3.0 { re / 3.0 } else { 1.0 };
+    (tau_m, 0.5 * h * speed * z)
+}
+
+/// Cell size h [m] from the area: sqrt(A) (quad) or sqrt(2A) (triangle).
+pub fn cell_size(area: f64, n_nodes: usize) -> f64 {
+    if n_nodes == 3 {
+        (2.0 * area).sqrt()
+    } else {
+        area.sqrt()
+    }
+}
+
+/// Adds the cell residual to `res` (length 3 n) and, if given, the Jacobian
+/// `d res / d y_{n+1}` to `jac` (row-major 3n x 3n). `cv` must be reinitialised on
+/// `input.coords`.
+pub fn cell_residual(
+    cv: &CellValues,
+    p: &KernelParams,
+    input: &CellInput<'_>,
+    res: &mut [f64],
+    mut jac: Option<&mut [f64]>,
+) {
+    let nn = cv.n_nodes();
+    let nd = 3 * nn;
+    let inv_k = 1.0 / p.bulk_modulus;
+    let beta = p.rho0 * inv_k; // d rho / d p
+    let nu = p.mu / p.rho0;
+    let (cm, cf) = (p.c_rate, p.c_state);
+    let mut area = 0.0;
+    for q in 0..cv.n_points() {
+        area += cv.jxw(q);
+    }
+    let h = cell_size(area, nn);
+    for q in 0..cv.n_points() {
+        let nb = cv.basis(q);
+        let g = cv.gradients(q);
+        let dx = cv.jxw(q);
+        // Interpolate.
+        let (mut v, mut pr, mut gv, mut gp) = ([0.0; 2], 0.0, [[0.0; 2]; 2], [0.0; 2]);
+        let (mut vd, mut pd, mut w, mut at) = ([0.0; 2], 0.0, [0.0; 2], [0.0; 2]);
+        for a in 0..nn {
+            let s = &input.state[3 * a..3 * a + 3];
+            let r = &input.rate[3 * a..3 * a + 3];
+            for i in 0..2 {
+                v[i] += nb[a] * s[i];
+                vd[i] += nb[a] * r[i];
+                w[i] += nb[a] * input.mesh_velocity[a][i];
+                at[i] += nb[a] * (input.tau_velocity[a][i] - input.mesh_velocity[a][i]);
+                for j in 0..2 {
+                    gv[i][j] += s[i] * g[a][j];
+                }
+                gp[i] += s[2] * g[a][i];
+            }
+            pr += nb[a] * s[2];
+            pd += nb[a] * r[2];
+        }
+        let adv = [v[0] - w[0], v[1] - w[1]];
+        let rho = p.rho0 * (1.0 + pr * inv_k);
+        let (f, src) = match input.sources {
+            Some(s) => ([s[q][0], s[q][1]], s[q][2]),
+            None => ([0.0; 2], 0.0),
+        };
+        let (tau_m, tau_c) = stabilization(at, g, h, nu, p.dt);
+        let tau_m = tau_m * p.supg_pspg;
+        let tau_c = tau_c * p.lsic;
+        // Strong residuals.
+        let conv = [
+            adv[0] * gv[0][0] + adv[1] * gv[0][1],
+            adv[0] * gv[1][0] + adv[1] * gv[1][1],
+        ];
+        let acc = [vd[0] + conv[0], vd[1] + conv[1]];
+        let inertia = [rho * acc[0] - f[0], rho * acc[1] - f[1]];
+        let r_m = [inertia[0] + gp[0], inertia[1] + gp[1]];
+        let div = gv[0][0] + gv[1][1];
+        let r_c = inv_k * (pd + adv[0] * gp[0] + adv[1] * gp[1]) + div - src;
+        // Residual.
+        for a in 0..nn {
+            let adg = at[0] * g[a][0] + at[1] * g[a][1];
+            for i in 0..2 {
+                let visc = p.mu * (g[a][0] * gv[i][0] + g[a][1] * gv[i][1]);
+                res[3 * a + i] += dx
+                    * (nb[a] * inertia[i] + visc - g[a][i] * pr
+                        + tau_m * adg * r_m[i]
+                        + p.rho0 * tau_c * g[a][i] * r_c);
+            }
+            res[3 * a + 2] += dx
+                * (nb[a] * r_c + tau_m / p.rho0 * (g[a][0] * r_m[0] + g[a][1] * r_m[1]));
+        }
+        let Some(jac) = jac.as_deref_mut() else {
+            continue;
+        };
+        // Linearisation of the strong residuals with respect to node b's unknowns.
+        for b in 0..nn {
+            let adv_gb = adv[0] * g[b][0] + adv[1] * g[b][1];
+            // d r_M,i / d v_{b,j}  (= d inertia_i / d v_{b,j})
+            let mut drm_dv = [[0.0; 2]; 2];
+            for i in 0..2 {
+                for j in 0..2 {
+                    let delta = if i == j { 1.0 } else { 0.0 };
+                    drm_dv[i][j] =
+                        rho * (cm * delta * nb[b] + cf * (nb[b] * gv[i][j] + delta * adv_gb));
+                }
+            }
+            // d inertia_i / d p_b and d r_M,i / d p_b
+            let din_dp = [cf * beta * nb[b] * acc[0], cf * beta * nb[b] * acc[1]];
+            let drm_dp = [din_dp[0] + cf * g[b][0], din_dp[1] + cf * g[b][1]];
+            // d r_C / d v_{b,j} and d r_C / d p_b
+            let drc_dv = [
+                cf * (inv_k * nb[b] * gp[0] + g[b][0]),
+                cf * (inv_k * nb[b] * gp[1] + g[b][1]),
+            ];
+            let drc_dp = inv_k * (cm * nb[b] + cf * adv_gb);
+            let gab = |a: usize| g[a][0] * g[b][0] + g[a][1] * g[b][1];
+            for a in 0..nn {
+                let adg = at[0] * g[a][0] + at[1] * g[a][1];
+                for i in 0..2 {
+                    let row = (3 * a + i) * nd;
+                    for j in 0..2 {
+                        let delta = if i == j { 1.0 } else { 0.0 };
+                        jac[row + 3 * b + j] += dx
+                            * (nb[a] * drm_dv[i][j]
+                                + cf * p.mu * delta * gab(a)
+                                + tau_m * adg * drm_dv[i][j]
+                                + p.rho0 * tau_c * g[a][i] * drc_dv[j]);
+                    }
+                    jac[row + 3 * b + 2] += dx
+                        * (nb[a] * din_dp[i] - cf * g[a][i] * nb[b]
+                            + tau_m * adg * drm_dp[i]
+                            + p.rho0 * tau_c * g[a][i] * drc_dp);
+                }
+                let row = (3 * a + 2) * nd;
+                for j in 0..2 {
+                    jac[row + 3 * b + j] += dx
+                        * (nb[a] * drc_dv[j]
+                            + tau_m / p.rho0 * (g[a][0] * drm_dv[0][j] + g[a][1] * drm_dv[1][j]));
+                }
+                jac[row + 3 * b + 2] += dx
+                    * (nb[a] * drc_dp
+                        + tau_m / p.rho0 * (g[a][0] * drm_dp[0] + g[a][1] * drm_dp[1]));
+            }
+        }
+    }
+}

@@ -1,0 +1,295 @@
+//! Outputs of a flow solution: nodal fields, point probes, flow rates and boundary
+//! forces, all on the current (moved) configuration.
+//!
+//! * Fields: velocity, pressure, density `rho(p)` of the state equation, and the
+//!   vorticity `omega = dv_y/dx - dv_x/dy` by a lumped L2 projection of the
+//!   cellwise gradient (`omega_a = sum_e int N_a omega_h / sum_e int N_a`).
+//! * Probes: the cell containing the point is found (bounding box, then the inverse
+//!   isoparametric map by Newton's method) and the FE field is interpolated there.
+//! * Flow rate [m^2/s per unit depth]: `int v·n ds` over a tagged edge set (exact
+//!   quadrature of the FE field) or over a straight line through the mesh (Gauss
+//!   points on sub-segments, each one a probe).
+//! * Boundary forces: the consistent nodal forces come from
+//!   [`crate::solver::FlowSolver::boundary_forces`]; [`traction_integral`] integrates
+//!   `-(mu dv/dn - p n)` directly, the check that both agree.
+
+use crate::error::{FlowError, Result};
+use crate::solver::FlowSolver;
+use voxrs_fem::element::reference_cell;
+use voxrs_fem::{CellKind, CellValues, EdgeKind, EdgeValues, FemError, Mesh};
+
+/// Nodal velocity [m/s].
+pub fn velocity(s: &FlowSolver) -> Vec<[f64; 2]> {
+    s.state().chunks(3).map(|c| [c[0], c[1]]).collect()
+}
+
+/// Nodal gauge pressure [Pa].
+pub fn pressure(s: &FlowSolver) -> Vec<f64> {
+    s.state().chunks(3).map(|c| c[2]).collect()
+}
+
+/// Nodal density [kg/m^3] from the state equation.
+pub fn density(s: &FlowSolver) -> Vec<f64> {
+    let eq = *s.state_equation();
+    s.state().chunks(3).map(|c| eq.density(c[2])).collect()
+}
+
+/// Nodal vorticity [1/s] by lumped L2 projection on the current configuration.
+pub fn vorticity(s: &FlowSolver) -> Result<Vec<f64>> {
+    let mesh = s.mesh();
+    let x = s.coordinates();
+    let y = s.state();
+    let n = mesh.n_nodes();
+    let mut num = vec![0.0; n];
+    let mut den = vec![0.0; n];
+    let mut cv = CellValues::new(2);
+    let mut buf = Vec::new();
+    for c in 0..mesh.n_cells() {
+        let nodes = mesh.cell(c);
+        buf.clear();
+        buf.extend(nodes.iter().map(|&i| x[i]));
+        cv.reinit(mesh.cell_kind(c), &buf)
+            .map_err(|e| FlowError::Fem(FemError::InvalidMesh(format!("cell {c}: {e}"))))?;
+        for q in 0..cv.n_points() {
+            let g = cv.gradients(q);
+            let mut w = 0.0;
+            for (a, &nd) in nodes.iter().enumerate() {
+                w += y[3 * nd + 1] * g[a][0] - y[3 * nd] * g[a][1];
+            }
+            for (a, &nd) in nodes.iter().enumerate() {
+                num[nd] += cv.basis(q)[a] * w * cv.jxw(q);
+                den[nd] += cv.basis(q)[a] * cv.jxw(q);
+            }
+        }
+    }
+    Ok(num.iter().zip(&den).map(|(a, b)| a / b).collect())
+}
+
+/// Reference coordinates of `point` in cell `c` (coordinates `x`), if it lies inside
+/// (with a relative tolerance `1e-10`).
+pub fn locate_in_cell(mesh: &Mesh, x: &[[f64; 2]], c: usize, point: [f64; 2]) -> Option<[f64; 2]> {
+    let kind = mesh.cell_kind(c);
+    let el = reference_cell(kind);
+    let nodes = mesh.cell(c);
+    let nn = nodes.len();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for &i in nodes {
+        for d in 0..2 {
+            lo[d] = lo[d].min(x[i][d]);
+            hi[d] = hi[d].max(x[i][d]);
+        }
+    }
+    let tol = 1e-10 * ((hi[0] - lo[0]) + (hi[1] - lo[1]));
+    if point[0] < lo[0] - tol || point[0] > hi[0] + tol || point[1] < lo[1] - tol || point[1] > hi[1] + tol {
+        return None;
+    }
+    let mut xi = match kind {
+        CellKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
+        CellKind::Quad4 => [0.0, 0.0],
+    };
+    let mut nb = [0.0; 4];
+    let mut gb = [[0.0; 2]; 4];
+    for _ in 0..30 {
+        el.populate_basis(xi, &mut nb[..nn]);
+        el.populate_basis_gradients(xi, &mut gb[..nn]);
+        let (mut r, mut j) = ([0.0; 2], [[0.0; 2]; 2]);
+        for a in 0..nn {
+            for d in 0..2 {
+                r[d] += nb[a] * x[nodes[a]][d];
+                for b in 0..2 {
+                    j[d][b] += x[nodes[a]][d] * gb[a][b];
+                }
+            }
+        }
+        r = [point[0] - r[0], point[1] - r[1]];
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        if det.abs() < 1e-300 {
+            return None;
+        }
+        let d0 = (j[1][1] * r[0] - j[0][1] * r[1]) / det;
+        let d1 = (-j[1][0] * r[0] + j[0][0] * r[1]) / det;
+        xi = [xi[0] + d0, xi[1] + d1];
+        if d0.abs() + d1.abs() < 1e-14 {
+            break;
+        }
+    }
+    let t = 1e-9;
+    let inside = match kind {
+        CellKind::Tri3 => xi[0] >= -t && xi[1] >= -t && xi[0] + xi[1] <= 1.0 + t,
+        CellKind::Quad4 => xi[0].abs() <= 1.0 + t && xi[1].abs() <= 1.0 + t,
+    };
+    inside.then_some(xi)
+}
+
+/// The cell containing `point` and its reference coordinates there.
+pub fn locate(mesh: &Mesh, x: &[[f64; 2]], point: [f64; 2]) -> Result<(usize, [f64; 2])> {
+    (0..mesh.n_cells())
+        .find_map(|c| locate_in_cell(mesh, x, c, point).map(|xi| (c, xi)))
+        .ok_or(FlowError::PointOutside {
+            x: point[0],
+            y: point[1],
+        })
+}
+
+/// `(v_x, v_y, p)` interpolated at `point` [m].
+pub fn probe(s: &FlowSolver, point: [f64; 2]) -> Result<[f64; 3]> {
+    let mesh = s.mesh();
+    let (c, xi) = locate(mesh, s.coordinates(), point)?;
+    Ok(interpolate(s, c, xi))
+}
+
+/// `(v_x, v_y, p)` at reference point `xi` of cell `c`.
+pub fn interpolate(s: &FlowSolver, c: usize, xi: [f64; 2]) -> [f64; 3] {
+    let mesh = s.mesh();
+    let nodes = mesh.cell(c);
+    let mut nb = [0.0; 4];
+    reference_cell(mesh.cell_kind(c)).populate_basis(xi, &mut nb[..nodes.len()]);
+    let y = s.state();
+    let mut out = [0.0; 3];
+    for (a, &n) in nodes.iter().enumerate() {
+        for f in 0..3 {
+            out[f] += nb[a] * y[3 * n + f];
+        }
+    }
+    out
+}
+
+/// A probe at a fixed point: the cell is located once per call of [`PointProbe::sample`]
+/// only if the mesh moved out from under the cached cell.
+#[derive(Debug, Clone)]
+pub struct PointProbe {
+    pub point: [f64; 2],
+    cell: Option<usize>,
+}
+
+impl PointProbe {
+    /// A probe at `point` [m].
+    pub fn new(point: [f64; 2]) -> Self {
+        PointProbe { point, cell: None }
+    }
+    /// `(v_x, v_y, p)` at the probe.
+    pub fn sample(&mut self, s: &FlowSolver) -> Result<[f64; 3]> {
+        if let Some(c) = self.cell {
+            if let Some(xi) = locate_in_cell(s.mesh(), s.coordinates(), c, self.point) {
+                return Ok(interpolate(s, c, xi));
+            }
+        }
+        let (c, xi) = locate(s.mesh(), s.coordinates(), self.point)?;
+        self.cell = Some(c);
+        Ok(interpolate(s, c, xi))
+    }
+}
+
+/// Flow rate `int v·n ds` [m^2/s] out of the domain through the edges of `tag`.
+pub fn flow_rate_tag(s: &FlowSolver, tag: &str) -> Result<f64> {
+    let mesh = s.mesh();
+    let edges = mesh.edges_with_tag(tag).map_err(FlowError::Fem)?;
+    let x = s.coordinates();
+    let y = s.state();
+    let mut ev = EdgeValues::new(EdgeKind::Line2, 3);
+    let mut q_total = 0.0;
+    for e in edges {
+        ev.reinit(&[x[e.nodes[0]], x[e.nodes[1]]]).map_err(FlowError::Fem)?;
+        for q in 0..ev.n_points() {
+            let nb = ev.basis(q);
+            let nrm = ev.normal(q);
+            let mut vn = 0.0;
+            for a in 0..2 {
+                let n = e.nodes[a];
+                vn += nb[a] * (y[3 * n] * nrm[0] + y[3 * n + 1] * nrm[1]);
+            }
+            q_total += vn * ev.jxw(q);
+        }
+    }
+    Ok(q_total)
+}
+
+/// Flow rate [m^2/s] through the straight line from `a` to `b`, positive towards the
+/// right-hand normal `(t_y, -t_x)` of the direction `t = (b - a)/|b - a|`; integrated
+/// with two Gauss points on each of `n_segments` sub-segments.
+pub fn flow_rate_line(s: &FlowSolver, a: [f64; 2], b: [f64; 2], n_segments: usize) -> Result<f64> {
+    let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+    if len <= 0.0 || n_segments == 0 {
+        return Err(FlowError::InvalidParameter {
+            field: "flow_rate_line",
+            value: format!("length {len}, {n_segments} segments"),
+            allowed: "a line of positive length and at least one segment".into(),
+        });
+    }
+    let t = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+    let nrm = [t[1], -t[0]];
+    let g = 0.5 / 3f64.sqrt();
+    let ds = len / n_segments as f64;
+    let mut q_total = 0.0;
+    for k in 0..n_segments {
+        for off in [0.5 - g, 0.5 + g] {
+            let sp = (k as f64 + off) * ds;
+            let v = probe(s, [a[0] + sp * t[0], a[1] + sp * t[1]])?;
+            q_total += 0.5 * ds * (v[0] * nrm[0] + v[1] * nrm[1]);
+        }
+    }
+    Ok(q_total)
+}
+
+/// Direct integral of the force per unit depth [N/m] that the fluid exerts on the
+/// boundary `tag`: `F = -int (mu grad v · n - p n) ds`, with the gradient of the
+/// adjacent cell (the viscous form the solver uses).
+pub fn traction_integral(s: &FlowSolver, tag: &str) -> Result<[f64; 2]> {
+    let mesh = s.mesh();
+    let edges = mesh.edges_with_tag(tag).map_err(FlowError::Fem)?;
+    let x = s.coordinates();
+    let y = s.state();
+    let mu = s.options().air.viscosity_pa_s;
+    let mut ev = EdgeValues::new(EdgeKind::Line2, 3);
+    let mut cv = CellValues::new(1);
+    let mut f = [0.0; 2];
+    let mut buf = Vec::new();
+    for e in edges {
+        ev.reinit(&[x[e.nodes[0]], x[e.nodes[1]]]).map_err(FlowError::Fem)?;
+        let nodes = mesh.cell(e.cell);
+        buf.clear();
+        buf.extend(nodes.iter().map(|&i| x[i]));
+        for q in 0..ev.n_points() {
+            let pt = ev.point(q);
+            let xi = locate_in_cell(mesh, x, e.cell, pt).ok_or(FlowError::PointOutside {
+                x: pt[0],
+                y: pt[1],
+            })?;
+            // Gradients at xi: J from the reference gradients.
+            let el = reference_cell(mesh.cell_kind(e.cell));
+            let nn = nodes.len();
+            let mut nb = [0.0; 4];
+            let mut gb = [[0.0; 2]; 4];
+            el.populate_basis(xi, &mut nb[..nn]);
+            el.populate_basis_gradients(xi, &mut gb[..nn]);
+            let mut j = [[0.0; 2]; 2];
+            for a in 0..nn {
+                for d in 0..2 {
+                    for b in 0..2 {
+                        j[d][b] += buf[a][d] * gb[a][b];
+                    }
+                }
+            }
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            let inv = [[j[1][1] / det, -j[0][1] / det], [-j[1][0] / det, j[0][0] / det]];
+            let nrm = ev.normal(q);
+            let (mut p, mut dvdn) = (0.0, [0.0; 2]);
+            for a in 0..nn {
+                let g = [
+                    gb[a][0] * inv[0][0] + gb[a][1] * inv[1][0],
+                    gb[a][0] * inv[0][1] + gb[a][1] * inv[1][1],
+                ];
+                let gn = g[0] * nrm[0] + g[1] * nrm[1];
+                let n = nodes[a];
+                p += nb[a] * y[3 * n + 2];
+                dvdn[0] += y[3 * n] * gn;
+                dvdn[1] += y[3 * n + 1] * gn;
+            }
+            for i in 0..2 {
+                f[i] -= (mu * dvdn[i] - p * nrm[i]) * ev.jxw(q);
+            }
+        }
+    }
+    let _ = &mut cv;
+    Ok(f)
+}

@@ -1,0 +1,726 @@
+//! The flow simulation: generalized-alpha steps solved by a monolithic Newton method.
+//!
+//! All unknowns `(v_x, v_y, p)` of all nodes are solved together. The sparsity
+//! pattern is built once ([`voxrs_fem::Assembler`]) and the LU's symbolic analysis is
+//! done once for the run ([`voxrs_fem::SparseLu`]); each Newton iteration assembles
+//! the residual and (when needed) the consistent Jacobian in parallel, imposes the
+//! strong conditions without touching the pattern, and back-substitutes.
+//!
+//! Modified Newton (`reuse_factorization`): the last LU factors are kept across
+//! iterations and across time steps, and refactored only when the residual stops
+//! contracting fast enough (ratio above `reuse_max_ratio`), when the constrained set
+//! changes, or at the first step. For acoustics at small Mach number the Jacobian
+//! hardly changes between steps, so most steps then cost residual assemblies and
+//! back-substitutions only.
+//!
+//! Moving meshes: the caller gives the node positions at `t_{n+1}`
+//! ([`FlowSolver::set_next_coordinates`]); the residual is evaluated on the
+//! configuration `x_{n+alpha_f}` with the mesh velocity `w = (x_{n+1} - x_n)/dt`,
+//! the configuration and velocity that make the generalized-alpha update of the
+//! coordinates exact. The convective ALE form then preserves uniform flow exactly
+//! (the discrete geometric conservation law; see docs/flow.md).
+
+use crate::air::Air;
+use crate::bc::BoundaryCondition;
+use crate::error::{FlowError, Result};
+use crate::ns::{cell_residual, CellInput, KernelParams};
+use crate::state::{FlowModel, StateEquation};
+use crate::time::GeneralizedAlpha;
+use std::sync::Arc;
+use std::time::Instant;
+use voxrs_fem::{
+    Assembler, CellValues, DirichletBc, DofMap, EdgeKind, EdgeValues, FemError, Mesh, SparseLu,
+};
+
+/// A body force [N/m^3] and mass source [1/s] as a function of position and time
+/// (manufactured solutions, gravity-free forcing).
+pub type SourceFn = Arc<dyn Fn([f64; 2], f64) -> [f64; 3] + Send + Sync>;
+
+/// Options of a flow simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowOptions {
+    /// The air model (the paper's switch).
+    pub model: FlowModel,
+    /// Air properties.
+    pub air: Air,
+    /// Time step [s].
+    pub dt: f64,
+    /// Generalized-alpha spectral radius at infinite step, in [0, 1].
+    pub rho_inf: f64,
+    /// Largest number of Newton iterations per step.
+    pub max_iterations: usize,
+    /// Converged when the residual norm falls below `rtol` times its value at the
+    /// start of the step ...
+    pub rtol: f64,
+    /// ... or below `atol` ...
+    pub atol: f64,
+    /// ... or the largest increment is below `xtol` times the largest unknown of its kind.
+    pub xtol: f64,
+    /// Modified Newton: keep LU factors across iterations and steps.
+    pub reuse_factorization: bool,
+    /// With reuse: refactor when the residual contracts by less than this per iteration.
+    pub reuse_max_ratio: f64,
+    /// Scale of the SUPG/PSPG terms (1 = on; 0 only for studies).
+    pub supg_pspg: f64,
+    /// Scale of the LSIC (grad-div) term.
+    pub lsic: f64,
+}
+
+impl Default for FlowOptions {
+    fn default() -> Self {
+        FlowOptions {
+            model: FlowModel::Compressible,
+            air: Air::paper_36c(),
+            dt: 1e-4,
+            rho_inf: 1.0,
+            max_iterations: 20,
+            rtol: 1e-9,
+            atol: 1e-14,
+            xtol: 1e-12,
+            reuse_factorization: false,
+            reuse_max_ratio: 0.1,
+            supg_pspg: 1.0,
+            lsic: 1.0,
+        }
+    }
+}
+
+impl FlowOptions {
+    /// Checks every option; the error names the first bad field.
+    pub fn validate(&self) -> Result<()> {
+        self.air.validate()?;
+        crate::error::positive("dt", self.dt)?;
+        GeneralizedAlpha::new(self.rho_inf)?;
+        let bad = |field: &'static str, v: f64, allowed: &str| FlowError::InvalidParameter {
+            field,
+            value: format!("{v}"),
+            allowed: allowed.into(),
+        };
+        if self.max_iterations == 0 {
+            return Err(bad("max_iterations", 0.0, "must be >= 1"));
+        }
+        for (f, v) in [("rtol", self.rtol), ("atol", self.atol), ("xtol", self.xtol)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(f, v, "must be finite and >= 0"));
+            }
+        }
+        if !(self.reuse_max_ratio > 0.0 && self.reuse_max_ratio < 1.0) {
+            return Err(bad("reuse_max_ratio", self.reuse_max_ratio, "must lie in (0, 1)"));
+        }
+        for (f, v) in [("supg_pspg", self.supg_pspg), ("lsic", self.lsic)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(f, v, "must be finite and >= 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What one time step did, with its timings [s].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StepReport {
+    /// Newton iterations (linear solves).
+    pub iterations: usize,
+    /// Numeric LU factorizations.
+    pub factorizations: usize,
+    /// Residual norm before each iteration and after the last.
+    pub residual_history: Vec<f64>,
+    /// Time in assembly (residual and Jacobian, strong conditions).
+    pub assembly_s: f64,
+    /// Time in numeric factorizations.
+    pub factorization_s: f64,
+    /// Time in back-substitutions.
+    pub solve_s: f64,
+    /// Wall time of the whole step.
+    pub total_s: f64,
+}
+
+struct Scratch {
+    cv: CellValues,
+    coords: Vec<[f64; 2]>,
+    state: Vec<f64>,
+    rate: Vec<f64>,
+    w: Vec<[f64; 2]>,
+    vt: Vec<[f64; 2]>,
+    src: Vec<[f64; 3]>,
+}
+
+/// A flow simulation on one mesh with fixed connectivity.
+pub struct FlowSolver {
+    mesh: Arc<Mesh>,
+    opts: FlowOptions,
+    state_eq: StateEquation,
+    ga: GeneralizedAlpha,
+    dofmap: DofMap,
+    assembler: Assembler,
+    lu: SparseLu,
+    factorized: bool,
+    jac: Vec<f64>,
+    res: Vec<f64>,
+    dy: Vec<f64>,
+    x_n: Vec<[f64; 2]>,
+    x_next: Vec<[f64; 2]>,
+    x_af: Vec<[f64; 2]>,
+    w: Vec<[f64; 2]>,
+    y_n: Vec<f64>,
+    yd_n: Vec<f64>,
+    y: Vec<f64>,
+    yd: Vec<f64>,
+    y_af: Vec<f64>,
+    yd_am: Vec<f64>,
+    v_tau: Vec<[f64; 2]>,
+    bcs: Vec<BoundaryCondition>,
+    /// Edges (nodes) of each natural condition, by index into `bcs`.
+    natural_edges: Vec<(usize, Vec<[usize; 2]>)>,
+    /// Nodes of each strong condition.
+    strong_nodes: Vec<(usize, Vec<usize>)>,
+    closed_nodes: Vec<usize>,
+    dirichlet: DirichletBc,
+    /// Prescribed values at the constrained dofs (same order as `dirichlet.dofs()`).
+    dir_values: Vec<f64>,
+    source: Option<SourceFn>,
+    time: f64,
+    steps: usize,
+    last_report: StepReport,
+}
+
+fn fem(e: FemError) -> FlowError {
+    FlowError::Fem(e)
+}
+
+impl FlowSolver {
+    /// A solver at rest (`v = 0`, `p = 0`) on `mesh` with the boundary conditions `bcs`.
+    pub fn new(mesh: Arc<Mesh>, opts: FlowOptions, bcs: Vec<BoundaryCondition>) -> Result<Self> {
+        opts.validate()?;
+        let state_eq = StateEquation::new(opts.model, &opts.air)?;
+        let ga = GeneralizedAlpha::new(opts.rho_inf)?;
+        let n = mesh.n_nodes();
+        let dofmap = DofMap::new(n, 3).map_err(fem)?;
+        let (flat, offsets) = dofmap.cell_dofs(&mesh);
+        let assembler = Assembler::new(dofmap.n_dofs(), &flat, &offsets, &[]).map_err(fem)?;
+        let pattern = assembler.pattern().clone();
+        let lu = SparseLu::new(pattern.clone()).map_err(fem)?;
+        let mut natural_edges = Vec::new();
+        let mut strong_nodes = Vec::new();
+        for (k, bc) in bcs.iter().enumerate() {
+            let edges = mesh.edges_with_tag(bc.tag()).map_err(|e| {
+                FlowError::InvalidBoundary(format!("condition {k} ({bc:?}): {e}"))
+            })?;
+            if edges.is_empty() {
+                return Err(FlowError::InvalidBoundary(format!(
+                    "condition {k} ({bc:?}): tag `{}` has no edges",
+                    bc.tag()
+                )));
+            }
+            if bc.is_strong() {
+                let nodes = mesh.tag_nodes(bc.tag()).map_err(fem)?;
+                strong_nodes.push((k, nodes));
+            } else {
+                natural_edges.push((k, edges.iter().map(|e| e.nodes).collect()));
+            }
+        }
+        let x = mesh.nodes().to_vec();
+        let nd = dofmap.n_dofs();
+        let dirichlet = DirichletBc::new(&pattern, &[]).map_err(fem)?;
+        let mut s = FlowSolver {
+            opts,
+            state_eq,
+            ga,
+            dofmap,
+            assembler,
+            lu,
+            factorized: false,
+            jac: vec![0.0; pattern.nnz()],
+            res: vec![0.0; nd],
+            dy: vec![0.0; nd],
+            x_n: x.clone(),
+            x_next: x.clone(),
+            x_af: x,
+            w: vec![[0.0; 2]; n],
+            y_n: vec![0.0; nd],
+            yd_n: vec![0.0; nd],
+            y: vec![0.0; nd],
+            yd: vec![0.0; nd],
+            y_af: vec![0.0; nd],
+            yd_am: vec![0.0; nd],
+            v_tau: vec![[0.0; 2]; n],
+            bcs,
+            natural_edges,
+            strong_nodes,
+            closed_nodes: Vec::new(),
+            dirichlet,
+            dir_values: Vec::new(),
+            source: None,
+            time: 0.0,
+            steps: 0,
+            last_report: StepReport::default(),
+            mesh,
+        };
+        s.rebuild_dirichlet()?;
+        Ok(s)
+    }
+
+    fn rebuild_dirichlet(&mut self) -> Result<()> {
+        let mut dofs = Vec::new();
+        for (k, nodes) in &self.strong_nodes {
+            let fields: &[usize] = match self.bcs[*k] {
+                BoundaryCondition::PressureDirichlet { .. } => &[2],
+                _ => &[0, 1],
+            };
+            for &n in nodes {
+                for &f in fields {
+                    dofs.push(self.dofmap.dof(n, f));
+                }
+            }
+        }
+        for &n in &self.closed_nodes {
+            dofs.push(self.dofmap.dof(n, 0));
+            dofs.push(self.dofmap.dof(n, 1));
+        }
+        self.dirichlet = DirichletBc::new(self.assembler.pattern(), &dofs).map_err(fem)?;
+        self.dir_values = vec![0.0; self.dirichlet.dofs().len()];
+        self.factorized = false;
+        Ok(())
+    }
+
+    /// Forces `v = 0` on `nodes` from the next step on (replacing the previous set);
+    /// the pattern is unchanged, only the constrained rows change.
+    pub fn set_zero_velocity_nodes(&mut self, nodes: &[usize]) -> Result<()> {
+        let n = self.mesh.n_nodes();
+        if let Some(&bad) = nodes.iter().find(|&&i| i >= n) {
+            return Err(FlowError::InvalidParameter {
+                field: "zero_velocity_nodes",
+                value: format!("{bad}"),
+                allowed: format!("node indices must be < {n}"),
+            });
+        }
+        let mut v = nodes.to_vec();
+        v.sort_unstable();
+        v.dedup();
+        if v != self.closed_nodes {
+            self.closed_nodes = v;
+            self.rebuild_dirichlet()?;
+        }
+        Ok(())
+    }
+
+    /// Body force [N/m^3] and mass source [1/s] (for manufactured solutions).
+    pub fn set_source(&mut self, source: Option<SourceFn>) {
+        self.source = source;
+    }
+
+    /// Node positions at the end of the next step [m] (the mesh motion); validated.
+    pub fn set_next_coordinates(&mut self, coords: &[[f64; 2]]) -> Result<()> {
+        if coords.len() != self.mesh.n_nodes() {
+            return Err(FlowError::InvalidParameter {
+                field: "coordinates",
+                value: format!("{} nodes", coords.len()),
+                allowed: format!("exactly {} nodes", self.mesh.n_nodes()),
+            });
+        }
+        let mut cv = CellValues::new(2);
+        let mut buf = Vec::new();
+        for c in 0..self.mesh.n_cells() {
+            buf.clear();
+            buf.extend(self.mesh.cell(c).iter().map(|&i| coords[i]));
+            cv.reinit(self.mesh.cell_kind(c), &buf).map_err(|e| {
+                FlowError::Fem(FemError::InvalidMesh(format!("next coordinates: cell {c}: {e}")))
+            })?;
+        }
+        self.x_next.copy_from_slice(coords);
+        Ok(())
+    }
+
+    /// Sets the state (`(v_x, v_y, p)` node-major, length 3 n) at the current time; rates are reset to 0.
+    pub fn set_state(&mut self, y: &[f64]) -> Result<()> {
+        if y.len() != self.y_n.len() {
+            return Err(FlowError::InvalidParameter {
+                field: "state",
+                value: format!("length {}", y.len()),
+                allowed: format!("length {} (3 per node)", self.y_n.len()),
+            });
+        }
+        self.y_n.copy_from_slice(y);
+        self.y.copy_from_slice(y);
+        self.yd_n.iter_mut().for_each(|v| *v = 0.0);
+        Ok(())
+    }
+
+    /// Sets the state and its rates (for exact initial data).
+    pub fn set_state_and_rate(&mut self, y: &[f64], yd: &[f64]) -> Result<()> {
+        self.set_state(y)?;
+        if yd.len() != self.yd_n.len() {
+            return Err(FlowError::InvalidParameter {
+                field: "rate",
+                value: format!("length {}", yd.len()),
+                allowed: format!("length {}", self.yd_n.len()),
+            });
+        }
+        self.yd_n.copy_from_slice(yd);
+        Ok(())
+    }
+
+    /// Sets the simulation time [s].
+    pub fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
+    /// Current time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+    /// The mesh (reference connectivity and reference coordinates).
+    pub fn mesh(&self) -> &Arc<Mesh> {
+        &self.mesh
+    }
+    /// Node positions at the current time [m].
+    pub fn coordinates(&self) -> &[[f64; 2]] {
+        &self.x_n
+    }
+    /// The state `(v_x, v_y, p)` per node at the current time.
+    pub fn state(&self) -> &[f64] {
+        &self.y_n
+    }
+    /// The options.
+    pub fn options(&self) -> &FlowOptions {
+        &self.opts
+    }
+    /// The state equation in use.
+    pub fn state_equation(&self) -> &StateEquation {
+        &self.state_eq
+    }
+    /// The time integrator's parameters.
+    pub fn integrator(&self) -> &GeneralizedAlpha {
+        &self.ga
+    }
+    /// The report of the last step.
+    pub fn last_report(&self) -> &StepReport {
+        &self.last_report
+    }
+    /// Number of unknowns.
+    pub fn n_dofs(&self) -> usize {
+        self.y.len()
+    }
+    /// Mesh velocity of the last step [m/s] per node.
+    pub fn mesh_velocity(&self) -> &[[f64; 2]] {
+        &self.w
+    }
+
+    /// Changes the time step (the Jacobian is refactored at the next step).
+    pub fn set_dt(&mut self, dt: f64) -> Result<()> {
+        crate::error::positive("dt", dt)?;
+        self.opts.dt = dt;
+        self.factorized = false;
+        Ok(())
+    }
+
+    /// The prescribed values at t_{n+1} for the constrained dofs.
+    fn update_dirichlet_values(&mut self, t1: f64) {
+        let dofs = self.dirichlet.dofs().to_vec();
+        let mut val = vec![f64::NAN; self.y.len()];
+        for (k, nodes) in &self.strong_nodes {
+            for &n in nodes {
+                let x = self.x_next[n];
+                match &self.bcs[*k] {
+                    BoundaryCondition::Velocity { velocity, .. } => {
+                        let v = velocity(x, t1);
+                        val[3 * n] = v[0];
+                        val[3 * n + 1] = v[1];
+                    }
+                    BoundaryCondition::NoSlip { .. } => {
+                        val[3 * n] = 0.0;
+                        val[3 * n + 1] = 0.0;
+                    }
+                    BoundaryCondition::MovingWall { .. } => {
+                        val[3 * n] = self.w[n][0];
+                        val[3 * n + 1] = self.w[n][1];
+                    }
+                    BoundaryCondition::PressureDirichlet { pressure, .. } => {
+                        val[3 * n + 2] = pressure(x, t1);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        for &n in &self.closed_nodes {
+            val[3 * n] = 0.0;
+            val[3 * n + 1] = 0.0;
+        }
+        for (k, &d) in dofs.iter().enumerate() {
+            self.dir_values[k] = val[d];
+        }
+    }
+
+    /// Rates and intermediate states from the current iterate `y`.
+    fn update_levels(&mut self) {
+        let g = self.ga.gamma;
+        let dt = self.opts.dt;
+        let (am, af) = (self.ga.alpha_m, self.ga.alpha_f);
+        for i in 0..self.y.len() {
+            self.yd[i] = (self.y[i] - self.y_n[i]) / (g * dt) - (1.0 - g) / g * self.yd_n[i];
+            self.yd_am[i] = self.yd_n[i] + am * (self.yd[i] - self.yd_n[i]);
+            self.y_af[i] = self.y_n[i] + af * (self.y[i] - self.y_n[i]);
+        }
+    }
+
+    /// Assembles the residual (without natural boundary terms if `interior_only`) and,
+    /// if `with_jacobian`, the Jacobian into `self.jac`.
+    fn assemble(&mut self, with_jacobian: bool, interior_only: bool, t_af: f64) -> Result<()> {
+        let params = KernelParams {
+            rho0: self.state_eq.rho0,
+            bulk_modulus: self.state_eq.bulk_modulus_pa,
+            mu: self.opts.air.viscosity_pa_s,
+            dt: self.opts.dt,
+            c_rate: self.ga.rate_coefficient(self.opts.dt),
+            c_state: self.ga.alpha_f,
+            supg_pspg: self.opts.supg_pspg,
+            lsic: self.opts.lsic,
+        };
+        let mesh = &self.mesh;
+        let (x_af, w, y_af, yd_am, v_tau) = (&self.x_af, &self.w, &self.y_af, &self.yd_am, &self.v_tau);
+        let source = self.source.clone();
+        let jac = if with_jacobian {
+            Some(self.jac.as_mut_slice())
+        } else {
+            None
+        };
+        self.assembler.assemble(
+            jac,
+            Some(&mut self.res),
+            || Scratch {
+                cv: CellValues::new(2),
+                coords: Vec::with_capacity(4),
+                state: Vec::with_capacity(12),
+                rate: Vec::with_capacity(12),
+                w: Vec::with_capacity(4),
+                vt: Vec::with_capacity(4),
+                src: Vec::new(),
+            },
+            |s, local| {
+                let e = local.element;
+                let nodes = mesh.cell(e);
+                s.coords.clear();
+                s.state.clear();
+                s.rate.clear();
+                s.w.clear();
+                s.vt.clear();
+                for &n in nodes {
+                    s.coords.push(x_af[n]);
+                    s.state.extend_from_slice(&y_af[3 * n..3 * n + 3]);
+                    s.rate.extend_from_slice(&yd_am[3 * n..3 * n + 3]);
+                    s.w.push(w[n]);
+                    s.vt.push(v_tau[n]);
+                }
+                s.cv.reinit(mesh.cell_kind(e), &s.coords)
+                    .map_err(|err| FemError::InvalidMesh(format!("cell {e} at t_(n+alpha_f): {err}")))?;
+                let sources = if let Some(f) = &source {
+                    s.src.clear();
+                    for q in 0..s.cv.n_points() {
+                        s.src.push(f(s.cv.point(q), t_af));
+                    }
+                    Some(s.src.as_slice())
+                } else {
+                    None
+                };
+                let input = CellInput {
+                    coords: &s.coords,
+                    state: &s.state,
+                    rate: &s.rate,
+                    mesh_velocity: &s.w,
+                    tau_velocity: &s.vt,
+                    sources,
+                };
+                let jac = if with_jacobian {
+                    Some(&mut *local.matrix)
+                } else {
+                    None
+                };
+                cell_residual(&s.cv, &params, &input, local.vector, jac);
+                Ok(())
+            },
+        ).map_err(fem)?;
+        if !interior_only {
+            self.add_natural(t_af)?;
+        }
+        Ok(())
+    }
+
+    /// Subtracts the natural boundary loads `<q_v, t>` at t_{n+alpha_f}.
+    fn add_natural(&mut self, t_af: f64) -> Result<()> {
+        let mut ev = EdgeValues::new(EdgeKind::Line2, 2);
+        for (k, edges) in &self.natural_edges {
+            let bc = &self.bcs[*k];
+            for e in edges {
+                let xy = [self.x_af[e[0]], self.x_af[e[1]]];
+                ev.reinit(&xy).map_err(fem)?;
+                for q in 0..ev.n_points() {
+                    let x = ev.point(q);
+                    let nrm = ev.normal(q);
+                    let t = match bc {
+                        BoundaryCondition::Pressure { pressure, .. } => {
+                            let p = pressure(x, t_af);
+                            [-p * nrm[0], -p * nrm[1]]
+                        }
+                        BoundaryCondition::Traction { traction, .. } => traction(x, t_af),
+                        _ => [0.0; 2],
+                    };
+                    let nb = ev.basis(q);
+                    for a in 0..2 {
+                        for i in 0..2 {
+                            self.res[3 * e[a] + i] -= nb[a] * t[i] * ev.jxw(q);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Advances one time step. On failure the state is left at the start of the step.
+    pub fn step(&mut self) -> Result<StepReport> {
+        let t_start = Instant::now();
+        let dt = self.opts.dt;
+        let (af, g) = (self.ga.alpha_f, self.ga.gamma);
+        let t1 = self.time + dt;
+        let t_af = self.time + af * dt;
+        for i in 0..self.x_n.len() {
+            for d in 0..2 {
+                self.w[i][d] = (self.x_next[i][d] - self.x_n[i][d]) / dt;
+                self.x_af[i][d] = self.x_n[i][d] + af * (self.x_next[i][d] - self.x_n[i][d]);
+            }
+            self.v_tau[i] = [self.y_n[3 * i], self.y_n[3 * i + 1]];
+        }
+        // Constant predictor (y_{n+1} = y_n), consistent rate, prescribed values.
+        self.y.copy_from_slice(&self.y_n);
+        self.update_dirichlet_values(t1);
+        for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
+            self.y[d] = self.dir_values[k];
+        }
+        let _ = g;
+        let mut rep = StepReport::default();
+        let mut r0 = f64::NAN;
+        let mut r_prev = f64::NAN;
+        let mut need_factor = !self.factorized || !self.opts.reuse_factorization;
+        let mut converged = false;
+        for it in 0..=self.opts.max_iterations {
+            self.update_levels();
+            let ta = Instant::now();
+            let with_jac = need_factor;
+            self.assemble(with_jac, false, t_af)?;
+            self.dirichlet.zero_constrained(&mut self.res);
+            let r = voxrs_fem::sparse::norm2(&self.res);
+            rep.assembly_s += ta.elapsed().as_secs_f64();
+            rep.residual_history.push(r);
+            if !r.is_finite() {
+                break;
+            }
+            if it == 0 {
+                r0 = r;
+            }
+            if r <= self.opts.atol || (it > 0 && r <= self.opts.rtol * r0) {
+                converged = true;
+                break;
+            }
+            if it > 0 && self.increment_small() {
+                converged = true;
+                break;
+            }
+            if it == self.opts.max_iterations {
+                break;
+            }
+            if self.opts.reuse_factorization && it > 0 && !with_jac && r > self.opts.reuse_max_ratio * r_prev {
+                // The stale factors contract too slowly: refactor now with a fresh Jacobian.
+                let ta = Instant::now();
+                self.assemble(true, false, t_af)?;
+                self.dirichlet.zero_constrained(&mut self.res);
+                rep.assembly_s += ta.elapsed().as_secs_f64();
+                need_factor = true;
+            }
+            if need_factor {
+                let ta = Instant::now();
+                let pattern = self.assembler.pattern().clone();
+                self.dirichlet.apply(&pattern, &mut self.jac, None, None);
+                rep.assembly_s += ta.elapsed().as_secs_f64();
+                let tf = Instant::now();
+                self.lu.factorize(&self.jac).map_err(fem)?;
+                rep.factorization_s += tf.elapsed().as_secs_f64();
+                rep.factorizations += 1;
+                self.factorized = true;
+                need_factor = !self.opts.reuse_factorization;
+            }
+            let ts = Instant::now();
+            for (d, r) in self.dy.iter_mut().zip(&self.res) {
+                *d = -r;
+            }
+            self.lu.solve_in_place(&mut self.dy).map_err(fem)?;
+            self.dirichlet.zero_constrained(&mut self.dy);
+            for (y, d) in self.y.iter_mut().zip(&self.dy) {
+                *y += d;
+            }
+            rep.solve_s += ts.elapsed().as_secs_f64();
+            rep.iterations += 1;
+            r_prev = r;
+        }
+        if !converged {
+            self.y.copy_from_slice(&self.y_n);
+            self.factorized = false;
+            return Err(FlowError::Fem(FemError::NewtonDiverged {
+                reason: format!(
+                    "flow step at t = {t1:.6e} s: no convergence in {} iterations",
+                    self.opts.max_iterations
+                ),
+                history: rep.residual_history,
+            }));
+        }
+        // Accept.
+        self.y_n.copy_from_slice(&self.y);
+        self.yd_n.copy_from_slice(&self.yd);
+        self.x_n.copy_from_slice(&self.x_next);
+        self.time = t1;
+        self.steps += 1;
+        rep.total_s = t_start.elapsed().as_secs_f64();
+        self.last_report = rep.clone();
+        Ok(rep)
+    }
+
+    fn increment_small(&self) -> bool {
+        let (mut dv, mut vmax, mut dp, mut pmax) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for n in 0..self.x_n.len() {
+            for i in 0..2 {
+                dv = dv.max(self.dy[3 * n + i].abs());
+                vmax = vmax.max(self.y[3 * n + i].abs());
+            }
+            dp = dp.max(self.dy[3 * n + 2].abs());
+            pmax = pmax.max(self.y[3 * n + 2].abs());
+        }
+        let x = self.opts.xtol;
+        dv <= x * vmax && dp <= x * pmax
+    }
+
+    /// Consistent nodal forces [N/m] that the fluid exerts on the boundary `tag`
+    /// (pressure and viscous, at t_{n+alpha_f} of the last step), as a vector with two
+    /// entries per mesh node (zero off the tag): `F_a = -R_a`, the momentum residual
+    /// (without the strong conditions) at the tag's nodes, i.e. the reaction of the
+    /// imposed velocity. Meant for walls with imposed velocity (no-slip, moving walls:
+    /// the fluid-structure interface); at free nodes `R_a = 0` at convergence. By the
+    /// partition of unity their sum balances the rest of the discrete momentum
+    /// equation exactly (checked against the pressure drop of Poiseuille flow).
+    pub fn boundary_forces(&mut self, tag: &str) -> Result<Vec<f64>> {
+        let nodes = self.mesh.tag_nodes(tag).map_err(fem)?;
+        // Re-evaluate the interior residual at the converged levels of the last step.
+        let saved = self.res.clone();
+        let t_af = self.time - (1.0 - self.ga.alpha_f) * self.opts.dt;
+        self.assemble(false, false, t_af)?;
+        let mut f = vec![0.0; 2 * self.mesh.n_nodes()];
+        for &n in &nodes {
+            f[2 * n] = -self.res[3 * n];
+            f[2 * n + 1] = -self.res[3 * n + 1];
+        }
+        self.res = saved;
+        Ok(f)
+    }
+}
