@@ -36,6 +36,13 @@ pub enum BoundaryCondition {
     Traction { tag: String, traction: VectorFn },
     /// Pressure value [Pa] imposed strongly at the tag's nodes.
     PressureDirichlet { tag: String, pressure: ScalarFn },
+    /// One velocity component (0 = x, 1 = y) imposed strongly [m/s], the other left
+    /// free: slip walls and symmetry lines aligned with the axes, closed duct ends.
+    VelocityComponent {
+        tag: String,
+        component: usize,
+        value: ScalarFn,
+    },
 }
 
 impl BoundaryCondition {
@@ -47,7 +54,8 @@ impl BoundaryCondition {
             | BoundaryCondition::MovingWall { tag }
             | BoundaryCondition::Pressure { tag, .. }
             | BoundaryCondition::Traction { tag, .. }
-            | BoundaryCondition::PressureDirichlet { tag, .. } => tag,
+            | BoundaryCondition::PressureDirichlet { tag, .. }
+            | BoundaryCondition::VelocityComponent { tag, .. } => tag,
         }
     }
     /// True for conditions imposed strongly.
@@ -67,6 +75,14 @@ impl BoundaryCondition {
     /// No-slip wall on a tag.
     pub fn no_slip(tag: &str) -> Self {
         BoundaryCondition::NoSlip { tag: tag.into() }
+    }
+    /// Zero velocity component `component` on a tag (slip wall / symmetry line).
+    pub fn slip(tag: &str, component: usize) -> Self {
+        BoundaryCondition::VelocityComponent {
+            tag: tag.into(),
+            component,
+            value: Arc::new(|_, _| 0.0),
+        }
     }
     /// Velocity from a closure on a tag.
     pub fn velocity<F>(tag: &str, f: F) -> Self
@@ -89,6 +105,7 @@ impl std::fmt::Debug for BoundaryCondition {
             BoundaryCondition::Pressure { .. } => "Pressure",
             BoundaryCondition::Traction { .. } => "Traction",
             BoundaryCondition::PressureDirichlet { .. } => "PressureDirichlet",
+            BoundaryCondition::VelocityComponent { .. } => "VelocityComponent",
         };
         write!(f, "{kind}({})", self.tag())
     }

@@ -212,6 +212,13 @@ impl FlowSolver {
                     bc.tag()
                 )));
             }
+            if let BoundaryCondition::VelocityComponent { component, .. } = bc {
+                if *component > 1 {
+                    return Err(FlowError::InvalidBoundary(format!(
+                        "condition {k} ({bc:?}): velocity component {component} (allowed: 0 = x, 1 = y)"
+                    )));
+                }
+            }
             if bc.is_strong() {
                 let nodes = mesh.tag_nodes(bc.tag()).map_err(fem)?;
                 strong_nodes.push((k, nodes));
@@ -265,6 +272,8 @@ impl FlowSolver {
         for (k, nodes) in &self.strong_nodes {
             let fields: &[usize] = match self.bcs[*k] {
                 BoundaryCondition::PressureDirichlet { .. } => &[2],
+                BoundaryCondition::VelocityComponent { component: 0, .. } => &[0],
+                BoundaryCondition::VelocityComponent { .. } => &[1],
                 _ => &[0, 1],
             };
             for &n in nodes {
@@ -441,6 +450,11 @@ impl FlowSolver {
                     }
                     BoundaryCondition::PressureDirichlet { pressure, .. } => {
                         val[3 * n + 2] = pressure(x, t1);
+                    }
+                    BoundaryCondition::VelocityComponent {
+                        component, value, ..
+                    } => {
+                        val[3 * n + *component] = value(x, t1);
                     }
                     _ => {}
                 }

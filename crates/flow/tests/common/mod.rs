@@ -25,3 +25,44 @@ pub fn fitted_rate(h: &[f64], e: &[f64]) -> f64 {
     let den: f64 = lx.iter().map(|x| (x - mx).powi(2)).sum();
     num / den
 }
+
+/// |Hann-windowed DTFT| of `x` (sample step `dt`) at frequency `f` [Hz].
+pub fn windowed_amplitude(x: &[f64], dt: f64, f: f64) -> f64 {
+    let n = x.len();
+    let (mut re, mut im) = (0.0, 0.0);
+    for (k, v) in x.iter().enumerate() {
+        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / (n - 1) as f64).cos();
+        let ph = 2.0 * std::f64::consts::PI * f * k as f64 * dt;
+        re += w * v * ph.cos();
+        im -= w * v * ph.sin();
+    }
+    re.hypot(im) * 2.0 / (0.5 * n as f64)
+}
+
+/// Frequency of the spectral peak of `x` in [f_lo, f_hi]: a coarse scan of the
+/// windowed DTFT, then golden-section refinement of its maximum.
+pub fn peak_frequency(x: &[f64], dt: f64, f_lo: f64, f_hi: f64) -> f64 {
+    let t = x.len() as f64 * dt;
+    let df = 0.25 / t;
+    let mut best = (f_lo, 0.0);
+    let mut f = f_lo;
+    while f <= f_hi {
+        let a = windowed_amplitude(x, dt, f);
+        if a > best.1 {
+            best = (f, a);
+        }
+        f += df;
+    }
+    let (mut a, mut b) = (best.0 - df, best.0 + df);
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..60 {
+        let c = b - g * (b - a);
+        let d = a + g * (b - a);
+        if windowed_amplitude(x, dt, c) > windowed_amplitude(x, dt, d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    0.5 * (a + b)
+}
