@@ -25,7 +25,7 @@ pub enum FlowError {
     InvalidBoundary(String),
     /// The mesh motion would make a cell too distorted (or inverted).
     #[error(
-        "mesh motion rejected: cell {cell} would reach quality {quality:.3e} (min Jacobian / reference Jacobian), below the limit {limit:.3e}; the mesh was left unchanged"
+        "mesh motion rejected: cell {cell} would reach quality {quality:.3e} (min of area / reference area and corner Jacobian / area), below the limit {limit:.3e}; the mesh was left unchanged"
     )]
     MeshQuality { cell: usize, quality: f64, limit: f64 },
     /// A point outside the mesh was given to a probe.

@@ -5,21 +5,30 @@
 //! `E_e = (A_0 / A_e)^chi`, `A_0` the mean cell area (Jacobian-based stiffening,
 //! Stein, Tezduyar & Benney, J. Appl. Mech. 70 (2003) 58): small cells (the
 //! glottis) are stiff and move almost rigidly, large ones absorb the deformation.
+//! Measured (tests/mesh_motion.rs): for a closing gap every cell across it must
+//! shrink, and reference-area stiffening then pushes the compression into the large
+//! cells, which invert first (chi = 1 or 2 fails at 95% closure on a graded mesh
+//! that chi = 0 handles, keeping 1/27 of the area at a gap of 1/20); the default
+//! is therefore chi = 0, and
+//! chi > 0 is for shear-dominated motions next to small cells.
+//!
 //! The nodes of the constrained set (by default every node on the mesh boundary)
 //! get prescribed displacements; the interior follows from `K u = 0`.
 //!
 //! Assembled on the reference mesh, `K` is constant: it is reduced by the strong
 //! conditions and factored once (sparse Cholesky); each motion costs one lifting
 //! product and one back-substitution. Before a motion is accepted every cell's
-//! quality `q` is checked (quads: the smallest corner Jacobian over the mean one,
-//! `min_i ((x_{i+1}-x_i) × (x_{i-1}-x_i)) / A_e`; triangles: `4 sqrt(3) A / sum l^2`;
-//! `q = 1` for a rectangle or an equilateral triangle, `q <= 0` for an inverted
-//! cell): a motion with `q < min_quality` anywhere is refused with
-//! [`FlowError::MeshQuality`] naming the cell, before any cell can invert.
+//! quality `q` is checked: `q = min(A_e / A_e,ref, s_e)` with the area ratio to the
+//! reference cell and, for quads, the shape factor `s_e = min_i c_i / A_e`,
+//! `c_i = (x_{i+1}-x_i) × (x_{i-1}-x_i)` the corner Jacobians (1 for any
+//! parallelogram, 0 when a corner degenerates). `q <= 0` for an inverted cell, and
+//! `q` falls continuously towards 0 before inversion; a motion with
+//! `q < min_quality` anywhere is refused with [`FlowError::MeshQuality`] naming the
+//! cell, and the mesh is not moved.
 
 use crate::error::{FlowError, Result};
 use std::sync::Arc;
-use voxrs_fem::{Assembler, CellKind, CellValues, DirichletBc, DofMap, FemError, Mesh, SparseCholesky};
+use voxrs_fem::{Assembler, CellKind, CellValues, DirichletBc, DofMap, Mesh, SparseCholesky};
 
 /// Options of the mesh motion.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,31 +44,31 @@ pub struct MeshMotionOptions {
 impl Default for MeshMotionOptions {
     fn default() -> Self {
         MeshMotionOptions {
-            stiffening_exponent: 1.5,
+            stiffening_exponent: 0.0,
             poisson_ratio: 0.3,
             min_quality: 0.02,
         }
     }
 }
 
-/// Shape quality of a cell with `corners` (see the module documentation).
-pub fn cell_quality(kind: CellKind, corners: &[[f64; 2]]) -> f64 {
+/// Signed area of a polygon [m^2].
+fn signed_area(corners: &[[f64; 2]]) -> f64 {
     let n = corners.len();
-    let mut area2 = 0.0;
+    let mut a2 = 0.0;
     for i in 0..n {
         let (p, q) = (corners[i], corners[(i + 1) % n]);
-        area2 += p[0] * q[1] - q[0] * p[1];
+        a2 += p[0] * q[1] - q[0] * p[1];
     }
-    let area = 0.5 * area2;
+    0.5 * a2
+}
+
+/// Quality of a cell with `corners` whose reference area is `reference_area` (see the
+/// module documentation).
+pub fn cell_quality(kind: CellKind, corners: &[[f64; 2]], reference_area: f64) -> f64 {
+    let area = signed_area(corners);
+    let ratio = area / reference_area;
     match kind {
-        CellKind::Tri3 => {
-            let mut l2 = 0.0;
-            for i in 0..3 {
-                let (p, q) = (corners[i], corners[(i + 1) % 3]);
-                l2 += (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
-            }
-            4.0 * 3f64.sqrt() * area / l2
-        }
+        CellKind::Tri3 => ratio,
         CellKind::Quad4 => {
             let mut cmin = f64::INFINITY;
             for i in 0..4 {
@@ -70,9 +79,9 @@ pub fn cell_quality(kind: CellKind, corners: &[[f64; 2]]) -> f64 {
                 cmin = cmin.min(c);
             }
             if area <= 0.0 {
-                cmin.min(0.0) - area.abs()
+                ratio.min(cmin / reference_area)
             } else {
-                cmin / area
+                ratio.min(cmin / area)
             }
         }
     }
@@ -87,6 +96,7 @@ pub struct MeshMotion {
     dirichlet: DirichletBc,
     chol: SparseCholesky,
     pattern: Arc<voxrs_fem::SparsityPattern>,
+    reference_areas: Vec<f64>,
 }
 
 impl MeshMotion {
@@ -174,7 +184,9 @@ impl MeshMotion {
         dirichlet.apply(&pattern, &mut values, None, None);
         let mut chol = SparseCholesky::new(pattern.clone()).map_err(FlowError::Fem)?;
         chol.factorize(&values).map_err(FlowError::Fem)?;
+        let reference_areas = (0..mesh.n_cells()).map(|c| mesh.cell_area(c)).collect();
         Ok(MeshMotion {
+            reference_areas,
             mesh,
             opts,
             constrained_nodes: nodes,
@@ -241,8 +253,8 @@ impl MeshMotion {
         for c in 0..self.mesh.n_cells() {
             buf.clear();
             buf.extend(self.mesh.cell(c).iter().map(|&i| x[i]));
-            let q = cell_quality(self.mesh.cell_kind(c), &buf);
-            if q < worst.1 {
+            let q = cell_quality(self.mesh.cell_kind(c), &buf, self.reference_areas[c]);
+            if q < worst.1 || q.is_nan() {
                 worst = (c, q);
             }
         }
@@ -250,5 +262,3 @@ impl MeshMotion {
     }
 }
 
-#[allow(dead_code)]
-fn _assert_send(_: &FemError) {}
