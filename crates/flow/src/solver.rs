@@ -313,6 +313,38 @@ impl FlowSolver {
         Ok(())
     }
 
+    /// The boundary conditions, in the order given.
+    pub fn conditions(&self) -> &[BoundaryCondition] {
+        &self.bcs
+    }
+
+    /// Replaces condition `k` by `bc` on the same tag and of the same kind (strong or
+    /// weak, same constrained components), e.g. a lung pressure that changes in time.
+    pub fn set_condition(&mut self, k: usize, bc: BoundaryCondition) -> Result<()> {
+        let old = self.bcs.get(k).ok_or_else(|| {
+            FlowError::InvalidBoundary(format!(
+                "condition index {k} out of range ({} conditions)",
+                self.bcs.len()
+            ))
+        })?;
+        let same = old.tag() == bc.tag()
+            && std::mem::discriminant(old) == std::mem::discriminant(&bc)
+            && match (old, &bc) {
+                (
+                    BoundaryCondition::VelocityComponent { component: a, .. },
+                    BoundaryCondition::VelocityComponent { component: b, .. },
+                ) => a == b,
+                _ => true,
+            };
+        if !same {
+            return Err(FlowError::InvalidBoundary(format!(
+                "condition {k} is {old:?}; it can only be replaced by one of the same kind on the same tag, not {bc:?}"
+            )));
+        }
+        self.bcs[k] = bc;
+        Ok(())
+    }
+
     /// Body force [N/m^3] and mass source [1/s] (for manufactured solutions).
     pub fn set_source(&mut self, source: Option<SourceFn>) {
         self.source = source;

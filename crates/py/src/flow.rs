@@ -1,0 +1,276 @@
+//! `voxrs.FlowSimulation`: the flow solver of `voxrs-flow` on a `voxrs.Mesh`.
+//!
+//! Conversion only: options and boundary conditions from Python values, fields to
+//! numpy arrays, errors to the voxrs exception hierarchy. Stepping releases the GIL.
+
+use crate::errors::{fem_err, InputError, MeshError};
+use crate::mesh::PyMesh;
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::sync::Arc;
+use voxrs_flow::air::Air;
+use voxrs_flow::bc::BoundaryCondition;
+use voxrs_flow::error::FlowError;
+use voxrs_flow::outputs;
+use voxrs_flow::solver::{FlowOptions, FlowSolver, StepReport};
+use voxrs_flow::state::FlowModel;
+
+/// Converts a flow error into the matching Python exception.
+pub fn flow_err(e: FlowError) -> PyErr {
+    match e {
+        FlowError::Fem(f) => fem_err(f),
+        FlowError::MeshQuality { .. } => MeshError::new_err(e.to_string()),
+        other => InputError::new_err(other.to_string()),
+    }
+}
+
+fn array2<'py>(py: Python<'py>, flat: Vec<f64>, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows = flat.len() / cols;
+    PyArray1::from_vec(py, flat).reshape([rows, cols])
+}
+
+fn parse_condition(d: &Bound<'_, PyDict>) -> PyResult<BoundaryCondition> {
+    let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+        d.get_item(k)?
+            .ok_or_else(|| InputError::new_err(format!("boundary condition {d}: missing key `{k}`")))
+    };
+    let kind: String = get("kind")?.extract()?;
+    let tag: String = get("tag")?.extract()?;
+    Ok(match kind.as_str() {
+        "pressure" => {
+            let p: f64 = get("value")?.extract()?;
+            BoundaryCondition::pressure(&tag, p)
+        }
+        "traction" => {
+            let t: (f64, f64) = get("value")?.extract()?;
+            BoundaryCondition::Traction {
+                tag,
+                traction: Arc::new(move |_, _| [t.0, t.1]),
+            }
+        }
+        "velocity" => {
+            let v: (f64, f64) = get("value")?.extract()?;
+            BoundaryCondition::velocity(&tag, move |_, _| [v.0, v.1])
+        }
+        "no_slip" => BoundaryCondition::no_slip(&tag),
+        "moving_wall" => BoundaryCondition::MovingWall { tag },
+        "slip" => {
+            let c: usize = get("component")?.extract()?;
+            BoundaryCondition::slip(&tag, c)
+        }
+        "pressure_dirichlet" => {
+            let p: f64 = get("value")?.extract()?;
+            BoundaryCondition::PressureDirichlet {
+                tag,
+                pressure: Arc::new(move |_, _| p),
+            }
+        }
+        other => {
+            return Err(InputError::new_err(format!(
+                "boundary condition kind `{other}`; allowed: pressure, traction, velocity, no_slip, moving_wall, slip, pressure_dirichlet"
+            )))
+        }
+    })
+}
+
+fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("iterations", r.iterations)?;
+    d.set_item("factorizations", r.factorizations)?;
+    d.set_item("residual_history", r.residual_history.clone())?;
+    d.set_item("assembly_s", r.assembly_s)?;
+    d.set_item("factorization_s", r.factorization_s)?;
+    d.set_item("solve_s", r.solve_s)?;
+    d.set_item("total_s", r.total_s)?;
+    Ok(d)
+}
+
+/// A flow-only simulation (ALE Navier–Stokes, compressible or incompressible air).
+///
+/// ``conditions`` is a list of dicts with ``kind`` (pressure, traction, velocity,
+/// no_slip, moving_wall, slip, pressure_dirichlet), ``tag`` and, where needed,
+/// ``value`` (Pa, or a pair in m/s or Pa) or ``component`` (0 = x, 1 = y).
+#[pyclass(name = "FlowSimulation", module = "voxrs._core")]
+pub struct PyFlowSimulation {
+    inner: FlowSolver,
+}
+
+#[pymethods]
+impl PyFlowSimulation {
+    #[new]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        mesh: &PyMesh,
+        conditions: &Bound<'_, PyList>,
+        model: &str,
+        dt: f64,
+        rho_inf: f64,
+        air: Option<&Bound<'_, PyDict>>,
+        reuse_factorization: bool,
+        max_iterations: usize,
+        rtol: f64,
+    ) -> PyResult<Self> {
+        let model = FlowModel::parse(model).map_err(flow_err)?;
+        let mut a = Air::default();
+        if let Some(d) = air {
+            for (k, v) in d.iter() {
+                let key: String = k.extract()?;
+                let val: f64 = v.extract()?;
+                match key.as_str() {
+                    "sound_speed_m_s" => a.sound_speed_m_s = val,
+                    "viscosity_pa_s" => a.viscosity_pa_s = val,
+                    "density_kg_m3" => a.density_kg_m3 = val,
+                    "heat_capacity_ratio" => a.heat_capacity_ratio = val,
+                    "gas_constant_j_kg_k" => a.gas_constant_j_kg_k = val,
+                    "cp_j_kg_k" => a.cp_j_kg_k = val,
+                    "conductivity_w_m_k" => a.conductivity_w_m_k = val,
+                    "stagnation_temperature_k" => a.stagnation_temperature_k = val,
+                    "atmospheric_pressure_pa" => a.atmospheric_pressure_pa = val,
+                    other => {
+                        return Err(InputError::new_err(format!(
+                            "air property `{other}` is unknown; allowed: sound_speed_m_s, viscosity_pa_s, density_kg_m3, heat_capacity_ratio, gas_constant_j_kg_k, cp_j_kg_k, conductivity_w_m_k, stagnation_temperature_k, atmospheric_pressure_pa"
+                        )))
+                    }
+                }
+            }
+        }
+        let opts = FlowOptions {
+            model,
+            air: a,
+            dt,
+            rho_inf,
+            reuse_factorization,
+            max_iterations,
+            rtol,
+            ..Default::default()
+        };
+        let mut bcs = Vec::new();
+        for item in conditions.iter() {
+            let d = item.cast::<PyDict>().map_err(|_| {
+                InputError::new_err("each boundary condition must be a dict with `kind` and `tag`")
+            })?;
+            bcs.push(parse_condition(d)?);
+        }
+        let inner = FlowSolver::new(mesh.inner.clone(), opts, bcs).map_err(flow_err)?;
+        Ok(PyFlowSimulation { inner })
+    }
+
+    /// Advances ``n`` time steps (the GIL is released); returns the last step's report.
+    #[pyo3(signature = (n=1))]
+    fn step<'py>(&mut self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyDict>> {
+        let inner = &mut self.inner;
+        let rep = py
+            .detach(|| {
+                let mut last = StepReport::default();
+                for _ in 0..n {
+                    last = inner.step()?;
+                }
+                Ok::<_, FlowError>(last)
+            })
+            .map_err(flow_err)?;
+        report_dict(py, &rep)
+    }
+
+    /// Report of the last step (iterations, factorizations, timings in s).
+    fn last_report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        report_dict(py, self.inner.last_report())
+    }
+
+    /// Simulation time [s].
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+    /// Number of steps taken.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.steps()
+    }
+    /// Number of unknowns (3 per node).
+    #[getter]
+    fn n_dofs(&self) -> usize {
+        self.inner.n_dofs()
+    }
+    /// Velocity [m/s], shape (n_nodes, 2).
+    #[getter]
+    fn velocity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        array2(py, outputs::velocity(&self.inner).into_iter().flatten().collect(), 2)
+    }
+    /// Gauge pressure [Pa], shape (n_nodes,).
+    #[getter]
+    fn pressure<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, outputs::pressure(&self.inner))
+    }
+    /// Density [kg/m^3] from the state equation.
+    #[getter]
+    fn density<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, outputs::density(&self.inner))
+    }
+    /// Vorticity [1/s] (lumped L2 projection).
+    #[getter]
+    fn vorticity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(py, outputs::vorticity(&self.inner).map_err(flow_err)?))
+    }
+    /// Current node positions [m], shape (n_nodes, 2).
+    #[getter]
+    fn coordinates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        array2(py, self.inner.coordinates().iter().flatten().copied().collect(), 2)
+    }
+    /// ``(vx, vy, p)`` interpolated at the point ``(x, y)`` [m].
+    fn probe(&self, x: f64, y: f64) -> PyResult<(f64, f64, f64)> {
+        let v = outputs::probe(&self.inner, [x, y]).map_err(flow_err)?;
+        Ok((v[0], v[1], v[2]))
+    }
+    /// Outward flow rate through the edges of ``tag`` [m^2/s per unit depth].
+    fn flow_rate(&self, tag: &str) -> PyResult<f64> {
+        outputs::flow_rate_tag(&self.inner, tag).map_err(flow_err)
+    }
+    /// Flow rate through the segment a -> b, positive to its right [m^2/s].
+    #[pyo3(signature = (a, b, n_segments=64))]
+    fn flow_rate_line(&self, a: (f64, f64), b: (f64, f64), n_segments: usize) -> PyResult<f64> {
+        outputs::flow_rate_line(&self.inner, [a.0, a.1], [b.0, b.1], n_segments).map_err(flow_err)
+    }
+    /// Consistent nodal forces [N/m] of the fluid on the wall ``tag``, shape (n_nodes, 2).
+    fn boundary_forces<'py>(&mut self, py: Python<'py>, tag: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let f = self.inner.boundary_forces(tag).map_err(flow_err)?;
+        array2(py, f, 2)
+    }
+    /// Forces v = 0 on these nodes from the next step on (glottal closure).
+    fn set_zero_velocity_nodes(&mut self, nodes: PyReadonlyArray1<'_, i64>) -> PyResult<()> {
+        let v: Vec<usize> = nodes
+            .as_slice()?
+            .iter()
+            .map(|&i| usize::try_from(i).map_err(|_| InputError::new_err(format!("node index {i} is negative"))))
+            .collect::<PyResult<_>>()?;
+        self.inner.set_zero_velocity_nodes(&v).map_err(flow_err)
+    }
+    /// Node positions [m] at the end of the next step (mesh motion), shape (n_nodes, 2).
+    fn set_next_coordinates(&mut self, coords: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        let a = coords.as_array();
+        if a.ncols() != 2 {
+            return Err(InputError::new_err(format!("coordinates must have 2 columns, got {}", a.ncols())));
+        }
+        let c: Vec<[f64; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+        self.inner.set_next_coordinates(&c).map_err(flow_err)
+    }
+    /// Changes the value of the constant pressure condition on ``tag`` [Pa].
+    fn set_pressure(&mut self, tag: &str, value: f64) -> PyResult<()> {
+        let k = self
+            .inner
+            .conditions()
+            .iter()
+            .position(|b| matches!(b, BoundaryCondition::Pressure { .. }) && b.tag() == tag)
+            .ok_or_else(|| InputError::new_err(format!("no pressure condition on tag `{tag}`")))?;
+        self.inner
+            .set_condition(k, BoundaryCondition::pressure(tag, value))
+            .map_err(flow_err)
+    }
+}
+
+/// Registers the flow classes.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyFlowSimulation>()?;
+    Ok(())
+}
