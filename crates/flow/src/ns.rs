@@ -32,9 +32,11 @@
 //!
 //! with `h_UGN = 2|a~| / sum_a |a~·grad N_a|` (length in the flow direction) and
 //! `h` the cell size (sqrt of the area for quads, sqrt(2 area) for triangles). The
-//! parameters are evaluated with the advective velocity `a~` of the start of the step
-//! (frozen during the Newton iterations), so the Jacobian below is exactly the
-//! derivative of the discrete residual (checked by finite differences in the tests).
+//! parameters (and the SUPG weight) use the advective velocity `a~ = v~ - w` with
+//! `v~ = v_n + alpha_f dt v̇_n`, extrapolated to `t_{n+alpha_f}` from known data: it
+//! is constant during the Newton iterations, so the Jacobian below is exactly the
+//! derivative of the discrete residual (checked by finite differences in the tests),
+//! and it lags the solution only at second order in dt.
 
 use voxrs_fem::CellValues;
 
@@ -47,7 +49,7 @@ pub struct KernelParams {
     pub bulk_modulus: f64,
     /// Dynamic viscosity mu [Pa s].
     pub mu: f64,
-    /// Time step [s] (enters tau_M).
+    /// Time step [s] of the transient limit of tau_M (normally the step itself).
     pub dt: f64,
     /// d(ẏ_{n+alpha_m}) / d(y_{n+1}) = alpha_m / (gamma dt) [1/s].
     pub c_rate: f64,

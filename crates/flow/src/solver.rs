@@ -64,6 +64,10 @@ pub struct FlowOptions {
     pub supg_pspg: f64,
     /// Scale of the LSIC (grad-div) term.
     pub lsic: f64,
+    /// Time step [s] in the transient limit `(2/dt)^2` of tau_M; 0 means the actual
+    /// `dt` (Tezduyar's choice). A fixed value makes the semi-discrete system
+    /// independent of `dt` (temporal convergence studies).
+    pub stabilization_dt: f64,
 }
 
 impl Default for FlowOptions {
@@ -81,6 +85,7 @@ impl Default for FlowOptions {
             reuse_max_ratio: 0.1,
             supg_pspg: 1.0,
             lsic: 1.0,
+            stabilization_dt: 0.0,
         }
     }
 }
@@ -107,7 +112,11 @@ impl FlowOptions {
         if !(self.reuse_max_ratio > 0.0 && self.reuse_max_ratio < 1.0) {
             return Err(bad("reuse_max_ratio", self.reuse_max_ratio, "must lie in (0, 1)"));
         }
-        for (f, v) in [("supg_pspg", self.supg_pspg), ("lsic", self.lsic)] {
+        for (f, v) in [
+            ("supg_pspg", self.supg_pspg),
+            ("lsic", self.lsic),
+            ("stabilization_dt", self.stabilization_dt),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(f, v, "must be finite and >= 0"));
             }
@@ -520,7 +529,11 @@ impl FlowSolver {
             rho0: self.state_eq.rho0,
             bulk_modulus: self.state_eq.bulk_modulus_pa,
             mu: self.opts.air.viscosity_pa_s,
-            dt: self.opts.dt,
+            dt: if self.opts.stabilization_dt > 0.0 {
+                self.opts.stabilization_dt
+            } else {
+                self.opts.dt
+            },
             c_rate: self.ga.rate_coefficient(self.opts.dt),
             c_state: self.ga.alpha_f,
             supg_pspg: self.opts.supg_pspg,
@@ -638,7 +651,13 @@ impl FlowSolver {
                 self.w[i][d] = (self.x_next[i][d] - self.x_n[i][d]) / dt;
                 self.x_af[i][d] = self.x_n[i][d] + af * (self.x_next[i][d] - self.x_n[i][d]);
             }
-            self.v_tau[i] = [self.y_n[3 * i], self.y_n[3 * i + 1]];
+            // Velocity of the stabilization parameters: a second-order extrapolation to
+            // t_{n+alpha_f} from known data, so tau stays constant during the Newton
+            // iterations (exact Jacobian) without a first-order lag.
+            self.v_tau[i] = [
+                self.y_n[3 * i] + af * dt * self.yd_n[3 * i],
+                self.y_n[3 * i + 1] + af * dt * self.yd_n[3 * i + 1],
+            ];
         }
         // Constant predictor (y_{n+1} = y_n), consistent rate, prescribed values.
         self.y.copy_from_slice(&self.y_n);
