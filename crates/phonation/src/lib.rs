@@ -3,3 +3,10 @@
 //! The geometry of the phonation model: parametric M5 vocal folds with four
 //! layers, the trachea and a vocal tract built from an area function, their
 //! meshes with tagged boundaries and probe points, and the case-file format.
+
+pub mod error;
+pub mod fold_mesh;
+pub mod geom;
+pub mod m5;
+
+pub use error::{PhonationError, Result};
