@@ -3,3 +3,4 @@
 //! Airflow on moving 2D meshes: ALE Navier–Stokes with one pressure-based
 //! continuity equation for both the compressible and the incompressible air,
 //! pseudo-elastic mesh motion, and acoustic (Helmholtz) modal analysis.
+pub mod acoustic;

@@ -95,6 +95,8 @@ pub struct FoldMesh {
     /// Nodes of the fluid-facing outline, from the inferior lateral end to the superior
     /// lateral end (metres): the points the air mesh shares.
     pub surface_points: Vec<[f64; 2]>,
+    /// Indices in `surface_points` of the bottom and the top of the medial wall.
+    pub wall_nodes: (usize, usize),
 }
 
 /// Points of curve `s` at the section parameters.
@@ -227,6 +229,7 @@ pub fn fold_mesh(
         layers: *layers,
         counts,
         surface_points: rows_pts[0].clone(),
+        wall_nodes: (n_inf + wall_range.0, n_inf + wall_range.1),
     })
 }
 

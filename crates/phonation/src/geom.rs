@@ -238,6 +238,70 @@ pub fn tfi_patch(
     g
 }
 
+/// Smooths the interior nodes of a structured grid `g[j][i]` by Winslow (elliptic)
+/// iterations, boundary nodes fixed. The elliptic generator's grid lines cannot
+/// cross in the limit, so it untangles the folds transfinite interpolation leaves
+/// near strongly curved sides. The weights are frozen per sweep (Jacobi-like
+/// Gauss–Seidel sweeps); `iterations` sweeps are done.
+pub fn winslow_smooth(g: &mut [Vec<[f64; 2]>], iterations: usize) {
+    let ny = g.len();
+    if ny < 3 {
+        return;
+    }
+    let nx = g[0].len();
+    for _ in 0..iterations {
+        for j in 1..ny - 1 {
+            for i in 1..nx - 1 {
+                let (e, w, n, s) = (g[j][i + 1], g[j][i - 1], g[j + 1][i], g[j - 1][i]);
+                let (ne, nw, se, sw) = (
+                    g[j + 1][i + 1],
+                    g[j + 1][i - 1],
+                    g[j - 1][i + 1],
+                    g[j - 1][i - 1],
+                );
+                let xi = [(e[0] - w[0]) / 2.0, (e[1] - w[1]) / 2.0];
+                let eta = [(n[0] - s[0]) / 2.0, (n[1] - s[1]) / 2.0];
+                let alpha = eta[0] * eta[0] + eta[1] * eta[1];
+                let beta = xi[0] * eta[0] + xi[1] * eta[1];
+                let gamma = xi[0] * xi[0] + xi[1] * xi[1];
+                let den = 2.0 * (alpha + gamma);
+                if den <= 0.0 {
+                    continue;
+                }
+                let mut q = [0.0; 2];
+                for d in 0..2 {
+                    q[d] = (alpha * (e[d] + w[d]) + gamma * (n[d] + s[d])
+                        - 0.5 * beta * (ne[d] - nw[d] - se[d] + sw[d]))
+                        / den;
+                }
+                g[j][i] = q;
+            }
+        }
+    }
+}
+
+/// Whether every cell of a structured grid is strictly convex and counter-clockwise
+/// (with `i` to the right and `j` up) or every one clockwise.
+pub fn grid_is_valid(g: &[Vec<[f64; 2]>]) -> bool {
+    let mut sign = 0.0;
+    for j in 0..g.len().saturating_sub(1) {
+        for i in 0..g[j].len().saturating_sub(1) {
+            let q = [g[j][i], g[j][i + 1], g[j + 1][i + 1], g[j + 1][i]];
+            for c in 0..4 {
+                let (a, b, cc) = (q[(c + 3) % 4], q[c], q[(c + 1) % 4]);
+                let cr = (cc[0] - b[0]) * (a[1] - b[1]) - (cc[1] - b[1]) * (a[0] - b[0]);
+                if sign == 0.0 {
+                    sign = cr.signum();
+                }
+                if cr * sign <= 0.0 {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
 /// Rows between two node rows of equal length, by linear interpolation at `params`
 /// (`params[0] = 0` gives `a`, the last `= 1` gives `b`).
 pub fn ruled_rows(a: &[[f64; 2]], b: &[[f64; 2]], params: &[f64]) -> Vec<Vec<[f64; 2]>> {

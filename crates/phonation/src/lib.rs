@@ -10,3 +10,6 @@ pub mod geom;
 pub mod m5;
 
 pub use error::{PhonationError, Result};
+pub mod airway_mesh;
+pub mod area_function;
+pub mod tube1d;

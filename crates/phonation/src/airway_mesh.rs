@@ -1,0 +1,421 @@
+//! Structured, graded quad meshes of the air: trachea, glottis and vocal tract.
+//!
+//! The air domain is symmetric about the channel axis `x = 0`; its left half is
+//! meshed as three mapped blocks and mirrored:
+//!
+//! * **glottis** `G`: between the medial wall of the fold (the fold mesh's own nodes)
+//!   and the axis, `n_glottis / 2` cells across (12 across the full glottis by
+//!   default), one row per medial-wall edge of the fold;
+//! * **subglottal** `S`: its top is the glottis inlet plus the last `k` outline edges
+//!   of the fold before the medial wall (entrance arc), its left side the rest of the
+//!   inferior fold surface and the trachea wall down to the inlet, its right side
+//!   the axis; so `k + n_glottis/2` cells cross the trachea;
+//! * **supraglottal** `U`: mirrored in `y`: its bottom is the glottis outlet plus the
+//!   first `k` edges after the medial wall (exit arc), its left side the rest of
+//!   the superior fold surface, then the tract wall up to the lips.
+//!
+//! Blocks are filled by transfinite interpolation of their boundary nodes. The
+//! nodes on the folds are the fold mesh's surface nodes, so the two meshes share
+//! them exactly. Rows along the axis grow geometrically from the medial edge size
+//! at the glottis to `end_cell_size` at the trachea inlet and at the lips.
+//!
+//! The tract wall is `x = -w(y)/2` with `w` the smooth width profile of the area
+//! function, `y = 0` at the folds' superior surface and `y = L_VT` at the lips.
+//! Supraglottal junction (our choice, documented in `docs/phonation-geometry.md`):
+//! above the folds the channel keeps the trachea's width for `flat_length`, then
+//! narrows into the tract over `transition_length` by a cosine blend,
+//! `w = w_t + (W - w_t) (1 + cos(pi s)) / 2`, `s` from 0 to 1 over the transition.
+//!
+//! Regions: 10 subglottal, 11 glottis, 12 supraglottal. Tags: `inlet`, `outlet`
+//! (the lips), `walls`, `left_fold_interface`, `right_fold_interface`,
+//! `fold_interface`. Probes: `s` 30 mm below the folds' superior surface, `g` 1 mm
+//! below it, `e` 30 mm above it, `m` 5 mm upstream of the lips, all on the axis.
+
+use crate::area_function::WidthProfile;
+use crate::error::{PhonationError, Result};
+use crate::fold_mesh::FoldMesh;
+use crate::geom::{
+    graded_count, graded_params, grid_is_valid, row_edges, tfi_patch, winslow_smooth, MeshBuilder,
+};
+use voxrs_fem::mesh::Mesh;
+
+/// Region id of the subglottal air (trachea).
+pub const SUBGLOTTAL: u32 = 10;
+/// Region id of the air between the folds' medial walls.
+pub const GLOTTIS: u32 = 11;
+/// Region id of the supraglottal air (junction and vocal tract).
+pub const SUPRAGLOTTAL: u32 = 12;
+
+/// Shape and resolution of the air domain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AirwayParams {
+    /// Trachea length below the folds' lowest point, m (74 mm).
+    pub trachea_length_m: f64,
+    /// Width of the vocal tract along its axis (from the area function).
+    pub tract: WidthProfile,
+    /// Length above the folds at the trachea's width, m.
+    pub junction_flat_length_m: f64,
+    /// Length over which the channel narrows into the tract, m.
+    pub junction_transition_length_m: f64,
+    /// Cells across the glottis (even; 12 by default).
+    pub glottis_cells: usize,
+    /// Row size reached at the trachea inlet and at the lips, m (5 mm).
+    pub end_cell_size_m: f64,
+    /// Elliptic smoothing sweeps applied to a block that interpolation leaves tangled.
+    pub smoothing_sweeps: usize,
+}
+
+/// A named point where signals are recorded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe {
+    pub name: String,
+    /// Position, m.
+    pub point: [f64; 2],
+    /// Index of the air cell containing it.
+    pub cell: usize,
+}
+
+/// The air mesh with its probes.
+#[derive(Debug, Clone)]
+pub struct AirwayMesh {
+    pub mesh: Mesh,
+    pub probes: Vec<Probe>,
+    /// Trachea (channel) width, m.
+    pub trachea_width_m: f64,
+    /// `y` of the trachea inlet, m.
+    pub inlet_y_m: f64,
+    /// `y` of the lips, m.
+    pub lips_y_m: f64,
+}
+
+impl AirwayParams {
+    /// Half width of the channel above the folds at `y >= 0`.
+    pub fn half_width_above(&self, y: f64, trachea_width: f64) -> f64 {
+        let wt = self.tract.width(y);
+        let a = self.junction_flat_length_m;
+        let b = self.junction_transition_length_m;
+        let s = if y <= a {
+            1.0
+        } else if b > 0.0 && y < a + b {
+            0.5 * (1.0 + (std::f64::consts::PI * (y - a) / b).cos())
+        } else {
+            0.0
+        };
+        0.5 * (wt + (trachea_width - wt) * s)
+    }
+}
+
+fn line(a: [f64; 2], b: [f64; 2], params: &[f64]) -> Vec<[f64; 2]> {
+    params
+        .iter()
+        .map(|&t| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+        .collect()
+}
+
+fn uniform(n: usize) -> Vec<f64> {
+    (0..=n).map(|i| i as f64 / n as f64).collect()
+}
+
+fn seg_len(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Meshes the air around the fold pair whose left fold is `fold`.
+pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
+    if p.glottis_cells < 2 || p.glottis_cells % 2 != 0 {
+        return Err(PhonationError::Geometry(format!(
+            "cells across the glottis must be even and >= 2, got {}",
+            p.glottis_cells
+        )));
+    }
+    let o = &fold.outline;
+    let pts = &fold.surface_points;
+    let (i_d, i_c) = fold.wall_nodes;
+    // Block corners sit where the boundary turns by 90 degrees (the ends of the
+    // medial wall): a corner on a smooth stretch of the fold surface would give the
+    // transfinite interpolation a straight angle and fold its rows.
+    let k = 0;
+    let half = p.glottis_cells / 2;
+    let x_wall = o.x_lateral;
+    let trachea_width = -2.0 * x_wall;
+    let y_low = o.k0[1];
+    let y_in = y_low - p.trachea_length_m;
+    let y_lips = p.tract.length();
+    let h_glottis = seg_len(pts[i_d], pts[i_d + 1]);
+    let h_end = p.end_cell_size_m;
+    let axis = |y: f64| [0.0, y];
+
+    // Glottis block: left = medial wall nodes, right = axis at the same heights.
+    let g_left: Vec<[f64; 2]> = pts[i_d..=i_c].to_vec();
+    let g_right: Vec<[f64; 2]> = g_left.iter().map(|q| axis(q[1])).collect();
+    let across = uniform(half);
+    let g_bottom = line(pts[i_d], axis(pts[i_d][1]), &across);
+    let g_top = line(pts[i_c], axis(pts[i_c][1]), &across);
+    let g_grid = tfi_patch(&g_bottom, &g_top, &g_left, &g_right);
+
+    // Subglottal block.
+    let ps = i_d - k;
+    let mut s_top: Vec<[f64; 2]> = pts[ps..=i_d].to_vec();
+    s_top.extend(g_bottom.iter().skip(1));
+    let l_axis = pts[i_d][1] - y_in;
+    let n_axis = graded_count(l_axis, h_glottis, h_end).max(ps + 4);
+    let m_wall = n_axis - ps;
+    // Wall from the inlet up to K0, sized so that its top edge matches the fold's.
+    let h_k0 = seg_len(pts[0], pts[1]);
+    let wall_t = graded_params(m_wall, y_low - y_in, h_k0);
+    let mut s_left: Vec<[f64; 2]> = wall_t
+        .iter()
+        .rev()
+        .map(|t| [x_wall, y_low - t * (y_low - y_in)])
+        .collect();
+    s_left.extend(pts[1..=ps].iter());
+    let axis_t = graded_params(n_axis, l_axis, h_glottis);
+    let s_right: Vec<[f64; 2]> = axis_t
+        .iter()
+        .rev()
+        .map(|t| axis(pts[i_d][1] - t * l_axis))
+        .collect();
+    let s_bottom = line([x_wall, y_in], axis(y_in), &uniform(k + half));
+    let s_grid = tfi_patch(&s_bottom, &s_top, &s_left, &s_right);
+
+    // Supraglottal block.
+    let n_pts = pts.len() - 1;
+    let pu = i_c + k;
+    let mut u_bottom: Vec<[f64; 2]> = pts[i_c..=pu].iter().rev().copied().collect();
+    u_bottom.extend(g_top.iter().skip(1));
+    // Ruled rows: row j joins the j-th node of the left side (the exit arc and the
+    // superior fold surface, then the tract wall) to the j-th node on the axis, split
+    // into equal cells. Rows with ordered ends on both sides cannot cross, so no
+    // cell inverts, however the wall narrows. The fold's rows fan onto the axis up
+    // to `FAN_TOP` above the folds; the wall rows then meet the axis at their own
+    // height plus an offset that fades out over `FAN_BLEND`, so the tract rows are
+    // level.
+    const FAN_TOP: f64 = 3e-3;
+    const FAN_BLEND: f64 = 20e-3;
+    let n_sup_fold = n_pts - pu;
+    let h_k5 = seg_len(pts[n_pts], pts[n_pts - 1]);
+    let m_tract = graded_count(y_lips, h_k5, h_end).max(4);
+    let tract_t = graded_params(m_tract, y_lips, h_k5);
+    let mut u_left: Vec<[f64; 2]> = pts[pu..=n_pts].to_vec();
+    u_left.extend(tract_t.iter().skip(1).map(|t| {
+        let y = t * y_lips;
+        [-p.half_width_above(y, trachea_width), y]
+    }));
+    let fan_len = FAN_TOP - pts[i_c][1];
+    let mut u_right: Vec<[f64; 2]> = graded_params(n_sup_fold, fan_len, h_glottis)
+        .iter()
+        .map(|t| axis(pts[i_c][1] + t * fan_len))
+        .collect();
+    u_right.extend(tract_t.iter().skip(1).map(|t| {
+        let y = t * y_lips;
+        axis(y + FAN_TOP * (1.0 - y / FAN_BLEND).max(0.0))
+    }));
+    let last = u_right.len() - 1;
+    u_right[last] = axis(y_lips);
+    let u_grid: Vec<Vec<[f64; 2]>> = u_left
+        .iter()
+        .zip(&u_right)
+        .map(|(l, r)| line(*l, *r, &across))
+        .collect();
+    let _ = u_bottom;
+
+    let mirror = |g: &Vec<Vec<[f64; 2]>>| -> Vec<Vec<[f64; 2]>> {
+        g.iter()
+            .map(|r| r.iter().map(|q| [-q[0], q[1]]).collect())
+            .collect()
+    };
+    // Transfinite interpolation folds the rows under the curved fold surface;
+    // elliptic smoothing untangles them (boundary nodes stay where they are).
+    let mut s_grid = s_grid;
+    let mut u_grid = u_grid;
+    for (name, g) in [("subglottal", &mut s_grid), ("supraglottal", &mut u_grid)] {
+        if !grid_is_valid(g) {
+            winslow_smooth(g, p.smoothing_sweeps);
+        }
+        if !grid_is_valid(g) {
+            return Err(PhonationError::Geometry(format!(
+                "the {name} air block has inverted cells after smoothing; \
+                 try other extra_columns or a finer fold mesh"
+            )));
+        }
+    }
+    let mut b = MeshBuilder::new();
+    let mut ids = Vec::new();
+    for (grid, region) in [
+        (&s_grid, SUBGLOTTAL),
+        (&g_grid, GLOTTIS),
+        (&u_grid, SUPRAGLOTTAL),
+    ] {
+        let l = b.add_grid(grid, region);
+        let r = b.add_grid(&mirror(grid), region);
+        ids.push((l, r));
+    }
+    let mut mesh = b.build()?;
+    mesh.set_region_name(SUBGLOTTAL, "subglottal");
+    mesh.set_region_name(GLOTTIS, "glottis");
+    mesh.set_region_name(SUPRAGLOTTAL, "supraglottal");
+    let ((s_l, s_r), (g_l, g_r), (u_l, u_r)) = (&ids[0], &ids[1], &ids[2]);
+    let col = |g: &Vec<Vec<usize>>, i: usize| -> Vec<usize> { g.iter().map(|r| r[i]).collect() };
+    // Inlet and outlet rows.
+    let mut inlet = row_edges(&s_l[0]);
+    inlet.extend(row_edges(&s_r[0]));
+    mesh.add_tagged_edges("inlet", &inlet)?;
+    let mut outlet = row_edges(&u_l[u_l.len() - 1]);
+    outlet.extend(row_edges(&u_r[u_r.len() - 1]));
+    mesh.add_tagged_edges("outlet", &outlet)?;
+    // Fold interfaces: the subglottal left column above the wall, the subglottal top
+    // row on the fold, the glottis left column, the supraglottal bottom row on the
+    // fold and its left column up to K5.
+    let fold_edges = |s: &Vec<Vec<usize>>, g: &Vec<Vec<usize>>, u: &Vec<Vec<usize>>| {
+        let mut e = Vec::new();
+        let s_col = col(s, 0);
+        e.extend(row_edges(&s_col[m_wall..]));
+        let s_toprow = &s[s.len() - 1];
+        e.extend(row_edges(&s_toprow[..=k]));
+        e.extend(row_edges(&col(g, 0)));
+        e.extend(row_edges(&u[0][..=k]));
+        let u_col = col(u, 0);
+        e.extend(row_edges(&u_col[..=n_sup_fold]));
+        e
+    };
+    let left_fold = fold_edges(s_l, g_l, u_l);
+    let right_fold = fold_edges(s_r, g_r, u_r);
+    mesh.add_tagged_edges("left_fold_interface", &left_fold)?;
+    mesh.add_tagged_edges("right_fold_interface", &right_fold)?;
+    let mut both = left_fold.clone();
+    both.extend(right_fold.iter());
+    mesh.add_tagged_edges("fold_interface", &both)?;
+    let walls_of = |s: &Vec<Vec<usize>>, u: &Vec<Vec<usize>>| {
+        let mut e = row_edges(&col(s, 0)[..=m_wall]);
+        e.extend(row_edges(&col(u, 0)[n_sup_fold..]));
+        e
+    };
+    let mut walls = walls_of(s_l, u_l);
+    walls.extend(walls_of(s_r, u_r));
+    mesh.add_tagged_edges("walls", &walls)?;
+
+    let probes = [
+        ("s", -30e-3),
+        ("g", -1e-3),
+        ("e", 30e-3),
+        ("m", y_lips - 5e-3),
+    ]
+    .iter()
+    .map(|&(name, y)| {
+        let point = [0.0, y];
+        let cell = locate_cell(&mesh, point).ok_or_else(|| {
+            PhonationError::Geometry(format!(
+                "probe {name} at y = {:.2} mm lies outside the air mesh",
+                y * 1e3
+            ))
+        })?;
+        Ok(Probe {
+            name: name.to_string(),
+            point,
+            cell,
+        })
+    })
+    .collect::<Result<Vec<_>>>()?;
+    Ok(AirwayMesh {
+        mesh,
+        probes,
+        trachea_width_m: trachea_width,
+        inlet_y_m: y_in,
+        lips_y_m: y_lips,
+    })
+}
+
+/// The cell containing `p` (closed cells, first found).
+pub fn locate_cell(mesh: &Mesh, p: [f64; 2]) -> Option<usize> {
+    (0..mesh.n_cells()).find(|&c| {
+        let conn = mesh.cell(c);
+        let n = conn.len();
+        (0..n).all(|i| {
+            let a = mesh.node(conn[i]);
+            let b = mesh.node(conn[(i + 1) % n]);
+            (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= -1e-18
+        })
+    })
+}
+
+/// A straight channel from `y = 0` (closed end, tag `glottis`) to `y = L` (tag
+/// `outlet`), walls `x = +-w(y)/2` (tag `walls`): the vocal tract alone, for
+/// comparisons with 1D theory. `n_across` cells across, rows of about `row_size_m`.
+pub fn tract_channel_mesh(tract: &WidthProfile, n_across: usize, row_size_m: f64) -> Result<Mesh> {
+    let l = tract.length();
+    let n_rows = ((l / row_size_m).ceil() as usize).max(2);
+    let mut grid = Vec::with_capacity(n_rows + 1);
+    for j in 0..=n_rows {
+        let y = l * j as f64 / n_rows as f64;
+        let hw = 0.5 * tract.width(y);
+        grid.push(
+            (0..=n_across)
+                .map(|i| [-hw + 2.0 * hw * i as f64 / n_across as f64, y])
+                .collect::<Vec<_>>(),
+        );
+    }
+    let mut b = MeshBuilder::new();
+    let ids = b.add_grid(&grid, SUPRAGLOTTAL);
+    let mut mesh = b.build()?;
+    mesh.set_region_name(SUPRAGLOTTAL, "tract");
+    mesh.add_tagged_edges("glottis", &row_edges(&ids[0]))?;
+    mesh.add_tagged_edges("outlet", &row_edges(&ids[n_rows]))?;
+    let mut walls = row_edges(&ids.iter().map(|r| r[0]).collect::<Vec<_>>());
+    walls.extend(row_edges(
+        &ids.iter().map(|r| r[n_across]).collect::<Vec<_>>(),
+    ));
+    mesh.add_tagged_edges("walls", &walls)?;
+    Ok(mesh)
+}
+
+/// The cells of `regions` as a mesh of their own, with the tags and node sets that
+/// survive (edges whose cell is kept).
+pub fn submesh(mesh: &Mesh, regions: &[u32]) -> Result<Mesh> {
+    let keep: Vec<usize> = (0..mesh.n_cells())
+        .filter(|&c| regions.contains(&mesh.region(c)))
+        .collect();
+    if keep.is_empty() {
+        return Err(PhonationError::Geometry(format!(
+            "no cells in regions {regions:?}"
+        )));
+    }
+    let mut map = vec![usize::MAX; mesh.n_nodes()];
+    let mut nodes = Vec::new();
+    let mut cells = Vec::with_capacity(keep.len());
+    let mut regs = Vec::with_capacity(keep.len());
+    let mut cell_map = vec![usize::MAX; mesh.n_cells()];
+    for (new_c, &c) in keep.iter().enumerate() {
+        cell_map[c] = new_c;
+        let conn: Vec<usize> = mesh
+            .cell(c)
+            .iter()
+            .map(|&n| {
+                if map[n] == usize::MAX {
+                    map[n] = nodes.len();
+                    nodes.push(mesh.node(n));
+                }
+                map[n]
+            })
+            .collect();
+        cells.push((mesh.cell_kind(c), conn));
+        regs.push(mesh.region(c));
+    }
+    let mut out = Mesh::new(nodes, &cells, regs)?;
+    for (id, name) in mesh.region_names() {
+        if regions.contains(id) {
+            out.set_region_name(*id, name);
+        }
+    }
+    for (t, name) in mesh.tag_names().iter().enumerate() {
+        let e: Vec<[usize; 2]> = mesh
+            .boundary_edges()
+            .iter()
+            .filter(|e| e.tag == t && cell_map[e.cell] != usize::MAX)
+            .map(|e| [map[e.nodes[0]], map[e.nodes[1]]])
+            .collect();
+        if !e.is_empty() {
+            out.add_tagged_edges(name, &e)?;
+        }
+    }
+    Ok(out)
+}
