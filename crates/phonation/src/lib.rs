@@ -12,4 +12,5 @@ pub mod m5;
 pub use error::{PhonationError, Result};
 pub mod airway_mesh;
 pub mod area_function;
+pub mod modal;
 pub mod tube1d;
