@@ -186,30 +186,59 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     // Ruled rows: row j joins the j-th node of the left side (the exit arc and the
     // superior fold surface, then the tract wall) to the j-th node on the axis, split
     // into equal cells. Rows with ordered ends on both sides cannot cross, so no
-    // cell inverts, however the wall narrows. The fold's rows fan onto the axis up
-    // to `FAN_TOP` above the folds; the wall rows then meet the axis at their own
-    // height plus an offset that fades out over `FAN_BLEND`, so the tract rows are
-    // level.
-    const FAN_TOP: f64 = 3e-3;
-    const FAN_BLEND: f64 = 20e-3;
+    // cell inverts as long as every row stays inside the channel. The fold's rows
+    // fan onto the axis up to `fan_top` above the folds (the flat part of the
+    // junction plus 60% of its transition, at most 3 mm: the row from the lateral
+    // corner then stays below the narrowing cosine wall); the wall rows then meet the axis at their own height plus an
+    // offset that fades out, so the tract rows are level.
+    let fan_top =
+        (p.junction_flat_length_m + 0.6 * p.junction_transition_length_m).clamp(0.3e-3, 3e-3);
     let n_sup_fold = n_pts - pu;
     let h_k5 = seg_len(pts[n_pts], pts[n_pts - 1]);
-    let m_tract = graded_count(y_lips, h_k5, h_end).max(4);
-    let tract_t = graded_params(m_tract, y_lips, h_k5);
-    let mut u_left: Vec<[f64; 2]> = pts[pu..=n_pts].to_vec();
-    u_left.extend(tract_t.iter().skip(1).map(|t| {
-        let y = t * y_lips;
-        [-p.half_width_above(y, trachea_width), y]
-    }));
-    let fan_len = FAN_TOP - pts[i_c][1];
-    let mut u_right: Vec<[f64; 2]> = graded_params(n_sup_fold, fan_len, h_glottis)
+    // Wall nodes by arc length along the wall, so a steep junction gets as many as
+    // its length asks for and the wall chords follow it.
+    let wall_at = |y: f64| [-p.half_width_above(y, trachea_width), y];
+    let n_sample = 20_000;
+    let mut wall_s = vec![0.0; n_sample + 1];
+    let mut prev = wall_at(0.0);
+    for i in 1..=n_sample {
+        let q = wall_at(y_lips * i as f64 / n_sample as f64);
+        wall_s[i] = wall_s[i - 1] + seg_len(prev, q);
+        prev = q;
+    }
+    let wall_len = wall_s[n_sample];
+    let m_tract = graded_count(wall_len, h_k5, h_end).max(4);
+    let tract_t = graded_params(m_tract, wall_len, h_k5);
+    let wall_y: Vec<f64> = tract_t
         .iter()
-        .map(|t| axis(pts[i_c][1] + t * fan_len))
+        .map(|t| {
+            let target = t * wall_len;
+            let k = wall_s.partition_point(|&v| v < target).clamp(1, n_sample);
+            let f = (target - wall_s[k - 1]) / (wall_s[k] - wall_s[k - 1]).max(1e-300);
+            y_lips * ((k - 1) as f64 + f.clamp(0.0, 1.0)) / n_sample as f64
+        })
         .collect();
-    u_right.extend(tract_t.iter().skip(1).map(|t| {
-        let y = t * y_lips;
-        axis(y + FAN_TOP * (1.0 - y / FAN_BLEND).max(0.0))
-    }));
+    let mut u_left: Vec<[f64; 2]> = pts[pu..=n_pts].to_vec();
+    u_left.extend(wall_y.iter().skip(1).map(|&y| wall_at(y)));
+    let fold_side = &pts[i_c..=n_pts];
+    let mut s_frac = vec![0.0; fold_side.len()];
+    for j in 1..fold_side.len() {
+        s_frac[j] = s_frac[j - 1] + seg_len(fold_side[j - 1], fold_side[j]);
+    }
+    let total = s_frac[s_frac.len() - 1];
+    let mut u_right: Vec<[f64; 2]> = fold_side
+        .iter()
+        .zip(&s_frac)
+        .map(|(q, sf)| axis(q[1] + fan_top * sf / total))
+        .collect();
+    // Above the fan, rows meet the axis at max-blend heights `fan_top + y/2` up to
+    // `y = 2 fan_top`, then level: shallower than the narrowing wall, so they stay in.
+    u_right.extend(
+        wall_y
+            .iter()
+            .skip(1)
+            .map(|&y| axis(y + fan_top * (1.0 - y / (2.0 * fan_top)).max(0.0))),
+    );
     let last = u_right.len() - 1;
     u_right[last] = axis(y_lips);
     let u_grid: Vec<Vec<[f64; 2]>> = u_left
@@ -235,7 +264,7 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         if !grid_is_valid(g) {
             return Err(PhonationError::Geometry(format!(
                 "the {name} air block has inverted cells after smoothing; \
-                 try other extra_columns or a finer fold mesh"
+                 a longer or less steep supraglottal junction avoids this"
             )));
         }
     }

@@ -294,6 +294,9 @@ pub fn grid_is_valid(g: &[Vec<[f64; 2]>]) -> bool {
                     sign = cr.signum();
                 }
                 if cr * sign <= 0.0 {
+                    if std::env::var("VOXRS_DEBUG_GRID").is_ok() {
+                        eprintln!("DEBUG invalid cell ({i},{j}) corner {c} at {:?}", b);
+                    }
                     return false;
                 }
             }

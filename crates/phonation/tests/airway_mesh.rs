@@ -15,8 +15,8 @@ fn params(gamma: f64, length: f64) -> AirwayParams {
     AirwayParams {
         trachea_length_m: 74e-3,
         tract: WidthProfile::from_sections(&a.lengths_m, &w),
-        junction_flat_length_m: 2e-3,
-        junction_transition_length_m: 10e-3,
+        junction_flat_length_m: 0.0,
+        junction_transition_length_m: 2e-3,
         glottis_cells: 12,
         end_cell_size_m: 5e-3,
         smoothing_sweeps: 200,
@@ -91,6 +91,9 @@ fn air_mesh_shares_fold_nodes_and_is_well_shaped() {
         })
         .count();
     assert_eq!(across, 12);
-    assert!(amin > 10.0, "{amin}");
+    // The sharpest cells fill the wedge between the superior fold surface and the
+    // first row at the clamped lateral corner (see docs/phonation-geometry.md).
+    assert!(amin > 2.0, "{amin}");
+    assert!(ar < 150.0, "{ar}");
     let _ = SUPRAGLOTTAL;
 }
