@@ -188,11 +188,13 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     // into equal cells. Rows with ordered ends on both sides cannot cross, so no
     // cell inverts as long as every row stays inside the channel. The fold's rows
     // fan onto the axis up to `fan_top` above the folds (the flat part of the
-    // junction plus 60% of its transition, at most 3 mm: the row from the lateral
-    // corner then stays below the narrowing cosine wall); the wall rows then meet the axis at their own height plus an
+    // junction plus 60% of its transition, counted up to 2 mm, at most 3 mm: the row
+    // from the lateral corner then stays below the narrowing cosine wall, and the
+    // rows leaving the narrowing wall are shallower than it, so the cells there stay
+    // convex); the wall rows then meet the axis at their own height plus an
     // offset that fades out, so the tract rows are level.
-    let fan_top =
-        (p.junction_flat_length_m + 0.6 * p.junction_transition_length_m).clamp(0.3e-3, 3e-3);
+    let fan_top = (p.junction_flat_length_m + 0.6 * p.junction_transition_length_m.min(2e-3))
+        .clamp(0.3e-3, 3e-3);
     let n_sup_fold = n_pts - pu;
     let h_k5 = seg_len(pts[n_pts], pts[n_pts - 1]);
     // Wall nodes by arc length along the wall, so a steep junction gets as many as

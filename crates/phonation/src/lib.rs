@@ -12,5 +12,7 @@ pub mod m5;
 pub use error::{PhonationError, Result};
 pub mod airway_mesh;
 pub mod area_function;
+pub mod case;
 pub mod modal;
+pub mod model;
 pub mod tube1d;

@@ -12,6 +12,7 @@ use crate::airway_mesh::{submesh, AirwayMesh, SUPRAGLOTTAL};
 use crate::error::Result;
 use crate::fold_mesh::{FoldMesh, EPITHELIUM, LIGAMENT, MUSCLE, SLP};
 use voxrs_fem::eigen::{lowest_eigenpairs_constrained, EigenOptions};
+use voxrs_fem::mesh::Mesh;
 use voxrs_fem::solid::{MaterialModel, SolidMaterial, SolidModel};
 
 /// Isotropic linear-elastic properties of one tissue layer (SI).
@@ -64,6 +65,16 @@ pub fn fold_frequencies(
     layers: &[LayerMaterial; 4],
     n: usize,
 ) -> Result<Vec<f64>> {
+    fold_frequencies_of_mesh(&fold.mesh, layers, n)
+}
+
+/// As [`fold_frequencies`] for any fold mesh with the layer region ids 1-4 and a tag
+/// ending in `clamped` (a mesh of both folds gives each frequency twice).
+pub fn fold_frequencies_of_mesh(
+    mesh: &Mesh,
+    layers: &[LayerMaterial; 4],
+    n: usize,
+) -> Result<Vec<f64>> {
     let ids = [EPITHELIUM, SLP, LIGAMENT, MUSCLE];
     let mats: Vec<(u32, SolidMaterial)> = ids
         .iter()
@@ -80,14 +91,18 @@ pub fn fold_frequencies(
             .map(|s| (id, s))
         })
         .collect::<std::result::Result<_, _>>()?;
-    let clamped = fold
-        .mesh
+    let clamped = mesh
         .tag_names()
         .iter()
         .find(|t| t.ends_with("clamped"))
         .cloned()
         .unwrap_or_else(|| "clamped".into());
-    let mut model = SolidModel::new(fold.mesh.clone(), &mats)?;
+    let present = mesh.region_ids();
+    let mats: Vec<(u32, SolidMaterial)> = mats
+        .into_iter()
+        .filter(|(id, _)| present.contains(id))
+        .collect();
+    let mut model = SolidModel::new(mesh.clone(), &mats)?;
     model.fix(&clamped, &[0, 1])?;
     // The core's default (shift 0, residual 1e-10) stalls on fine nearly
     // incompressible folds; a shift under the lowest mode and a residual of 1e-8
@@ -115,6 +130,20 @@ pub fn fold_frequencies(
 /// The lowest `n` formants (Hz) of the supraglottal air of `air` at sound speed
 /// `sound_speed` (m/s).
 pub fn tract_formants(air: &AirwayMesh, sound_speed: f64, n: usize) -> Result<Vec<f64>> {
-    let tract = submesh(&air.mesh, &[SUPRAGLOTTAL])?;
+    tract_formants_of_mesh(&air.mesh, sound_speed, n)
+}
+
+/// As [`tract_formants`] for any air mesh with an `outlet` tag: its supraglottal
+/// region if it has one (region id 12 or a region named `supraglottal`), else all of it.
+pub fn tract_formants_of_mesh(mesh: &Mesh, sound_speed: f64, n: usize) -> Result<Vec<f64>> {
+    let id = mesh.region_id("supraglottal").or_else(|| {
+        mesh.region_ids()
+            .contains(&SUPRAGLOTTAL)
+            .then_some(SUPRAGLOTTAL)
+    });
+    let tract = match id {
+        Some(id) => submesh(mesh, &[id])?,
+        None => mesh.clone(),
+    };
     Ok(voxrs_flow::acoustic::helmholtz_modes(&tract, sound_speed, &["outlet"], n)?.frequencies_hz)
 }
