@@ -4,6 +4,7 @@
 //! continuity equation for both the compressible and the incompressible air,
 //! pseudo-elastic mesh motion, and acoustic (Helmholtz) modal analysis.
 
+pub mod acoustic;
 pub mod air;
 pub mod bc;
 pub mod error;
