@@ -7,6 +7,7 @@ expect: plotting, case loading, the command line.
 from voxrs._core import (  # noqa: F401
     ConvergenceError,
     CaseError,
+    FlowSimulation,
     InputError,
     Mesh,
     MeshError,
@@ -17,6 +18,8 @@ from voxrs._core import (  # noqa: F401
     set_num_threads,
 )
 from voxrs.plotting import plot_mesh  # noqa: F401
+from voxrs import flow  # noqa: F401
+from voxrs.flow import plot_flow_field  # noqa: F401
 
 __all__ = [
     "Mesh",
@@ -27,6 +30,9 @@ __all__ = [
     "SolverError",
     "ConvergenceError",
     "plot_mesh",
+    "FlowSimulation",
+    "flow",
+    "plot_flow_field",
     "num_threads",
     "set_num_threads",
     "__version__",

@@ -60,7 +60,10 @@ impl Air {
         positive("air.density_kg_m3", self.density_kg_m3)?;
         positive("air.gas_constant_j_kg_k", self.gas_constant_j_kg_k)?;
         positive("air.cp_j_kg_k", self.cp_j_kg_k)?;
-        positive("air.stagnation_temperature_k", self.stagnation_temperature_k)?;
+        positive(
+            "air.stagnation_temperature_k",
+            self.stagnation_temperature_k,
+        )?;
         positive("air.atmospheric_pressure_pa", self.atmospheric_pressure_pa)?;
         if !(self.viscosity_pa_s.is_finite() && self.viscosity_pa_s >= 0.0) {
             return Err(FlowError::InvalidParameter {
@@ -105,6 +108,10 @@ mod tests {
         assert!(msg.contains("air.viscosity_pa_s"), "{msg}");
         let mut a = Air::default();
         a.sound_speed_m_s = f64::NAN;
-        assert!(a.validate().unwrap_err().to_string().contains("sound_speed"));
+        assert!(a
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("sound_speed"));
     }
 }

@@ -27,7 +27,11 @@ pub enum FlowError {
     #[error(
         "mesh motion rejected: cell {cell} would reach quality {quality:.3e} (min of area / reference area and corner Jacobian / area), below the limit {limit:.3e}; the mesh was left unchanged"
     )]
-    MeshQuality { cell: usize, quality: f64, limit: f64 },
+    MeshQuality {
+        cell: usize,
+        quality: f64,
+        limit: f64,
+    },
     /// A point outside the mesh was given to a probe.
     #[error("point ({x:.6e}, {y:.6e}) m lies outside the fluid mesh")]
     PointOutside { x: f64, y: f64 },

@@ -7,9 +7,9 @@
 pub mod air;
 pub mod bc;
 pub mod error;
+pub mod mesh_motion;
 pub mod ns;
+pub mod outputs;
 pub mod solver;
 pub mod state;
 pub mod time;
-pub mod mesh_motion;
-pub mod outputs;

@@ -102,17 +102,29 @@ pub struct MeshMotion {
 impl MeshMotion {
     /// Builds and factors the mesh-motion operator; `constrained_nodes = None` means
     /// every node on the mesh boundary.
-    pub fn new(mesh: Arc<Mesh>, opts: MeshMotionOptions, constrained_nodes: Option<&[usize]>) -> Result<Self> {
+    pub fn new(
+        mesh: Arc<Mesh>,
+        opts: MeshMotionOptions,
+        constrained_nodes: Option<&[usize]>,
+    ) -> Result<Self> {
         let bad = |field: &'static str, v: f64, allowed: &str| FlowError::InvalidParameter {
             field,
             value: format!("{v}"),
             allowed: allowed.into(),
         };
         if !(opts.stiffening_exponent.is_finite() && opts.stiffening_exponent >= 0.0) {
-            return Err(bad("stiffening_exponent", opts.stiffening_exponent, "must be finite and >= 0"));
+            return Err(bad(
+                "stiffening_exponent",
+                opts.stiffening_exponent,
+                "must be finite and >= 0",
+            ));
         }
         if !(0.0..0.5).contains(&opts.poisson_ratio) {
-            return Err(bad("poisson_ratio", opts.poisson_ratio, "must lie in [0, 0.5)"));
+            return Err(bad(
+                "poisson_ratio",
+                opts.poisson_ratio,
+                "must lie in [0, 0.5)",
+            ));
         }
         if !(opts.min_quality > 0.0 && opts.min_quality < 1.0) {
             return Err(bad("min_quality", opts.min_quality, "must lie in (0, 1)"));
@@ -125,14 +137,19 @@ impl MeshMotion {
                 v
             }
             None => {
-                let mut v: Vec<usize> = mesh.exterior_faces().iter().flat_map(|e| e.nodes).collect();
+                let mut v: Vec<usize> =
+                    mesh.exterior_faces().iter().flat_map(|e| e.nodes).collect();
                 v.sort_unstable();
                 v.dedup();
                 v
             }
         };
         if let Some(&b) = nodes.iter().find(|&&n| n >= mesh.n_nodes()) {
-            return Err(bad("constrained_nodes", b as f64, "node indices must be < the number of nodes"));
+            return Err(bad(
+                "constrained_nodes",
+                b as f64,
+                "node indices must be < the number of nodes",
+            ));
         }
         let dm = DofMap::new(mesh.n_nodes(), 2).map_err(FlowError::Fem)?;
         let (flat, offs) = dm.cell_dofs(&mesh);
@@ -224,7 +241,10 @@ impl MeshMotion {
         let mut rhs: Vec<f64> = kg.iter().map(|v| -v).collect();
         let (cp, ri) = (self.pattern.col_ptr(), self.pattern.row_idx());
         for &d in self.dirichlet.dofs() {
-            let diag = (cp[d]..cp[d + 1]).find(|&p| ri[p] == d).map(|p| self.stiffness[p].abs()).unwrap_or(1.0);
+            let diag = (cp[d]..cp[d + 1])
+                .find(|&p| ri[p] == d)
+                .map(|p| self.stiffness[p].abs())
+                .unwrap_or(1.0);
             let diag = if diag != 0.0 { diag } else { 1.0 };
             rhs[d] = diag * g[d];
         }
@@ -261,4 +281,3 @@ impl MeshMotion {
         worst
     }
 }
-

@@ -79,13 +79,7 @@ pub struct CellInput<'a> {
 }
 
 /// Stabilization parameters `(tau_M [s], tau_C [m^2/s])` at one point.
-pub fn stabilization(
-    a: [f64; 2],
-    grads: &[[f64; 2]],
-    h: f64,
-    nu: f64,
-    dt: f64,
-) -> (f64, f64) {
+pub fn stabilization(a: [f64; 2], grads: &[[f64; 2]], h: f64, nu: f64, dt: f64) -> (f64, f64) {
     let speed = a[0].hypot(a[1]);
     let mut s = 0.0;
     for g in grads {
@@ -189,8 +183,8 @@ pub fn cell_residual(
                         + tau_m * adg * r_m[i]
                         + p.rho0 * tau_c * g[a][i] * r_c);
             }
-            res[3 * a + 2] += dx
-                * (nb[a] * r_c + tau_m / p.rho0 * (g[a][0] * r_m[0] + g[a][1] * r_m[1]));
+            res[3 * a + 2] +=
+                dx * (nb[a] * r_c + tau_m / p.rho0 * (g[a][0] * r_m[0] + g[a][1] * r_m[1]));
         }
         let Some(jac) = jac.as_deref_mut() else {
             continue;

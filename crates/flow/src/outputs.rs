@@ -80,7 +80,11 @@ pub fn locate_in_cell(mesh: &Mesh, x: &[[f64; 2]], c: usize, point: [f64; 2]) ->
         }
     }
     let tol = 1e-10 * ((hi[0] - lo[0]) + (hi[1] - lo[1]));
-    if point[0] < lo[0] - tol || point[0] > hi[0] + tol || point[1] < lo[1] - tol || point[1] > hi[1] + tol {
+    if point[0] < lo[0] - tol
+        || point[0] > hi[0] + tol
+        || point[1] < lo[1] - tol
+        || point[1] > hi[1] + tol
+    {
         return None;
     }
     let mut xi = match kind {
@@ -189,7 +193,8 @@ pub fn flow_rate_tag(s: &FlowSolver, tag: &str) -> Result<f64> {
     let mut ev = EdgeValues::new(EdgeKind::Line2, 3);
     let mut q_total = 0.0;
     for e in edges {
-        ev.reinit(&[x[e.nodes[0]], x[e.nodes[1]]]).map_err(FlowError::Fem)?;
+        ev.reinit(&[x[e.nodes[0]], x[e.nodes[1]]])
+            .map_err(FlowError::Fem)?;
         for q in 0..ev.n_points() {
             let nb = ev.basis(q);
             let nrm = ev.normal(q);
@@ -245,16 +250,15 @@ pub fn traction_integral(s: &FlowSolver, tag: &str) -> Result<[f64; 2]> {
     let mut f = [0.0; 2];
     let mut buf = Vec::new();
     for e in edges {
-        ev.reinit(&[x[e.nodes[0]], x[e.nodes[1]]]).map_err(FlowError::Fem)?;
+        ev.reinit(&[x[e.nodes[0]], x[e.nodes[1]]])
+            .map_err(FlowError::Fem)?;
         let nodes = mesh.cell(e.cell);
         buf.clear();
         buf.extend(nodes.iter().map(|&i| x[i]));
         for q in 0..ev.n_points() {
             let pt = ev.point(q);
-            let xi = locate_in_cell(mesh, x, e.cell, pt).ok_or(FlowError::PointOutside {
-                x: pt[0],
-                y: pt[1],
-            })?;
+            let xi = locate_in_cell(mesh, x, e.cell, pt)
+                .ok_or(FlowError::PointOutside { x: pt[0], y: pt[1] })?;
             // Gradients at xi: J from the reference gradients.
             let el = reference_cell(mesh.cell_kind(e.cell));
             let nn = nodes.len();
@@ -271,7 +275,10 @@ pub fn traction_integral(s: &FlowSolver, tag: &str) -> Result<[f64; 2]> {
                 }
             }
             let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-            let inv = [[j[1][1] / det, -j[0][1] / det], [-j[1][0] / det, j[0][0] / det]];
+            let inv = [
+                [j[1][1] / det, -j[0][1] / det],
+                [-j[1][0] / det, j[0][0] / det],
+            ];
             let nrm = ev.normal(q);
             let (mut p, mut dvdn) = (0.0, [0.0; 2]);
             for a in 0..nn {

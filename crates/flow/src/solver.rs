@@ -104,13 +104,21 @@ impl FlowOptions {
         if self.max_iterations == 0 {
             return Err(bad("max_iterations", 0.0, "must be >= 1"));
         }
-        for (f, v) in [("rtol", self.rtol), ("atol", self.atol), ("xtol", self.xtol)] {
+        for (f, v) in [
+            ("rtol", self.rtol),
+            ("atol", self.atol),
+            ("xtol", self.xtol),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(f, v, "must be finite and >= 0"));
             }
         }
         if !(self.reuse_max_ratio > 0.0 && self.reuse_max_ratio < 1.0) {
-            return Err(bad("reuse_max_ratio", self.reuse_max_ratio, "must lie in (0, 1)"));
+            return Err(bad(
+                "reuse_max_ratio",
+                self.reuse_max_ratio,
+                "must lie in (0, 1)",
+            ));
         }
         for (f, v) in [
             ("supg_pspg", self.supg_pspg),
@@ -212,9 +220,9 @@ impl FlowSolver {
         let mut natural_edges = Vec::new();
         let mut strong_nodes = Vec::new();
         for (k, bc) in bcs.iter().enumerate() {
-            let edges = mesh.edges_with_tag(bc.tag()).map_err(|e| {
-                FlowError::InvalidBoundary(format!("condition {k} ({bc:?}): {e}"))
-            })?;
+            let edges = mesh
+                .edges_with_tag(bc.tag())
+                .map_err(|e| FlowError::InvalidBoundary(format!("condition {k} ({bc:?}): {e}")))?;
             if edges.is_empty() {
                 return Err(FlowError::InvalidBoundary(format!(
                     "condition {k} ({bc:?}): tag `{}` has no edges",
@@ -374,7 +382,9 @@ impl FlowSolver {
             buf.clear();
             buf.extend(self.mesh.cell(c).iter().map(|&i| coords[i]));
             cv.reinit(self.mesh.cell_kind(c), &buf).map_err(|e| {
-                FlowError::Fem(FemError::InvalidMesh(format!("next coordinates: cell {c}: {e}")))
+                FlowError::Fem(FemError::InvalidMesh(format!(
+                    "next coordinates: cell {c}: {e}"
+                )))
             })?;
         }
         self.x_next.copy_from_slice(coords);
@@ -540,68 +550,72 @@ impl FlowSolver {
             lsic: self.opts.lsic,
         };
         let mesh = &self.mesh;
-        let (x_af, w, y_af, yd_am, v_tau) = (&self.x_af, &self.w, &self.y_af, &self.yd_am, &self.v_tau);
+        let (x_af, w, y_af, yd_am, v_tau) =
+            (&self.x_af, &self.w, &self.y_af, &self.yd_am, &self.v_tau);
         let source = self.source.clone();
         let jac = if with_jacobian {
             Some(self.jac.as_mut_slice())
         } else {
             None
         };
-        self.assembler.assemble(
-            jac,
-            Some(&mut self.res),
-            || Scratch {
-                cv: CellValues::new(2),
-                coords: Vec::with_capacity(4),
-                state: Vec::with_capacity(12),
-                rate: Vec::with_capacity(12),
-                w: Vec::with_capacity(4),
-                vt: Vec::with_capacity(4),
-                src: Vec::new(),
-            },
-            |s, local| {
-                let e = local.element;
-                let nodes = mesh.cell(e);
-                s.coords.clear();
-                s.state.clear();
-                s.rate.clear();
-                s.w.clear();
-                s.vt.clear();
-                for &n in nodes {
-                    s.coords.push(x_af[n]);
-                    s.state.extend_from_slice(&y_af[3 * n..3 * n + 3]);
-                    s.rate.extend_from_slice(&yd_am[3 * n..3 * n + 3]);
-                    s.w.push(w[n]);
-                    s.vt.push(v_tau[n]);
-                }
-                s.cv.reinit(mesh.cell_kind(e), &s.coords)
-                    .map_err(|err| FemError::InvalidMesh(format!("cell {e} at t_(n+alpha_f): {err}")))?;
-                let sources = if let Some(f) = &source {
-                    s.src.clear();
-                    for q in 0..s.cv.n_points() {
-                        s.src.push(f(s.cv.point(q), t_af));
+        self.assembler
+            .assemble(
+                jac,
+                Some(&mut self.res),
+                || Scratch {
+                    cv: CellValues::new(2),
+                    coords: Vec::with_capacity(4),
+                    state: Vec::with_capacity(12),
+                    rate: Vec::with_capacity(12),
+                    w: Vec::with_capacity(4),
+                    vt: Vec::with_capacity(4),
+                    src: Vec::new(),
+                },
+                |s, local| {
+                    let e = local.element;
+                    let nodes = mesh.cell(e);
+                    s.coords.clear();
+                    s.state.clear();
+                    s.rate.clear();
+                    s.w.clear();
+                    s.vt.clear();
+                    for &n in nodes {
+                        s.coords.push(x_af[n]);
+                        s.state.extend_from_slice(&y_af[3 * n..3 * n + 3]);
+                        s.rate.extend_from_slice(&yd_am[3 * n..3 * n + 3]);
+                        s.w.push(w[n]);
+                        s.vt.push(v_tau[n]);
                     }
-                    Some(s.src.as_slice())
-                } else {
-                    None
-                };
-                let input = CellInput {
-                    coords: &s.coords,
-                    state: &s.state,
-                    rate: &s.rate,
-                    mesh_velocity: &s.w,
-                    tau_velocity: &s.vt,
-                    sources,
-                };
-                let jac = if with_jacobian {
-                    Some(&mut *local.matrix)
-                } else {
-                    None
-                };
-                cell_residual(&s.cv, &params, &input, local.vector, jac);
-                Ok(())
-            },
-        ).map_err(fem)?;
+                    s.cv.reinit(mesh.cell_kind(e), &s.coords).map_err(|err| {
+                        FemError::InvalidMesh(format!("cell {e} at t_(n+alpha_f): {err}"))
+                    })?;
+                    let sources = if let Some(f) = &source {
+                        s.src.clear();
+                        for q in 0..s.cv.n_points() {
+                            s.src.push(f(s.cv.point(q), t_af));
+                        }
+                        Some(s.src.as_slice())
+                    } else {
+                        None
+                    };
+                    let input = CellInput {
+                        coords: &s.coords,
+                        state: &s.state,
+                        rate: &s.rate,
+                        mesh_velocity: &s.w,
+                        tau_velocity: &s.vt,
+                        sources,
+                    };
+                    let jac = if with_jacobian {
+                        Some(&mut *local.matrix)
+                    } else {
+                        None
+                    };
+                    cell_residual(&s.cv, &params, &input, local.vector, jac);
+                    Ok(())
+                },
+            )
+            .map_err(fem)?;
         if !interior_only {
             self.add_natural(t_af)?;
         }
@@ -697,7 +711,11 @@ impl FlowSolver {
             if it == self.opts.max_iterations {
                 break;
             }
-            if self.opts.reuse_factorization && it > 0 && !with_jac && r > self.opts.reuse_max_ratio * r_prev {
+            if self.opts.reuse_factorization
+                && it > 0
+                && !with_jac
+                && r > self.opts.reuse_max_ratio * r_prev
+            {
                 // The stale factors contract too slowly: refactor now with a fresh Jacobian.
                 let ta = Instant::now();
                 self.assemble(true, false, t_af)?;

@@ -124,7 +124,10 @@ mod tests {
         let e2 = 1.0 - a.mode_response(w, 0.5e-4).frequency_ratio;
         assert!((e1 / e2 - 4.0).abs() < 0.3, "phase error ratio {}", e1 / e2);
         let d5 = a.mode_response(w, 1e-4).amplitude_per_cycle;
-        let d0 = GeneralizedAlpha::new(0.0).unwrap().mode_response(w, 1e-4).amplitude_per_cycle;
+        let d0 = GeneralizedAlpha::new(0.0)
+            .unwrap()
+            .mode_response(w, 1e-4)
+            .amplitude_per_cycle;
         assert!(d0 < d5 && d5 < 1.0);
         assert!(GeneralizedAlpha::new(1.5).is_err());
     }

@@ -18,7 +18,13 @@ const RHO: f64 = 1.205;
 /// Duct [0, l] x [0, hgt]: closed (v_x = 0) at x = 0, open (p = 0) at x = l, slip walls.
 fn duct(nx: usize, l: f64, dt: f64, rho_inf: f64, model: FlowModel) -> FlowSolver {
     let mesh = channel(nx, 2, l, 0.01, CellKind::Quad4, 0.0);
-    let opts = FlowOptions { model, dt, rho_inf, reuse_factorization: true, ..Default::default() };
+    let opts = FlowOptions {
+        model,
+        dt,
+        rho_inf,
+        reuse_factorization: true,
+        ..Default::default()
+    };
     let bcs = vec![
         BoundaryCondition::slip("left", 0),
         BoundaryCondition::pressure("right", 0.0),
@@ -80,7 +86,10 @@ fn closed_open_duct_rings_at_quarter_wave_frequencies_and_matches_the_dispersion
         let f0 = quarter_wave(n);
         let f = peak_frequency(&fine, dt_fine, 0.8 * f0, 1.2 * f0);
         f_fine[n - 1] = f;
-        println!("dt=1e-5: mode {n}: {f:.2} Hz, exact {f0:.2} Hz, error {:+.3}%", 100.0 * (f / f0 - 1.0));
+        println!(
+            "dt=1e-5: mode {n}: {f:.2} Hz, exact {f0:.2} Hz, error {:+.3}%",
+            100.0 * (f / f0 - 1.0)
+        );
         assert!((f / f0 - 1.0).abs() < 5e-3);
     }
     // dt = 1e-4 s (the paper's step), 100 ms of record.
@@ -91,15 +100,22 @@ fn closed_open_duct_rings_at_quarter_wave_frequencies_and_matches_the_dispersion
         let f = peak_frequency(&coarse, dt, 0.7 * f0, 1.1 * f0);
         // Prediction: the scheme's phase error applied to the semi-discrete mode,
         // whose frequency the fine step measures (its own phase error removed).
-        let fs = f_fine[n - 1] / ga.mode_response(2.0 * std::f64::consts::PI * f_fine[n - 1], dt_fine).frequency_ratio;
-        let pred = fs * ga.mode_response(2.0 * std::f64::consts::PI * fs, dt).frequency_ratio;
+        let fs = f_fine[n - 1]
+            / ga.mode_response(2.0 * std::f64::consts::PI * f_fine[n - 1], dt_fine)
+                .frequency_ratio;
+        let pred = fs
+            * ga.mode_response(2.0 * std::f64::consts::PI * fs, dt)
+                .frequency_ratio;
         println!(
             "dt=1e-4: mode {n}: {f:.2} Hz, error {:+.3}% vs exact; predicted {pred:.2} Hz ({:+.3}%), measured - predicted {:+.3}%",
             100.0 * (f / f0 - 1.0),
             100.0 * (pred / f0 - 1.0),
             100.0 * (f / pred - 1.0)
         );
-        assert!((f / pred - 1.0).abs() < 5e-3, "mode {n}: {f} vs predicted {pred}");
+        assert!(
+            (f / pred - 1.0).abs() < 5e-3,
+            "mode {n}: {f} vs predicted {pred}"
+        );
     }
     let d_fine = damping_per_cycle(&fine, dt_fine, f_fine[2]);
     let f3c = peak_frequency(&coarse, dt, 0.7 * quarter_wave(3), 1.1 * quarter_wave(3));
@@ -155,7 +171,10 @@ fn gaussian_pulse_travels_at_the_speed_of_sound() {
     }
     let (t2, x2) = (s.time(), peak(&s));
     let speed = (x2 - x1) / (t2 - t1);
-    println!("pulse speed {speed:.3} m/s (c = {C}), error {:+.3}%", 100.0 * (speed / C - 1.0));
+    println!(
+        "pulse speed {speed:.3} m/s (c = {C}), error {:+.3}%",
+        100.0 * (speed / C - 1.0)
+    );
     assert!((speed / C - 1.0).abs() < 5e-3);
 }
 
@@ -168,7 +187,14 @@ fn incompressible_model_carries_no_wave() {
         let mesh = channel(200, 2, l, 0.01, CellKind::Quad4, 0.0);
         let mut air = voxrs_flow::air::Air::default();
         air.sound_speed_m_s = c;
-        let opts = FlowOptions { model, air, dt: 1e-5, rho_inf: 0.5, reuse_factorization: true, ..Default::default() };
+        let opts = FlowOptions {
+            model,
+            air,
+            dt: 1e-5,
+            rho_inf: 0.5,
+            reuse_factorization: true,
+            ..Default::default()
+        };
         let bcs = vec![
             BoundaryCondition::VelocityComponent {
                 tag: "left".into(),

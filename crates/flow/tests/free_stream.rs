@@ -13,7 +13,12 @@ fn run(model: FlowModel, kind: CellKind) -> f64 {
     let (l, h) = (0.02, 0.01);
     let mesh = channel(16, 8, l, h, kind, 0.2);
     let u = [3.0, -1.0];
-    let opts = FlowOptions { model, dt: 1e-4, rho_inf: 0.5, ..Default::default() };
+    let opts = FlowOptions {
+        model,
+        dt: 1e-4,
+        rho_inf: 0.5,
+        ..Default::default()
+    };
     let mut bcs: Vec<BoundaryCondition> = ["left", "bottom", "top"]
         .iter()
         .map(|t| BoundaryCondition::velocity(t, move |_, _| u))
@@ -44,7 +49,10 @@ fn run(model: FlowModel, kind: CellKind) -> f64 {
         s.set_next_coordinates(&next).unwrap();
         s.step().unwrap();
         for c in s.state().chunks(3) {
-            worst = worst.max((c[0] - u[0]).abs()).max((c[1] - u[1]).abs()).max(c[2].abs());
+            worst = worst
+                .max((c[0] - u[0]).abs())
+                .max((c[1] - u[1]).abs())
+                .max(c[2].abs());
         }
     }
     worst

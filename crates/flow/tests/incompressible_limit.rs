@@ -14,8 +14,17 @@ use voxrs_flow::state::FlowModel;
 fn run(model: FlowModel, c: f64) -> Vec<[f64; 3]> {
     let (u0, f) = (1e-3, 100.0);
     let mesh = channel(50, 2, 0.2, 0.01, CellKind::Quad4, 0.0);
-    let air = Air { sound_speed_m_s: c, ..Air::default() };
-    let opts = FlowOptions { model, air, dt: 1e-4, rho_inf: 0.0, ..Default::default() };
+    let air = Air {
+        sound_speed_m_s: c,
+        ..Air::default()
+    };
+    let opts = FlowOptions {
+        model,
+        air,
+        dt: 1e-4,
+        rho_inf: 0.0,
+        ..Default::default()
+    };
     let bcs = vec![
         BoundaryCondition::VelocityComponent {
             tag: "left".into(),
@@ -28,10 +37,12 @@ fn run(model: FlowModel, c: f64) -> Vec<[f64; 3]> {
     ];
     let mut s = FlowSolver::new(mesh, opts, bcs).unwrap();
     let mut probe = PointProbe::new([0.1, 0.005]);
-    (0..50).map(|_| {
-        s.step().unwrap();
-        probe.sample(&s).unwrap()
-    }).collect()
+    (0..50)
+        .map(|_| {
+            s.step().unwrap();
+            probe.sample(&s).unwrap()
+        })
+        .collect()
 }
 
 #[test]
@@ -44,7 +55,12 @@ fn compressible_model_tends_to_the_incompressible_one_as_c_grows() {
         let com = run(FlowModel::Compressible, c);
         // After the start-up acoustic transient (annihilated by rho_inf = 0: its modes
         // have omega dt >> 1) the difference is the compressibility, O((omega L / c)^2).
-        let e = inc[10..].iter().zip(&com[10..]).map(|(a, b)| (a[2] - b[2]).abs()).fold(0.0, f64::max) / pmax;
+        let e = inc[10..]
+            .iter()
+            .zip(&com[10..])
+            .map(|(a, b)| (a[2] - b[2]).abs())
+            .fold(0.0, f64::max)
+            / pmax;
         println!("c = {c} m/s: max |p_c - p_i| / max |p_i| = {e:.3e}");
         cs.push(c);
         errs.push(e);

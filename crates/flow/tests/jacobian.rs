@@ -5,7 +5,9 @@ use voxrs_fem::{CellKind, CellValues};
 use voxrs_flow::ns::{cell_residual, CellInput, KernelParams};
 
 fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     ((*seed >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
 }
 
@@ -14,11 +16,19 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
     let nd = 3 * nn;
     let mut seed = 42u64;
     let state: Vec<f64> = (0..nd)
-        .map(|k| if k % 3 == 2 { 50.0 * lcg(&mut seed) } else { 3.0 * lcg(&mut seed) })
+        .map(|k| {
+            if k % 3 == 2 {
+                50.0 * lcg(&mut seed)
+            } else {
+                3.0 * lcg(&mut seed)
+            }
+        })
         .collect();
     let rate: Vec<f64> = (0..nd).map(|_| 1e3 * lcg(&mut seed)).collect();
     let w: Vec<[f64; 2]> = (0..nn).map(|_| [lcg(&mut seed), lcg(&mut seed)]).collect();
-    let vt: Vec<[f64; 2]> = (0..nn).map(|_| [2.0 * lcg(&mut seed), 2.0 * lcg(&mut seed)]).collect();
+    let vt: Vec<[f64; 2]> = (0..nn)
+        .map(|_| [2.0 * lcg(&mut seed), 2.0 * lcg(&mut seed)])
+        .collect();
     let p = KernelParams {
         rho0: 1.205,
         bulk_modulus: bulk,
@@ -51,7 +61,8 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
     let mut max_entry: f64 = 0.0;
     for k in 0..nd {
         let eps = 1e-6 * (1.0 + state[k].abs());
-        let (mut sp, mut rp, mut sm, mut rm) = (state.clone(), rate.clone(), state.clone(), rate.clone());
+        let (mut sp, mut rp, mut sm, mut rm) =
+            (state.clone(), rate.clone(), state.clone(), rate.clone());
         sp[k] += p.c_state * eps;
         rp[k] += p.c_rate * eps;
         sm[k] -= p.c_state * eps;
@@ -64,12 +75,20 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
         }
     }
     assert!(r0.iter().all(|v| v.is_finite()));
-    assert!(max_err <= 1e-7 * max_entry, "Jacobian error {max_err:.3e} vs max entry {max_entry:.3e}");
+    assert!(
+        max_err <= 1e-7 * max_entry,
+        "Jacobian error {max_err:.3e} vs max entry {max_entry:.3e}"
+    );
 }
 
 #[test]
 fn jacobian_matches_finite_differences_on_a_distorted_quad() {
-    let c = [[0.0, 0.0], [1.1e-3, 0.1e-3], [1.3e-3, 0.9e-3], [-0.1e-3, 1.2e-3]];
+    let c = [
+        [0.0, 0.0],
+        [1.1e-3, 0.1e-3],
+        [1.3e-3, 0.9e-3],
+        [-0.1e-3, 1.2e-3],
+    ];
     check(CellKind::Quad4, &c, 1.205 * 353.0 * 353.0);
     check(CellKind::Quad4, &c, 1e15);
 }

@@ -32,7 +32,12 @@ fn dh(t: f64) -> f64 {
 
 /// Exact (v_x, v_y, p) and their time derivatives.
 fn exact(x: [f64; 2], t: f64) -> ([f64; 3], [f64; 3]) {
-    let (sa, ca, sb, cb) = ((PI * x[0]).sin(), (PI * x[0]).cos(), (PI * x[1]).sin(), (PI * x[1]).cos());
+    let (sa, ca, sb, cb) = (
+        (PI * x[0]).sin(),
+        (PI * x[0]).cos(),
+        (PI * x[1]).sin(),
+        (PI * x[1]).cos(),
+    );
     let v = [sa * cb * g(t), -ca * sb * g(t), sa * sb * h(t)];
     let vt = [sa * cb * dg(t), -ca * sb * dg(t), sa * sb * dh(t)];
     (v, vt)
@@ -40,7 +45,12 @@ fn exact(x: [f64; 2], t: f64) -> ([f64; 3], [f64; 3]) {
 
 fn source(k: f64) -> SourceFn {
     Arc::new(move |x: [f64; 2], t: f64| {
-        let (sa, ca, sb, cb) = ((PI * x[0]).sin(), (PI * x[0]).cos(), (PI * x[1]).sin(), (PI * x[1]).cos());
+        let (sa, ca, sb, cb) = (
+            (PI * x[0]).sin(),
+            (PI * x[0]).cos(),
+            (PI * x[1]).sin(),
+            (PI * x[1]).cos(),
+        );
         let (v, vt) = exact(x, t);
         let conv = [PI * g(t) * g(t) * sa * ca, PI * g(t) * g(t) * sb * cb];
         let gp = [PI * ca * sb * h(t), PI * sa * cb * h(t)];
@@ -55,7 +65,12 @@ fn source(k: f64) -> SourceFn {
 /// Runs to T_END; returns the solver.
 fn solve(n: usize, steps: usize, distortion: f64, stabilization_dt: f64, k: f64) -> FlowSolver {
     let mesh = channel(n, n, 1.0, 1.0, CellKind::Quad4, distortion);
-    let air = Air { density_kg_m3: RHO, viscosity_pa_s: MU, sound_speed_m_s: (k / RHO).sqrt(), ..Air::default() };
+    let air = Air {
+        density_kg_m3: RHO,
+        viscosity_pa_s: MU,
+        sound_speed_m_s: (k / RHO).sqrt(),
+        ..Air::default()
+    };
     let opts = FlowOptions {
         model: FlowModel::Compressible,
         air,
@@ -67,10 +82,12 @@ fn solve(n: usize, steps: usize, distortion: f64, stabilization_dt: f64, k: f64)
     };
     let bcs = ["left", "right", "bottom", "top"]
         .iter()
-        .map(|t| BoundaryCondition::velocity(t, |x, t| {
-            let (v, _) = exact(x, t);
-            [v[0], v[1]]
-        }))
+        .map(|t| {
+            BoundaryCondition::velocity(t, |x, t| {
+                let (v, _) = exact(x, t);
+                [v[0], v[1]]
+            })
+        })
         .collect();
     let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
     s.set_source(Some(source(k)));

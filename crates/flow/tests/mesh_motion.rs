@@ -18,7 +18,12 @@ fn graded_channel(kind: CellKind) -> Arc<voxrs_fem::Mesh> {
     let x: Vec<[f64; 2]> = m
         .nodes()
         .iter()
-        .map(|p| [p[0], H * (1.0 - (-b * p[1] / H).exp()) / (1.0 - (-b as f64).exp())])
+        .map(|p| {
+            [
+                p[0],
+                H * (1.0 - (-b * p[1] / H).exp()) / (1.0 - (-b as f64).exp()),
+            ]
+        })
         .collect();
     m.set_nodes(x).unwrap();
     Arc::new(m)
@@ -40,8 +45,14 @@ fn bump_displacement(mesh: &voxrs_fem::Mesh, closure: f64) -> Vec<[f64; 2]> {
 #[test]
 fn channel_narrowed_to_one_twentieth_keeps_every_cell_valid() {
     let cases = [
-        ("uniform quads", Arc::new(structured_rectangle(40, 12, [0.0, 0.0], [L, H], CellKind::Quad4).unwrap())),
-        ("uniform triangles", Arc::new(structured_rectangle(40, 12, [0.0, 0.0], [L, H], CellKind::Tri3).unwrap())),
+        (
+            "uniform quads",
+            Arc::new(structured_rectangle(40, 12, [0.0, 0.0], [L, H], CellKind::Quad4).unwrap()),
+        ),
+        (
+            "uniform triangles",
+            Arc::new(structured_rectangle(40, 12, [0.0, 0.0], [L, H], CellKind::Tri3).unwrap()),
+        ),
         ("graded quads", graded_channel(CellKind::Quad4)),
     ];
     for (name, mesh) in cases {
@@ -64,7 +75,10 @@ fn channel_narrowed_to_one_twentieth_keeps_every_cell_valid() {
         // Stiffening by the reference area (chi > 0) moves the compression of a closing
         // gap into the large cells: measured, and why the default is chi = 0.
         for chi in [1.0, 2.0] {
-            let opts = MeshMotionOptions { stiffening_exponent: chi, ..Default::default() };
+            let opts = MeshMotionOptions {
+                stiffening_exponent: chi,
+                ..Default::default()
+            };
             let mut stiff = MeshMotion::new(mesh.clone(), opts, None).unwrap();
             match stiff.positions(&bump_displacement(&mesh, 0.95)) {
                 Ok(x) => println!("{name}: chi = {chi}: quality {:.3}", stiff.worst_cell(&x).1),
@@ -81,7 +95,11 @@ fn quality_check_fires_before_a_cell_inverts() {
     // The top wall pushed through the bottom one: the cells below would invert.
     let x_before = mm.positions(&bump_displacement(&mesh, 0.5)).unwrap();
     match mm.positions(&bump_displacement(&mesh, 1.3)) {
-        Err(FlowError::MeshQuality { cell, quality, limit }) => {
+        Err(FlowError::MeshQuality {
+            cell,
+            quality,
+            limit,
+        }) => {
             println!("refused: cell {cell}, quality {quality:.3e} < {limit}");
             assert!(quality < limit);
         }
@@ -91,7 +109,10 @@ fn quality_check_fires_before_a_cell_inverts() {
     // Closing exactly to zero gap is refused as well (degenerate cells).
     assert!(mm.positions(&bump_displacement(&mesh, 1.0)).is_err());
     // A bad option names its field.
-    let bad = MeshMotionOptions { poisson_ratio: 0.5, ..Default::default() };
+    let bad = MeshMotionOptions {
+        poisson_ratio: 0.5,
+        ..Default::default()
+    };
     let msg = MeshMotion::new(mesh, bad, None).err().unwrap().to_string();
     assert!(msg.contains("poisson_ratio"), "{msg}");
 }

@@ -13,7 +13,13 @@ const H: f64 = 1e-3;
 const DP: f64 = 0.01;
 
 /// Largest nodal error of the velocity relative to u_max, and |p error| / dp.
-fn run(nx: usize, ny: usize, kind: CellKind, distortion: f64, model: FlowModel) -> (f64, f64, FlowSolver) {
+fn run(
+    nx: usize,
+    ny: usize,
+    kind: CellKind,
+    distortion: f64,
+    model: FlowModel,
+) -> (f64, f64, FlowSolver) {
     run_with(nx, ny, kind, distortion, model, 1.0)
 }
 
@@ -27,7 +33,14 @@ fn run_with(
     stab: f64,
 ) -> (f64, f64, FlowSolver) {
     let mesh = channel(nx, ny, L, H, kind, distortion);
-    let opts = FlowOptions { model, dt: 1.0, rho_inf: 0.0, supg_pspg: stab, lsic: stab, ..Default::default() };
+    let opts = FlowOptions {
+        model,
+        dt: 1.0,
+        rho_inf: 0.0,
+        supg_pspg: stab,
+        lsic: stab,
+        ..Default::default()
+    };
     let bcs = vec![
         BoundaryCondition::pressure("left", DP),
         BoundaryCondition::pressure("right", 0.0),
@@ -84,7 +97,11 @@ fn compressible_poiseuille_at_small_pressure_drop_is_within_1e_3() {
         dv = dv.max((a[0] - b[0]).abs()).max((a[1] - b[1]).abs());
         dp = dp.max((a[2] - b[2]).abs());
     }
-    println!("compressible vs incompressible: velocity {:.3e}, pressure {:.3e}", dv / umax, dp / DP);
+    println!(
+        "compressible vs incompressible: velocity {:.3e}, pressure {:.3e}",
+        dv / umax,
+        dp / DP
+    );
     assert!(dv / umax < 1e-3 && dp / DP < 1e-3);
 }
 
@@ -124,5 +141,8 @@ fn wall_forces_balance_the_pressure_drop_and_match_the_traction_integral() {
     assert!((q + q_in).abs() < 1e-9 * q, "{q} {q_in}");
     // Locally the PSPG term of linear elements (no mu lap v in the strong residual)
     // shifts flux towards the pressure ends: mid-channel within 5% on 8 x 8 cells.
-    assert!((q_line - q_exact).abs() < 0.05 * q_exact, "normal (t_y, -t_x) = +x");
+    assert!(
+        (q_line - q_exact).abs() < 0.05 * q_exact,
+        "normal (t_y, -t_x) = +x"
+    );
 }

@@ -22,7 +22,8 @@ fn profile(y: f64, omega: f64, nu: f64, rho: f64) -> Complex<f64> {
     let i = Complex::new(0.0, 1.0);
     let lam = (i * omega / nu).sqrt();
     let eta = y - 0.5 * H;
-    (Complex::new(G, 0.0) / (i * omega * rho)) * (Complex::new(1.0, 0.0) - (lam * eta).cosh() / (lam * 0.5 * H).cosh())
+    (Complex::new(G, 0.0) / (i * omega * rho))
+        * (Complex::new(1.0, 0.0) - (lam * eta).cosh() / (lam * 0.5 * H).cosh())
 }
 
 #[test]
@@ -35,7 +36,12 @@ fn womersley_amplitude_and_phase_within_one_percent() {
     let n_per = 200;
     let dt = period / n_per as f64;
     let mesh = channel(8, 16, L, H, CellKind::Quad4, 0.0);
-    let opts = FlowOptions { model: FlowModel::Incompressible, dt, rho_inf: 0.5, ..Default::default() };
+    let opts = FlowOptions {
+        model: FlowModel::Incompressible,
+        dt,
+        rho_inf: 0.5,
+        ..Default::default()
+    };
     let bcs = vec![
         BoundaryCondition::Pressure {
             tag: "left".into(),

@@ -25,15 +25,20 @@ pub fn flow_err(e: FlowError) -> PyErr {
     }
 }
 
-fn array2<'py>(py: Python<'py>, flat: Vec<f64>, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn array2<'py>(
+    py: Python<'py>,
+    flat: Vec<f64>,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows = flat.len() / cols;
     PyArray1::from_vec(py, flat).reshape([rows, cols])
 }
 
 fn parse_condition(d: &Bound<'_, PyDict>) -> PyResult<BoundaryCondition> {
     let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
-        d.get_item(k)?
-            .ok_or_else(|| InputError::new_err(format!("boundary condition {d}: missing key `{k}`")))
+        d.get_item(k)?.ok_or_else(|| {
+            InputError::new_err(format!("boundary condition {d}: missing key `{k}`"))
+        })
     };
     let kind: String = get("kind")?.extract()?;
     let tag: String = get("tag")?.extract()?;
@@ -196,7 +201,14 @@ impl PyFlowSimulation {
     /// Velocity [m/s], shape (n_nodes, 2).
     #[getter]
     fn velocity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        array2(py, outputs::velocity(&self.inner).into_iter().flatten().collect(), 2)
+        array2(
+            py,
+            outputs::velocity(&self.inner)
+                .into_iter()
+                .flatten()
+                .collect(),
+            2,
+        )
     }
     /// Gauge pressure [Pa], shape (n_nodes,).
     #[getter]
@@ -211,12 +223,19 @@ impl PyFlowSimulation {
     /// Vorticity [1/s] (lumped L2 projection).
     #[getter]
     fn vorticity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_vec(py, outputs::vorticity(&self.inner).map_err(flow_err)?))
+        Ok(PyArray1::from_vec(
+            py,
+            outputs::vorticity(&self.inner).map_err(flow_err)?,
+        ))
     }
     /// Current node positions [m], shape (n_nodes, 2).
     #[getter]
     fn coordinates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        array2(py, self.inner.coordinates().iter().flatten().copied().collect(), 2)
+        array2(
+            py,
+            self.inner.coordinates().iter().flatten().copied().collect(),
+            2,
+        )
     }
     /// ``(vx, vy, p)`` interpolated at the point ``(x, y)`` [m].
     fn probe(&self, x: f64, y: f64) -> PyResult<(f64, f64, f64)> {
@@ -233,7 +252,11 @@ impl PyFlowSimulation {
         outputs::flow_rate_line(&self.inner, [a.0, a.1], [b.0, b.1], n_segments).map_err(flow_err)
     }
     /// Consistent nodal forces [N/m] of the fluid on the wall ``tag``, shape (n_nodes, 2).
-    fn boundary_forces<'py>(&mut self, py: Python<'py>, tag: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn boundary_forces<'py>(
+        &mut self,
+        py: Python<'py>,
+        tag: &str,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let f = self.inner.boundary_forces(tag).map_err(flow_err)?;
         array2(py, f, 2)
     }
@@ -242,7 +265,10 @@ impl PyFlowSimulation {
         let v: Vec<usize> = nodes
             .as_slice()?
             .iter()
-            .map(|&i| usize::try_from(i).map_err(|_| InputError::new_err(format!("node index {i} is negative"))))
+            .map(|&i| {
+                usize::try_from(i)
+                    .map_err(|_| InputError::new_err(format!("node index {i} is negative")))
+            })
             .collect::<PyResult<_>>()?;
         self.inner.set_zero_velocity_nodes(&v).map_err(flow_err)
     }
@@ -250,7 +276,10 @@ impl PyFlowSimulation {
     fn set_next_coordinates(&mut self, coords: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
         let a = coords.as_array();
         if a.ncols() != 2 {
-            return Err(InputError::new_err(format!("coordinates must have 2 columns, got {}", a.ncols())));
+            return Err(InputError::new_err(format!(
+                "coordinates must have 2 columns, got {}",
+                a.ncols()
+            )));
         }
         let c: Vec<[f64; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
         self.inner.set_next_coordinates(&c).map_err(flow_err)

@@ -1,0 +1,110 @@
+"""Helpers around :class:`voxrs.FlowSimulation` (the Rust flow solver).
+
+The time loop, probes and fields are computed in Rust; this module only builds
+boundary-condition lists and draws fields with matplotlib.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+
+from voxrs._core import FlowSimulation, Mesh
+
+__all__ = [
+    "FlowSimulation",
+    "pressure",
+    "velocity",
+    "no_slip",
+    "slip",
+    "moving_wall",
+    "traction",
+    "plot_flow_field",
+]
+
+
+def pressure(tag: str, value_pa: float) -> Dict[str, Any]:
+    """Prescribed pressure [Pa] on ``tag`` (weak, traction ``-p n``)."""
+    return {"kind": "pressure", "tag": tag, "value": float(value_pa)}
+
+
+def velocity(tag: str, vx: float, vy: float) -> Dict[str, Any]:
+    """Prescribed constant velocity [m/s] on ``tag`` (strong)."""
+    return {"kind": "velocity", "tag": tag, "value": (float(vx), float(vy))}
+
+
+def no_slip(tag: str) -> Dict[str, Any]:
+    """No-slip wall on ``tag``."""
+    return {"kind": "no_slip", "tag": tag}
+
+
+def slip(tag: str, component: int) -> Dict[str, Any]:
+    """Zero velocity component ``component`` (0 = x, 1 = y) on ``tag``."""
+    return {"kind": "slip", "tag": tag, "component": int(component)}
+
+
+def moving_wall(tag: str) -> Dict[str, Any]:
+    """Wall that moves with the mesh (v = mesh velocity) on ``tag``."""
+    return {"kind": "moving_wall", "tag": tag}
+
+
+def traction(tag: str, tx: float, ty: float) -> Dict[str, Any]:
+    """Prescribed traction [Pa] on ``tag`` (weak)."""
+    return {"kind": "traction", "tag": tag, "value": (float(tx), float(ty))}
+
+
+def plot_flow_field(
+    sim: FlowSimulation,
+    mesh: Mesh,
+    path: Optional[str] = None,
+    field: str = "pressure",
+    quiver: bool = True,
+    ax: Any = None,
+) -> Any:
+    """Colour plot of ``field`` (pressure, density, vorticity, speed) on the current
+    configuration with velocity arrows; saves to ``path`` if given. Returns the axes."""
+    import matplotlib
+
+    if ax is None:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.tri as mtri
+
+    xy = np.asarray(sim.coordinates)
+    values = {
+        "pressure": lambda: np.asarray(sim.pressure),
+        "density": lambda: np.asarray(sim.density),
+        "vorticity": lambda: np.asarray(sim.vorticity),
+        "speed": lambda: np.linalg.norm(np.asarray(sim.velocity), axis=1),
+    }
+    if field not in values:
+        raise ValueError(f"field {field!r}; allowed: {sorted(values)}")
+    c = values[field]()
+    tris: List[Sequence[int]] = []
+    for cell in np.asarray(mesh.cells):
+        nodes = [int(n) for n in cell if n >= 0]
+        if len(nodes) == 3:
+            tris.append(nodes)
+        else:
+            tris.append([nodes[0], nodes[1], nodes[2]])
+            tris.append([nodes[0], nodes[2], nodes[3]])
+    tri = mtri.Triangulation(xy[:, 0], xy[:, 1], np.asarray(tris))
+    fig = None
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 3))
+    units = {"pressure": "Pa", "density": "kg/m^3", "vorticity": "1/s", "speed": "m/s"}
+    pc = ax.tripcolor(tri, c, shading="gouraud", cmap="viridis")
+    ax.figure.colorbar(pc, ax=ax, label=f"{field} [{units[field]}]")
+    if quiver:
+        v = np.asarray(sim.velocity)
+        step = max(1, len(xy) // 400)
+        ax.quiver(xy[::step, 0], xy[::step, 1], v[::step, 0], v[::step, 1], color="white", width=0.002)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"t = {sim.time:.4e} s")
+    if path is not None and fig is not None:
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        plt.close(fig)
+    return ax

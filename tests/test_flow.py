@@ -1,0 +1,79 @@
+"""Flow solver from Python: Poiseuille flow, probes, fields, errors, the field plot."""
+
+import numpy as np
+import pytest
+
+import voxrs
+from voxrs import flow
+
+L, H, DP = 4e-3, 1e-3, 0.01
+MU = 1.81351e-5
+
+
+def poiseuille(model="incompressible", dt=1.0):
+    mesh = voxrs.Mesh.rectangle(16, 8, size=(L, H))
+    conds = [
+        flow.pressure("left", DP),
+        flow.pressure("right", 0.0),
+        flow.no_slip("top"),
+        flow.no_slip("bottom"),
+    ]
+    sim = voxrs.FlowSimulation(mesh, conds, model=model, dt=dt, rho_inf=0.0)
+    return mesh, sim
+
+
+def test_poiseuille_from_python_matches_the_parabola():
+    mesh, sim = poiseuille()
+    report = sim.step(12)
+    assert report["iterations"] >= 0 and report["total_s"] > 0
+    g = DP / L
+    umax = g * H * H / (8 * MU)
+    vx, vy, p = sim.probe(0.5 * L, 0.5 * H)
+    # Stabilized Q1: second-order error, ~7% at the pressure ends on 16 x 8 cells,
+    # smaller at mid-channel.
+    assert abs(vx - umax) < 0.05 * umax
+    assert abs(vy) < 1e-3 * umax
+    assert abs(p - 0.5 * DP) < 0.05 * DP
+    v = sim.velocity
+    assert v.shape == (mesh.n_nodes, 2)
+    assert sim.pressure.shape == (mesh.n_nodes,)
+    assert np.all(np.isfinite(sim.vorticity))
+    rho = sim.density
+    assert np.allclose(rho, 1.205, rtol=1e-9)
+    q_out = sim.flow_rate("right")
+    q_in = sim.flow_rate("left")
+    assert abs(q_out + q_in) < 1e-9 * q_out
+    forces = sim.boundary_forces("top") + sim.boundary_forces("bottom")
+    assert abs(forces[:, 0].sum() - DP * H) < 1e-3 * DP * H
+
+
+def test_compressible_density_follows_the_pressure():
+    mesh, sim = poiseuille(model="compressible")
+    sim.step(12)
+    p = sim.pressure
+    expected = 1.205 * (1 + p / (1.205 * 353.0**2))
+    assert np.allclose(sim.density, expected, rtol=1e-12)
+
+
+def test_bad_input_raises_clear_errors():
+    mesh = voxrs.Mesh.rectangle(4, 2, size=(L, H))
+    conds = [flow.no_slip("top")]
+    with pytest.raises(voxrs.InputError, match="dt"):
+        voxrs.FlowSimulation(mesh, conds, dt=0.0)
+    with pytest.raises(voxrs.InputError, match="viscosity"):
+        voxrs.FlowSimulation(mesh, conds, air={"viscosity_pa_s": -1.0})
+    with pytest.raises(voxrs.InputError, match="model"):
+        voxrs.FlowSimulation(mesh, conds, model="supersonic")
+    with pytest.raises(voxrs.InputError, match="nope"):
+        voxrs.FlowSimulation(mesh, [flow.no_slip("nope")])
+    sim = voxrs.FlowSimulation(mesh, conds)
+    with pytest.raises(voxrs.InputError, match="outside"):
+        sim.probe(1.0, 1.0)
+
+
+def test_field_plot_writes_png(tmp_path):
+    mesh, sim = poiseuille()
+    sim.step(3)
+    out = tmp_path / "flow.png"
+    flow.plot_flow_field(sim, mesh, str(out), field="speed")
+    assert out.exists() and out.stat().st_size > 1000
