@@ -102,12 +102,16 @@ mod tests {
     #[test]
     fn paper_defaults_validate_and_bad_values_name_the_field() {
         Air::default().validate().unwrap();
-        let mut a = Air::default();
-        a.viscosity_pa_s = -1.0;
+        let a = Air {
+            viscosity_pa_s: -1.0,
+            ..Air::default()
+        };
         let msg = a.validate().unwrap_err().to_string();
         assert!(msg.contains("air.viscosity_pa_s"), "{msg}");
-        let mut a = Air::default();
-        a.sound_speed_m_s = f64::NAN;
+        let a = Air {
+            sound_speed_m_s: f64::NAN,
+            ..Air::default()
+        };
         assert!(a
             .validate()
             .unwrap_err()

@@ -199,9 +199,8 @@ pub fn flow_rate_tag(s: &FlowSolver, tag: &str) -> Result<f64> {
             let nb = ev.basis(q);
             let nrm = ev.normal(q);
             let mut vn = 0.0;
-            for a in 0..2 {
-                let n = e.nodes[a];
-                vn += nb[a] * (y[3 * n] * nrm[0] + y[3 * n + 1] * nrm[1]);
+            for (&n, &na) in e.nodes.iter().zip(nb) {
+                vn += na * (y[3 * n] * nrm[0] + y[3 * n + 1] * nrm[1]);
             }
             q_total += vn * ev.jxw(q);
         }
@@ -246,7 +245,6 @@ pub fn traction_integral(s: &FlowSolver, tag: &str) -> Result<[f64; 2]> {
     let y = s.state();
     let mu = s.options().air.viscosity_pa_s;
     let mut ev = EdgeValues::new(EdgeKind::Line2, 3);
-    let mut cv = CellValues::new(1);
     let mut f = [0.0; 2];
     let mut buf = Vec::new();
     for e in edges {
@@ -297,6 +295,5 @@ pub fn traction_integral(s: &FlowSolver, tag: &str) -> Result<[f64; 2]> {
             }
         }
     }
-    let _ = &mut cv;
     Ok(f)
 }

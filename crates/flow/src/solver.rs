@@ -642,9 +642,9 @@ impl FlowSolver {
                         _ => [0.0; 2],
                     };
                     let nb = ev.basis(q);
-                    for a in 0..2 {
-                        for i in 0..2 {
-                            self.res[3 * e[a] + i] -= nb[a] * t[i] * ev.jxw(q);
+                    for (&node, &na) in e.iter().zip(nb) {
+                        for (i, ti) in t.iter().enumerate() {
+                            self.res[3 * node + i] -= na * ti * ev.jxw(q);
                         }
                     }
                 }
@@ -657,7 +657,7 @@ impl FlowSolver {
     pub fn step(&mut self) -> Result<StepReport> {
         let t_start = Instant::now();
         let dt = self.opts.dt;
-        let (af, g) = (self.ga.alpha_f, self.ga.gamma);
+        let af = self.ga.alpha_f;
         let t1 = self.time + dt;
         let t_af = self.time + af * dt;
         for i in 0..self.x_n.len() {
@@ -679,7 +679,6 @@ impl FlowSolver {
         for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.y[d] = self.dir_values[k];
         }
-        let _ = g;
         let mut rep = StepReport::default();
         let mut r0 = f64::NAN;
         let mut r_prev = f64::NAN;

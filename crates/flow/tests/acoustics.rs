@@ -185,8 +185,10 @@ fn incompressible_model_carries_no_wave() {
     let (u0, f, l) = (1e-3, 2000.0, 0.2);
     let run = |model: FlowModel, c: f64| {
         let mesh = channel(200, 2, l, 0.01, CellKind::Quad4, 0.0);
-        let mut air = voxrs_flow::air::Air::default();
-        air.sound_speed_m_s = c;
+        let air = voxrs_flow::air::Air {
+            sound_speed_m_s: c,
+            ..Default::default()
+        };
         let opts = FlowOptions {
             model,
             air,

@@ -14,16 +14,11 @@ const H: f64 = 0.004;
 /// 1/7 of the bottom ones), as a fluid mesh is refined where the gap closes.
 fn graded_channel(kind: CellKind) -> Arc<voxrs_fem::Mesh> {
     let mut m = structured_rectangle(40, 12, [0.0, 0.0], [L, H], kind).unwrap();
-    let b = 2.0;
+    let b: f64 = 2.0;
     let x: Vec<[f64; 2]> = m
         .nodes()
         .iter()
-        .map(|p| {
-            [
-                p[0],
-                H * (1.0 - (-b * p[1] / H).exp()) / (1.0 - (-b as f64).exp()),
-            ]
-        })
+        .map(|p| [p[0], H * (1.0 - (-b * p[1] / H).exp()) / (1.0 - (-b).exp())])
         .collect();
     m.set_nodes(x).unwrap();
     Arc::new(m)
