@@ -59,6 +59,8 @@ pub struct KernelParams {
     pub supg_pspg: f64,
     /// Scale of the LSIC term.
     pub lsic: f64,
+    /// Extra scale of the PSPG term alone (0 in cells on a closure, see the solver).
+    pub pspg: f64,
 }
 
 /// Nodal input of one cell.
@@ -162,6 +164,7 @@ pub fn cell_residual(
         };
         let (tau_m, tau_c) = stabilization(at, g, h, nu, p.dt);
         let tau_m = tau_m * p.supg_pspg;
+        let tau_p = tau_m * p.pspg;
         let tau_c = tau_c * p.lsic;
         // Strong residuals.
         let conv = [
@@ -184,7 +187,7 @@ pub fn cell_residual(
                         + p.rho0 * tau_c * g[a][i] * r_c);
             }
             res[3 * a + 2] +=
-                dx * (nb[a] * r_c + tau_m / p.rho0 * (g[a][0] * r_m[0] + g[a][1] * r_m[1]));
+                dx * (nb[a] * r_c + tau_p / p.rho0 * (g[a][0] * r_m[0] + g[a][1] * r_m[1]));
         }
         let Some(jac) = jac.as_deref_mut() else {
             continue;
@@ -232,11 +235,11 @@ pub fn cell_residual(
                 for j in 0..2 {
                     jac[row + 3 * b + j] += dx
                         * (nb[a] * drc_dv[j]
-                            + tau_m / p.rho0 * (g[a][0] * drm_dv[0][j] + g[a][1] * drm_dv[1][j]));
+                            + tau_p / p.rho0 * (g[a][0] * drm_dv[0][j] + g[a][1] * drm_dv[1][j]));
                 }
                 jac[row + 3 * b + 2] += dx
                     * (nb[a] * drc_dp
-                        + tau_m / p.rho0 * (g[a][0] * drm_dp[0] + g[a][1] * drm_dp[1]));
+                        + tau_p / p.rho0 * (g[a][0] * drm_dp[0] + g[a][1] * drm_dp[1]));
             }
         }
     }

@@ -36,6 +36,10 @@ use voxrs_fem::{
 /// (manufactured solutions, gravity-free forcing).
 pub type SourceFn = Arc<dyn Fn([f64; 2], f64) -> [f64; 3] + Send + Sync>;
 
+/// Scale of the PSPG term in cells on a zero-velocity node set (glottal closure):
+/// the leak through the closure is proportional to it.
+pub const CLOSURE_PSPG_SCALE: f64 = 0.1;
+
 /// Options of a flow simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlowOptions {
@@ -192,6 +196,8 @@ pub struct FlowSolver {
     /// Nodes of each strong condition.
     strong_nodes: Vec<(usize, Vec<usize>)>,
     closed_nodes: Vec<usize>,
+    /// Cells with an edge on the zero-velocity set: PSPG is off there (see `rebuild_dirichlet`).
+    closure_cells: Vec<bool>,
     dirichlet: DirichletBc,
     /// Prescribed values at the constrained dofs (same order as `dirichlet.dofs()`).
     dir_values: Vec<f64>,
@@ -272,6 +278,7 @@ impl FlowSolver {
             natural_edges,
             strong_nodes,
             closed_nodes: Vec::new(),
+            closure_cells: vec![false; mesh.n_cells()],
             dirichlet,
             dir_values: Vec::new(),
             source: None,
@@ -302,6 +309,19 @@ impl FlowSolver {
         for &n in &self.closed_nodes {
             dofs.push(self.dofmap.dof(n, 0));
             dofs.push(self.dofmap.dof(n, 1));
+        }
+        // PSPG adds the mass flux (tau/rho) grad p, which with linear elements (no
+        // mu lap v in r_M) leaks through a closed node set; it is scaled down by
+        // CLOSURE_PSPG_SCALE in the cells with at least two closed nodes (switching it
+        // off entirely leaves the incompressible pressure there without control and
+        // Newton diverges: measured).
+        let mut is_closed = vec![false; self.mesh.n_nodes()];
+        for &n in &self.closed_nodes {
+            is_closed[n] = true;
+        }
+        for c in 0..self.mesh.n_cells() {
+            let k = self.mesh.cell(c).iter().filter(|&&n| is_closed[n]).count();
+            self.closure_cells[c] = k >= 2;
         }
         self.dirichlet = DirichletBc::new(self.assembler.pattern(), &dofs).map_err(fem)?;
         self.dir_values = vec![0.0; self.dirichlet.dofs().len()];
@@ -548,7 +568,9 @@ impl FlowSolver {
             c_state: self.ga.alpha_f,
             supg_pspg: self.opts.supg_pspg,
             lsic: self.opts.lsic,
+            pspg: 1.0,
         };
+        let closure_cells = &self.closure_cells;
         let mesh = &self.mesh;
         let (x_af, w, y_af, yd_am, v_tau) =
             (&self.x_af, &self.w, &self.y_af, &self.yd_am, &self.v_tau);
@@ -611,7 +633,11 @@ impl FlowSolver {
                     } else {
                         None
                     };
-                    cell_residual(&s.cv, &params, &input, local.vector, jac);
+                    let mut cp = params;
+                    if closure_cells[e] {
+                        cp.pspg = CLOSURE_PSPG_SCALE;
+                    }
+                    cell_residual(&s.cv, &cp, &input, local.vector, jac);
                     Ok(())
                 },
             )

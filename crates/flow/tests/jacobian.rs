@@ -38,6 +38,7 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
         c_state: 0.6,
         supg_pspg: 1.0,
         lsic: 1.0,
+        pspg: 0.3,
     };
     let mut cv = CellValues::new(2);
     cv.reinit(kind, coords).unwrap();
