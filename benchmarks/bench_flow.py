@@ -31,7 +31,9 @@ def run(mesh, model, reuse, steps, dt, rtol):
         flow.no_slip("bottom"),
     ]
     t0 = time.perf_counter()
-    sim = voxrs.FlowSimulation(mesh, conds, model=model, dt=dt, rho_inf=1.0, reuse_factorization=reuse, rtol=rtol)
+    sim = voxrs.FlowSimulation(
+        mesh, conds, model=model, dt=dt, rho_inf=1.0, reuse_factorization=reuse, rtol=rtol
+    )
     setup_s = time.perf_counter() - t0
     reports = []
     for _ in range(steps):
@@ -51,7 +53,17 @@ def run(mesh, model, reuse, steps, dt, rtol):
         "newton_rtol": rtol,
         "dt_s": dt,
         "setup_s (pattern, symbolic LU)": setup_s,
-        "first_step": {k: first[k] for k in ("iterations", "factorizations", "assembly_s", "factorization_s", "solve_s", "total_s")},
+        "first_step": {
+            k: first[k]
+            for k in (
+                "iterations",
+                "factorizations",
+                "assembly_s",
+                "factorization_s",
+                "solve_s",
+                "total_s",
+            )
+        },
         "steps_timed": len(rest),
         "step_total_s": stat("total_s"),
         "step_assembly_s": stat("assembly_s"),
@@ -69,12 +81,17 @@ def main():
     ap.add_argument("--steps", type=int, default=10)
     ap.add_argument("--nx", type=int, default=220)
     ap.add_argument("--ny", type=int, default=50)
-    ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "bench_flow.json"))
+    ap.add_argument(
+        "--out", default=os.path.join(os.path.dirname(__file__), "results", "bench_flow.json")
+    )
     args = ap.parse_args()
     mesh = voxrs.Mesh.rectangle(args.nx, args.ny, size=(0.2, 0.02))
     results = []
     configs = [
-        (m, reuse, rtol) for m in ("compressible", "incompressible") for reuse in (True, False) for rtol in (1e-9, 1e-6)
+        (m, reuse, rtol)
+        for m in ("compressible", "incompressible")
+        for reuse in (True, False)
+        for rtol in (1e-9, 1e-6)
     ]
     for model, reuse, rtol in configs:
         r = run(mesh, model, reuse, args.steps + 1, 1e-4, rtol)
@@ -87,7 +104,12 @@ def main():
         results.append(r)
     out = {
         "benchmark": "bench_flow",
-        "mesh": {"cells": mesh.n_cells, "nodes": mesh.n_nodes, "kind": "quad4", "size_m": [0.2, 0.02]},
+        "mesh": {
+            "cells": mesh.n_cells,
+            "nodes": mesh.n_nodes,
+            "kind": "quad4",
+            "size_m": [0.2, 0.02],
+        },
         "unknowns": 3 * mesh.n_nodes,
         "threads": voxrs.num_threads(),
         "cpu_count": os.cpu_count(),

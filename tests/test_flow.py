@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 import voxrs
 from voxrs import flow
 
@@ -48,7 +47,7 @@ def test_poiseuille_from_python_matches_the_parabola():
 
 
 def test_compressible_density_follows_the_pressure():
-    mesh, sim = poiseuille(model="compressible")
+    _mesh, sim = poiseuille(model="compressible")
     sim.step(12)
     p = sim.pressure
     expected = 1.205 * (1 + p / (1.205 * 353.0**2))

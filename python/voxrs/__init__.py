@@ -4,6 +4,7 @@ The numerics live in Rust (``voxrs._core``); this package adds what Python users
 expect: plotting, case loading, the command line.
 """
 
+from voxrs import flow  # noqa: F401
 from voxrs._core import (  # noqa: F401
     ConvergenceError,
     CaseError,
@@ -17,9 +18,8 @@ from voxrs._core import (  # noqa: F401
     num_threads,
     set_num_threads,
 )
-from voxrs.plotting import plot_mesh  # noqa: F401
-from voxrs import flow  # noqa: F401
 from voxrs.flow import plot_flow_field  # noqa: F401
+from voxrs.plotting import plot_mesh  # noqa: F401
 
 __all__ = [
     "Mesh",

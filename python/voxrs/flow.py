@@ -6,7 +6,8 @@ boundary-condition lists and draws fields with matplotlib.
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -14,42 +15,42 @@ from voxrs._core import FlowSimulation, Mesh
 
 __all__ = [
     "FlowSimulation",
-    "pressure",
-    "velocity",
-    "no_slip",
-    "slip",
     "moving_wall",
-    "traction",
+    "no_slip",
     "plot_flow_field",
+    "pressure",
+    "slip",
+    "traction",
+    "velocity",
 ]
 
 
-def pressure(tag: str, value_pa: float) -> Dict[str, Any]:
+def pressure(tag: str, value_pa: float) -> dict[str, Any]:
     """Prescribed pressure [Pa] on ``tag`` (weak, traction ``-p n``)."""
     return {"kind": "pressure", "tag": tag, "value": float(value_pa)}
 
 
-def velocity(tag: str, vx: float, vy: float) -> Dict[str, Any]:
+def velocity(tag: str, vx: float, vy: float) -> dict[str, Any]:
     """Prescribed constant velocity [m/s] on ``tag`` (strong)."""
     return {"kind": "velocity", "tag": tag, "value": (float(vx), float(vy))}
 
 
-def no_slip(tag: str) -> Dict[str, Any]:
+def no_slip(tag: str) -> dict[str, Any]:
     """No-slip wall on ``tag``."""
     return {"kind": "no_slip", "tag": tag}
 
 
-def slip(tag: str, component: int) -> Dict[str, Any]:
+def slip(tag: str, component: int) -> dict[str, Any]:
     """Zero velocity component ``component`` (0 = x, 1 = y) on ``tag``."""
     return {"kind": "slip", "tag": tag, "component": int(component)}
 
 
-def moving_wall(tag: str) -> Dict[str, Any]:
+def moving_wall(tag: str) -> dict[str, Any]:
     """Wall that moves with the mesh (v = mesh velocity) on ``tag``."""
     return {"kind": "moving_wall", "tag": tag}
 
 
-def traction(tag: str, tx: float, ty: float) -> Dict[str, Any]:
+def traction(tag: str, tx: float, ty: float) -> dict[str, Any]:
     """Prescribed traction [Pa] on ``tag`` (weak)."""
     return {"kind": "traction", "tag": tag, "value": (float(tx), float(ty))}
 
@@ -57,7 +58,7 @@ def traction(tag: str, tx: float, ty: float) -> Dict[str, Any]:
 def plot_flow_field(
     sim: FlowSimulation,
     mesh: Mesh,
-    path: Optional[str] = None,
+    path: str | None = None,
     field: str = "pressure",
     quiver: bool = True,
     ax: Any = None,
@@ -81,7 +82,7 @@ def plot_flow_field(
     if field not in values:
         raise ValueError(f"field {field!r}; allowed: {sorted(values)}")
     c = values[field]()
-    tris: List[Sequence[int]] = []
+    tris: list[Sequence[int]] = []
     for cell in np.asarray(mesh.cells):
         nodes = [int(n) for n in cell if n >= 0]
         if len(nodes) == 3:
@@ -99,7 +100,9 @@ def plot_flow_field(
     if quiver:
         v = np.asarray(sim.velocity)
         step = max(1, len(xy) // 400)
-        ax.quiver(xy[::step, 0], xy[::step, 1], v[::step, 0], v[::step, 1], color="white", width=0.002)
+        ax.quiver(
+            xy[::step, 0], xy[::step, 1], v[::step, 0], v[::step, 1], color="white", width=0.002
+        )
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

@@ -3,6 +3,12 @@
 //! Airflow on moving 2D meshes: ALE Navier–Stokes with one pressure-based
 //! continuity equation for both the compressible and the incompressible air,
 //! pseudo-elastic mesh motion, and acoustic (Helmholtz) modal analysis.
+//!
+//! [`solver::FlowSolver`] is the entry point: a mesh, [`solver::FlowOptions`]
+//! (model, air, dt, rho_inf, Newton) and [`bc::BoundaryCondition`]s; `step()` advances
+//! one generalized-alpha step ([`time`]) with the stabilized kernel of [`ns`];
+//! [`outputs`] reads fields, probes, flow rates; [`mesh_motion`] moves the fluid mesh.
+//! Methods and measured verification: `docs/flow.md`.
 
 pub mod air;
 pub mod bc;
