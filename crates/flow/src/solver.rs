@@ -201,6 +201,10 @@ pub struct FlowSolver {
     dirichlet: DirichletBc,
     /// Prescribed values at the constrained dofs (same order as `dirichlet.dofs()`).
     dir_values: Vec<f64>,
+    /// Scratch of length n_dofs for the prescribed values (no allocation per step).
+    dir_scratch: Vec<f64>,
+    /// Edge values of the natural boundary integrals (reused).
+    edge_values: EdgeValues,
     source: Option<SourceFn>,
     time: f64,
     steps: usize,
@@ -281,6 +285,8 @@ impl FlowSolver {
             closure_cells: vec![false; mesh.n_cells()],
             dirichlet,
             dir_values: Vec::new(),
+            dir_scratch: vec![0.0; nd],
+            edge_values: EdgeValues::new(EdgeKind::Line2, 2),
             source: None,
             time: 0.0,
             steps: 0,
@@ -500,8 +506,7 @@ impl FlowSolver {
 
     /// The prescribed values at t_{n+1} for the constrained dofs.
     fn update_dirichlet_values(&mut self, t1: f64) {
-        let dofs = self.dirichlet.dofs().to_vec();
-        let mut val = vec![f64::NAN; self.y.len()];
+        let val = &mut self.dir_scratch;
         for (k, nodes) in &self.strong_nodes {
             for &n in nodes {
                 let x = self.x_next[n];
@@ -535,7 +540,7 @@ impl FlowSolver {
             val[3 * n] = 0.0;
             val[3 * n + 1] = 0.0;
         }
-        for (k, &d) in dofs.iter().enumerate() {
+        for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.dir_values[k] = val[d];
         }
     }
@@ -650,7 +655,7 @@ impl FlowSolver {
 
     /// Subtracts the natural boundary loads `<q_v, t>` at t_{n+alpha_f}.
     fn add_natural(&mut self, t_af: f64) -> Result<()> {
-        let mut ev = EdgeValues::new(EdgeKind::Line2, 2);
+        let ev = &mut self.edge_values;
         for (k, edges) in &self.natural_edges {
             let bc = &self.bcs[*k];
             for e in edges {
