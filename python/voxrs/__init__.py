@@ -4,9 +4,11 @@ The numerics live in Rust (``voxrs._core``); this package adds what Python users
 expect: plotting, case loading, the command line.
 """
 
+from voxrs import flow  # noqa: F401
 from voxrs._core import (  # noqa: F401
     ConvergenceError,
     CaseError,
+    FlowSimulation,
     InputError,
     Mesh,
     MeshError,
@@ -16,6 +18,7 @@ from voxrs._core import (  # noqa: F401
     num_threads,
     set_num_threads,
 )
+from voxrs.flow import plot_flow_field  # noqa: F401
 from voxrs.plotting import plot_mesh  # noqa: F401
 
 __all__ = [
@@ -27,6 +30,9 @@ __all__ = [
     "SolverError",
     "ConvergenceError",
     "plot_mesh",
+    "FlowSimulation",
+    "flow",
+    "plot_flow_field",
     "num_threads",
     "set_num_threads",
     "__version__",

@@ -60,7 +60,10 @@ impl Air {
         positive("air.density_kg_m3", self.density_kg_m3)?;
         positive("air.gas_constant_j_kg_k", self.gas_constant_j_kg_k)?;
         positive("air.cp_j_kg_k", self.cp_j_kg_k)?;
-        positive("air.stagnation_temperature_k", self.stagnation_temperature_k)?;
+        positive(
+            "air.stagnation_temperature_k",
+            self.stagnation_temperature_k,
+        )?;
         positive("air.atmospheric_pressure_pa", self.atmospheric_pressure_pa)?;
         if !(self.viscosity_pa_s.is_finite() && self.viscosity_pa_s >= 0.0) {
             return Err(FlowError::InvalidParameter {
@@ -99,12 +102,20 @@ mod tests {
     #[test]
     fn paper_defaults_validate_and_bad_values_name_the_field() {
         Air::default().validate().unwrap();
-        let mut a = Air::default();
-        a.viscosity_pa_s = -1.0;
+        let a = Air {
+            viscosity_pa_s: -1.0,
+            ..Air::default()
+        };
         let msg = a.validate().unwrap_err().to_string();
         assert!(msg.contains("air.viscosity_pa_s"), "{msg}");
-        let mut a = Air::default();
-        a.sound_speed_m_s = f64::NAN;
-        assert!(a.validate().unwrap_err().to_string().contains("sound_speed"));
+        let a = Air {
+            sound_speed_m_s: f64::NAN,
+            ..Air::default()
+        };
+        assert!(a
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("sound_speed"));
     }
 }

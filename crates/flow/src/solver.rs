@@ -36,6 +36,10 @@ use voxrs_fem::{
 /// (manufactured solutions, gravity-free forcing).
 pub type SourceFn = Arc<dyn Fn([f64; 2], f64) -> [f64; 3] + Send + Sync>;
 
+/// Scale of the PSPG term in cells on a zero-velocity node set (glottal closure):
+/// the leak through the closure is proportional to it.
+pub const CLOSURE_PSPG_SCALE: f64 = 0.1;
+
 /// Options of a flow simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlowOptions {
@@ -104,13 +108,21 @@ impl FlowOptions {
         if self.max_iterations == 0 {
             return Err(bad("max_iterations", 0.0, "must be >= 1"));
         }
-        for (f, v) in [("rtol", self.rtol), ("atol", self.atol), ("xtol", self.xtol)] {
+        for (f, v) in [
+            ("rtol", self.rtol),
+            ("atol", self.atol),
+            ("xtol", self.xtol),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(f, v, "must be finite and >= 0"));
             }
         }
         if !(self.reuse_max_ratio > 0.0 && self.reuse_max_ratio < 1.0) {
-            return Err(bad("reuse_max_ratio", self.reuse_max_ratio, "must lie in (0, 1)"));
+            return Err(bad(
+                "reuse_max_ratio",
+                self.reuse_max_ratio,
+                "must lie in (0, 1)",
+            ));
         }
         for (f, v) in [
             ("supg_pspg", self.supg_pspg),
@@ -184,9 +196,15 @@ pub struct FlowSolver {
     /// Nodes of each strong condition.
     strong_nodes: Vec<(usize, Vec<usize>)>,
     closed_nodes: Vec<usize>,
+    /// Cells with an edge on the zero-velocity set: PSPG is off there (see `rebuild_dirichlet`).
+    closure_cells: Vec<bool>,
     dirichlet: DirichletBc,
     /// Prescribed values at the constrained dofs (same order as `dirichlet.dofs()`).
     dir_values: Vec<f64>,
+    /// Scratch of length n_dofs for the prescribed values (no allocation per step).
+    dir_scratch: Vec<f64>,
+    /// Edge values of the natural boundary integrals (reused).
+    edge_values: EdgeValues,
     source: Option<SourceFn>,
     time: f64,
     steps: usize,
@@ -212,9 +230,9 @@ impl FlowSolver {
         let mut natural_edges = Vec::new();
         let mut strong_nodes = Vec::new();
         for (k, bc) in bcs.iter().enumerate() {
-            let edges = mesh.edges_with_tag(bc.tag()).map_err(|e| {
-                FlowError::InvalidBoundary(format!("condition {k} ({bc:?}): {e}"))
-            })?;
+            let edges = mesh
+                .edges_with_tag(bc.tag())
+                .map_err(|e| FlowError::InvalidBoundary(format!("condition {k} ({bc:?}): {e}")))?;
             if edges.is_empty() {
                 return Err(FlowError::InvalidBoundary(format!(
                     "condition {k} ({bc:?}): tag `{}` has no edges",
@@ -264,8 +282,11 @@ impl FlowSolver {
             natural_edges,
             strong_nodes,
             closed_nodes: Vec::new(),
+            closure_cells: vec![false; mesh.n_cells()],
             dirichlet,
             dir_values: Vec::new(),
+            dir_scratch: vec![0.0; nd],
+            edge_values: EdgeValues::new(EdgeKind::Line2, 2),
             source: None,
             time: 0.0,
             steps: 0,
@@ -294,6 +315,19 @@ impl FlowSolver {
         for &n in &self.closed_nodes {
             dofs.push(self.dofmap.dof(n, 0));
             dofs.push(self.dofmap.dof(n, 1));
+        }
+        // PSPG adds the mass flux (tau/rho) grad p, which with linear elements (no
+        // mu lap v in r_M) leaks through a closed node set; it is scaled down by
+        // CLOSURE_PSPG_SCALE in the cells with at least two closed nodes (switching it
+        // off entirely leaves the incompressible pressure there without control and
+        // Newton diverges: measured).
+        let mut is_closed = vec![false; self.mesh.n_nodes()];
+        for &n in &self.closed_nodes {
+            is_closed[n] = true;
+        }
+        for c in 0..self.mesh.n_cells() {
+            let k = self.mesh.cell(c).iter().filter(|&&n| is_closed[n]).count();
+            self.closure_cells[c] = k >= 2;
         }
         self.dirichlet = DirichletBc::new(self.assembler.pattern(), &dofs).map_err(fem)?;
         self.dir_values = vec![0.0; self.dirichlet.dofs().len()];
@@ -374,7 +408,9 @@ impl FlowSolver {
             buf.clear();
             buf.extend(self.mesh.cell(c).iter().map(|&i| coords[i]));
             cv.reinit(self.mesh.cell_kind(c), &buf).map_err(|e| {
-                FlowError::Fem(FemError::InvalidMesh(format!("next coordinates: cell {c}: {e}")))
+                FlowError::Fem(FemError::InvalidMesh(format!(
+                    "next coordinates: cell {c}: {e}"
+                )))
             })?;
         }
         self.x_next.copy_from_slice(coords);
@@ -470,8 +506,7 @@ impl FlowSolver {
 
     /// The prescribed values at t_{n+1} for the constrained dofs.
     fn update_dirichlet_values(&mut self, t1: f64) {
-        let dofs = self.dirichlet.dofs().to_vec();
-        let mut val = vec![f64::NAN; self.y.len()];
+        let val = &mut self.dir_scratch;
         for (k, nodes) in &self.strong_nodes {
             for &n in nodes {
                 let x = self.x_next[n];
@@ -505,7 +540,7 @@ impl FlowSolver {
             val[3 * n] = 0.0;
             val[3 * n + 1] = 0.0;
         }
-        for (k, &d) in dofs.iter().enumerate() {
+        for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.dir_values[k] = val[d];
         }
     }
@@ -538,70 +573,80 @@ impl FlowSolver {
             c_state: self.ga.alpha_f,
             supg_pspg: self.opts.supg_pspg,
             lsic: self.opts.lsic,
+            pspg: 1.0,
         };
+        let closure_cells = &self.closure_cells;
         let mesh = &self.mesh;
-        let (x_af, w, y_af, yd_am, v_tau) = (&self.x_af, &self.w, &self.y_af, &self.yd_am, &self.v_tau);
+        let (x_af, w, y_af, yd_am, v_tau) =
+            (&self.x_af, &self.w, &self.y_af, &self.yd_am, &self.v_tau);
         let source = self.source.clone();
         let jac = if with_jacobian {
             Some(self.jac.as_mut_slice())
         } else {
             None
         };
-        self.assembler.assemble(
-            jac,
-            Some(&mut self.res),
-            || Scratch {
-                cv: CellValues::new(2),
-                coords: Vec::with_capacity(4),
-                state: Vec::with_capacity(12),
-                rate: Vec::with_capacity(12),
-                w: Vec::with_capacity(4),
-                vt: Vec::with_capacity(4),
-                src: Vec::new(),
-            },
-            |s, local| {
-                let e = local.element;
-                let nodes = mesh.cell(e);
-                s.coords.clear();
-                s.state.clear();
-                s.rate.clear();
-                s.w.clear();
-                s.vt.clear();
-                for &n in nodes {
-                    s.coords.push(x_af[n]);
-                    s.state.extend_from_slice(&y_af[3 * n..3 * n + 3]);
-                    s.rate.extend_from_slice(&yd_am[3 * n..3 * n + 3]);
-                    s.w.push(w[n]);
-                    s.vt.push(v_tau[n]);
-                }
-                s.cv.reinit(mesh.cell_kind(e), &s.coords)
-                    .map_err(|err| FemError::InvalidMesh(format!("cell {e} at t_(n+alpha_f): {err}")))?;
-                let sources = if let Some(f) = &source {
-                    s.src.clear();
-                    for q in 0..s.cv.n_points() {
-                        s.src.push(f(s.cv.point(q), t_af));
+        self.assembler
+            .assemble(
+                jac,
+                Some(&mut self.res),
+                || Scratch {
+                    cv: CellValues::new(2),
+                    coords: Vec::with_capacity(4),
+                    state: Vec::with_capacity(12),
+                    rate: Vec::with_capacity(12),
+                    w: Vec::with_capacity(4),
+                    vt: Vec::with_capacity(4),
+                    src: Vec::new(),
+                },
+                |s, local| {
+                    let e = local.element;
+                    let nodes = mesh.cell(e);
+                    s.coords.clear();
+                    s.state.clear();
+                    s.rate.clear();
+                    s.w.clear();
+                    s.vt.clear();
+                    for &n in nodes {
+                        s.coords.push(x_af[n]);
+                        s.state.extend_from_slice(&y_af[3 * n..3 * n + 3]);
+                        s.rate.extend_from_slice(&yd_am[3 * n..3 * n + 3]);
+                        s.w.push(w[n]);
+                        s.vt.push(v_tau[n]);
                     }
-                    Some(s.src.as_slice())
-                } else {
-                    None
-                };
-                let input = CellInput {
-                    coords: &s.coords,
-                    state: &s.state,
-                    rate: &s.rate,
-                    mesh_velocity: &s.w,
-                    tau_velocity: &s.vt,
-                    sources,
-                };
-                let jac = if with_jacobian {
-                    Some(&mut *local.matrix)
-                } else {
-                    None
-                };
-                cell_residual(&s.cv, &params, &input, local.vector, jac);
-                Ok(())
-            },
-        ).map_err(fem)?;
+                    s.cv.reinit(mesh.cell_kind(e), &s.coords).map_err(|err| {
+                        FemError::InvalidMesh(format!("cell {e} at t_(n+alpha_f): {err}"))
+                    })?;
+                    let sources = if let Some(f) = &source {
+                        s.src.clear();
+                        for q in 0..s.cv.n_points() {
+                            s.src.push(f(s.cv.point(q), t_af));
+                        }
+                        Some(s.src.as_slice())
+                    } else {
+                        None
+                    };
+                    let input = CellInput {
+                        coords: &s.coords,
+                        state: &s.state,
+                        rate: &s.rate,
+                        mesh_velocity: &s.w,
+                        tau_velocity: &s.vt,
+                        sources,
+                    };
+                    let jac = if with_jacobian {
+                        Some(&mut *local.matrix)
+                    } else {
+                        None
+                    };
+                    let mut cp = params;
+                    if closure_cells[e] {
+                        cp.pspg = CLOSURE_PSPG_SCALE;
+                    }
+                    cell_residual(&s.cv, &cp, &input, local.vector, jac);
+                    Ok(())
+                },
+            )
+            .map_err(fem)?;
         if !interior_only {
             self.add_natural(t_af)?;
         }
@@ -610,7 +655,7 @@ impl FlowSolver {
 
     /// Subtracts the natural boundary loads `<q_v, t>` at t_{n+alpha_f}.
     fn add_natural(&mut self, t_af: f64) -> Result<()> {
-        let mut ev = EdgeValues::new(EdgeKind::Line2, 2);
+        let ev = &mut self.edge_values;
         for (k, edges) in &self.natural_edges {
             let bc = &self.bcs[*k];
             for e in edges {
@@ -628,9 +673,9 @@ impl FlowSolver {
                         _ => [0.0; 2],
                     };
                     let nb = ev.basis(q);
-                    for a in 0..2 {
-                        for i in 0..2 {
-                            self.res[3 * e[a] + i] -= nb[a] * t[i] * ev.jxw(q);
+                    for (&node, &na) in e.iter().zip(nb) {
+                        for (i, ti) in t.iter().enumerate() {
+                            self.res[3 * node + i] -= na * ti * ev.jxw(q);
                         }
                     }
                 }
@@ -643,7 +688,7 @@ impl FlowSolver {
     pub fn step(&mut self) -> Result<StepReport> {
         let t_start = Instant::now();
         let dt = self.opts.dt;
-        let (af, g) = (self.ga.alpha_f, self.ga.gamma);
+        let af = self.ga.alpha_f;
         let t1 = self.time + dt;
         let t_af = self.time + af * dt;
         for i in 0..self.x_n.len() {
@@ -665,7 +710,6 @@ impl FlowSolver {
         for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.y[d] = self.dir_values[k];
         }
-        let _ = g;
         let mut rep = StepReport::default();
         let mut r0 = f64::NAN;
         let mut r_prev = f64::NAN;
@@ -697,7 +741,11 @@ impl FlowSolver {
             if it == self.opts.max_iterations {
                 break;
             }
-            if self.opts.reuse_factorization && it > 0 && !with_jac && r > self.opts.reuse_max_ratio * r_prev {
+            if self.opts.reuse_factorization
+                && it > 0
+                && !with_jac
+                && r > self.opts.reuse_max_ratio * r_prev
+            {
                 // The stale factors contract too slowly: refactor now with a fresh Jacobian.
                 let ta = Instant::now();
                 self.assemble(true, false, t_af)?;
