@@ -51,7 +51,12 @@ fn check_values(pattern: &SparsityPattern, values: &[f64]) -> Result<()> {
     Ok(())
 }
 
-fn check_rhs(n: usize, rhs: &[f64]) -> Result<()> {
+fn check_solve(factorized: bool, n: usize, rhs: &[f64]) -> Result<()> {
+    if !factorized {
+        return Err(FemError::LinearSolver(
+            "solve called before a successful factorization".into(),
+        ));
+    }
     if rhs.len() != n {
         return Err(FemError::InvalidInput(format!(
             "right-hand side of length {} for a system of {n} unknowns",
@@ -123,13 +128,8 @@ impl SparseLu {
     }
 
     fn solve_impl(&mut self, rhs: &mut [f64], transpose: bool) -> Result<()> {
-        if !self.factorized {
-            return Err(FemError::LinearSolver(
-                "solve called before a successful factorization".into(),
-            ));
-        }
         let n = self.pattern.n();
-        check_rhs(n, rhs)?;
+        check_solve(self.factorized, n, rhs)?;
         let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
         let b = MatMut::from_column_major_slice_mut(rhs, n, 1);
         let stack = MemStack::new(&mut self.solve_mem);
@@ -211,13 +211,8 @@ impl SparseCholesky {
 
     /// Solves `A x = b` in place.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<()> {
-        if !self.factorized {
-            return Err(FemError::LinearSolver(
-                "solve called before a successful factorization".into(),
-            ));
-        }
         let n = self.pattern.n();
-        check_rhs(n, rhs)?;
+        check_solve(self.factorized, n, rhs)?;
         let llt = LltRef::new(&self.symbolic, &self.l_values);
         let b = MatMut::from_column_major_slice_mut(rhs, n, 1);
         let stack = MemStack::new(&mut self.solve_mem);
