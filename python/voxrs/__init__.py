@@ -10,6 +10,8 @@ from voxrs._core import (  # noqa: F401
     InputError,
     Mesh,
     MeshError,
+    SolidModel,
+    SolidTransient,
     SolverError,
     VoxrsError,
     __version__,
@@ -17,6 +19,7 @@ from voxrs._core import (  # noqa: F401
     set_num_threads,
 )
 from voxrs.plotting import plot_mesh  # noqa: F401
+from voxrs.solid import damping_ratio, plot_deformed, plot_modes, rayleigh_coefficients  # noqa: F401
 
 __all__ = [
     "Mesh",
@@ -27,6 +30,12 @@ __all__ = [
     "SolverError",
     "ConvergenceError",
     "plot_mesh",
+    "SolidModel",
+    "SolidTransient",
+    "rayleigh_coefficients",
+    "damping_ratio",
+    "plot_deformed",
+    "plot_modes",
     "num_threads",
     "set_num_threads",
     "__version__",
