@@ -46,16 +46,24 @@ fn layered_mesh() -> Mesh {
     let mut regions = vec![];
     for j in 0..ny {
         for i in 0..nx {
-            cells.push((CellKind::Quad4, vec![id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]));
+            cells.push((
+                CellKind::Quad4,
+                vec![id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)],
+            ));
             regions.push(col_region[i]);
         }
     }
     let mut mesh = Mesh::new(nodes, &cells, regions).unwrap();
-    for (r, name) in ["muscle", "ligament", "slp", "epithelium"].iter().enumerate() {
+    for (r, name) in ["muscle", "ligament", "slp", "epithelium"]
+        .iter()
+        .enumerate()
+    {
         mesh.set_region_name(r as u32, name);
     }
-    mesh.tag_boundary_where("lateral", |p| p[0].abs() < 1e-12).unwrap();
-    mesh.tag_boundary_where("medial", |p| (p[0] - 9e-3).abs() < 1e-12).unwrap();
+    mesh.tag_boundary_where("lateral", |p| p[0].abs() < 1e-12)
+        .unwrap();
+    mesh.tag_boundary_where("medial", |p| (p[0] - 9e-3).abs() < 1e-12)
+        .unwrap();
     mesh
 }
 
@@ -78,14 +86,20 @@ fn main() {
     let build_s = t.elapsed().as_secs_f64();
     let n = model.n_dofs();
 
-    // Assembly of f_int and K_T at a deformed state.
-    let u: Vec<f64> = (0..n).map(|i| 1e-5 * ((i % 7) as f64 - 3.0) / 3.0).collect();
+    // Assembly of f_int and K_T at a deformed state (a few percent of smooth strain).
+    let mut u = vec![0.0; n];
+    for (i, p) in model.mesh().nodes().iter().enumerate() {
+        u[2 * i] = 0.02 * p[0] + 0.01 * p[1];
+        u[2 * i + 1] = -0.01 * p[0] + 0.03 * p[0] * p[1] / 11e-3;
+    }
     let mut f = vec![0.0; n];
     let mut k = vec![0.0; model.pattern().nnz()];
     let mut ta = vec![];
     for _ in 0..15 {
         let t = Instant::now();
-        model.internal_force(&u, Some(&mut f), Some(&mut k)).unwrap();
+        model
+            .internal_force(&u, Some(&mut f), Some(&mut k))
+            .unwrap();
         ta.push(t.elapsed().as_secs_f64());
     }
     // Numeric LU of the tangent (symbolic analysis once).
@@ -104,7 +118,12 @@ fn main() {
         tf.push(t.elapsed().as_secs_f64());
     }
     // HHT steps from rest under the pressure.
-    let mut hht = HhtIntegrator::new(model.clone(), SolidState::zeros(n), HhtOptions::new(-0.1, 1e-4)).unwrap();
+    let mut hht = HhtIntegrator::new(
+        model.clone(),
+        SolidState::zeros(n),
+        HhtOptions::new(-0.1, 1e-4),
+    )
+    .unwrap();
     let mut ts = vec![];
     let mut iters = vec![];
     for _ in 0..20 {

@@ -11,7 +11,8 @@
 //! `u_{n+1} = u_n + dt v_n + dt^2 ((1/2 - beta) a_n + beta a_{n+1})`,
 //! `v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_{n+1})`
 //!
-//! for `u_{n+1}` by Newton (from the constant-acceleration predictor) with the tangent
+//! for `u_{n+1}` by Newton (from the constant-acceleration predictor, or from `u_n`
+//! if Newton fails from there) with the tangent
 //! `M / (beta dt^2) + (1 + alpha) (gamma C / (beta dt) + K_T - K_ext)`.
 //! The force at the previous step, `g_n`, is kept, so a step costs the Newton
 //! iterations only. External loads (pressure values, nodal forces, prescribed
@@ -255,36 +256,50 @@ impl HhtIntegrator {
             .atol
             .max(self.options.newton.rtol * forces)
             .max(self.options.newton.rtol * inertia);
-        // Predictor: constant acceleration, u_n + dt v_n + dt^2 a_n / 2.
-        for i in 0..self.x.len() {
-            let s = &self.state;
-            self.x[i] = s.u[i] + dt * s.v[i] + 0.5 * dt * dt * s.a[i];
-        }
-        self.model.set_prescribed(&mut self.x, 1.0);
         let damped = self.model.is_damped();
-        let mut sys = HhtSystem {
-            model: &mut self.model,
-            state: &self.state,
-            g_prev: &self.g_prev,
-            work: &mut self.work,
-            alpha: self.options.alpha,
-            gamma,
-            dt,
-            c0: 1.0 / (beta * dt * dt),
-            c1: 1.0 / (beta * dt),
-            c2: 0.5 / beta - 1.0,
-            damped,
-        };
-        let rep = self
-            .newton
-            .solve(&mut sys, &mut self.x)
-            .map_err(|e| match e {
-                FemError::NewtonDiverged { reason, history } => FemError::NewtonDiverged {
-                    reason: format!("HHT step to t = {:.6e} s: {reason}", self.state.t_s + dt),
-                    history,
-                },
-                other => other,
-            })?;
+        // Predictor: constant acceleration, u_n + dt v_n + dt^2 a_n / 2; if that state
+        // is inadmissible (a sudden load can give thin layers accelerations that invert
+        // them within one step), or Newton fails from it, start again from u_n.
+        let mut result = Err(FemError::InvalidInput(String::new()));
+        for predictor in [true, false] {
+            for i in 0..self.x.len() {
+                let s = &self.state;
+                self.x[i] = if predictor {
+                    s.u[i] + dt * s.v[i] + 0.5 * dt * dt * s.a[i]
+                } else {
+                    s.u[i]
+                };
+            }
+            self.model.set_prescribed(&mut self.x, 1.0);
+            let mut sys = HhtSystem {
+                model: &mut self.model,
+                state: &self.state,
+                g_prev: &self.g_prev,
+                work: &mut self.work,
+                alpha: self.options.alpha,
+                gamma,
+                dt,
+                c0: 1.0 / (beta * dt * dt),
+                c1: 1.0 / (beta * dt),
+                c2: 0.5 / beta - 1.0,
+                damped,
+            };
+            result = self.newton.solve(&mut sys, &mut self.x);
+            if result.is_ok() {
+                break;
+            }
+        }
+        let rep = result.map_err(|e| match e {
+            FemError::NewtonDiverged { reason, history } => FemError::NewtonDiverged {
+                reason: format!("HHT step to t = {:.6e} s: {reason}", self.state.t_s + dt),
+                history,
+            },
+            FemError::InvalidInput(m) => FemError::InvalidInput(format!(
+                "HHT step to t = {:.6e} s: {m}",
+                self.state.t_s + dt
+            )),
+            other => other,
+        })?;
         // Forces at the accepted iterate (reuse the last evaluation if it was there).
         if self.work.last_x != self.x {
             let w = &mut self.work;
