@@ -8,6 +8,8 @@
 //! counted) and a 10-mode modal analysis. Run with
 //! `cargo run --release -p voxrs-fem --example bench_solid`.
 
+#![allow(clippy::needless_range_loop)]
+
 use std::time::Instant;
 use voxrs_fem::linsolve::SparseLu;
 use voxrs_fem::mesh::{CellKind, Mesh};

@@ -7,6 +7,8 @@
 //! log(error) vs log(h) must be 2 +- 0.1 (L2) and 1 +- 0.1 (H1 seminorm), for F-bar
 //! quads and for triangles.
 
+#![allow(clippy::needless_range_loop)]
+
 use std::f64::consts::PI;
 use voxrs_fem::element::CellValues;
 use voxrs_fem::mesh::{structured_rectangle, CellKind, Mesh};

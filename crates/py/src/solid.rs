@@ -16,9 +16,12 @@ use voxrs_fem::solid::{
     SolidMaterial, SolidModel, SolidState,
 };
 
+/// `(freqs_hz, shapes)` of a modal analysis.
+type ModalArrays<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray3<f64>>);
+
 /// Interleaved dof vector -> array (n_nodes, 2).
 fn nodal_array<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    Ok(PyArray1::from_vec(py, v.to_vec()).reshape([v.len() / 2, 2])?)
+    PyArray1::from_vec(py, v.to_vec()).reshape([v.len() / 2, 2])
 }
 
 /// Array (n_nodes, 2) or (2 n_nodes,) -> interleaved dof vector.
@@ -290,7 +293,7 @@ impl PySolidModel {
         py: Python<'py>,
         n_modes: usize,
         prestressed: bool,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray3<f64>>)> {
+    ) -> PyResult<ModalArrays<'py>> {
         let (inner, u) = (&mut self.inner, &self.displacement);
         let modes = py
             .detach(|| {

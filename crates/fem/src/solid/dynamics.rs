@@ -21,6 +21,9 @@
 //! allocated in [`HhtIntegrator::new`]: a step allocates nothing but the Newton
 //! residual history.
 
+// Index loops over several same-length vectors at once.
+#![allow(clippy::needless_range_loop)]
+
 use super::model::SolidModel;
 use crate::error::{FemError, Result};
 use crate::linsolve::{SolverKind, SparseLu};

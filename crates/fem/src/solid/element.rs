@@ -25,6 +25,9 @@
 //! **Tri3** is the plain constant-strain triangle (it locks for `nu -> 0.5`: keep
 //! triangles few; the Cook's-membrane test shows a few do not spoil the result).
 
+// Index loops mirror the tensor index notation of the formulas above.
+#![allow(clippy::needless_range_loop)]
+
 use super::material::{inv_transpose, SolidMaterial};
 use crate::element::reference_cell;
 use crate::error::{FemError, Result};
@@ -71,7 +74,7 @@ fn physical_gradients(
         }
     }
     let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-    if !(det > 0.0) || !det.is_finite() {
+    if det.is_nan() || det <= 0.0 || det.is_infinite() {
         return Err(det);
     }
     for (o, d) in out.iter_mut().zip(dref) {

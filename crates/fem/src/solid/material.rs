@@ -19,6 +19,9 @@
 //! `lambda = E nu / ((1 + nu)(1 - 2 nu))`, `mu = E / (2 (1 + nu))`; all three models
 //! share the same linearization at `F = I`.
 
+// Index loops mirror the tensor index notation of the formulas.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{FemError, Result};
 
 /// Which stored energy a region uses.
@@ -88,7 +91,7 @@ fn det2(f: &[f64; 4]) -> f64 {
 #[inline]
 pub(crate) fn inv_transpose(f: &[f64; 4]) -> Result<[f64; 4]> {
     let j = det2(f);
-    if !(j > 0.0) || !j.is_finite() {
+    if j.is_nan() || j <= 0.0 || j.is_infinite() {
         return Err(FemError::InvalidInput(format!(
             "deformation gradient with det F = {j:.3e} <= 0 (element inverted)"
         )));
