@@ -49,6 +49,17 @@ fn cook_mesh(n: usize, split: &[(usize, usize)]) -> Mesh {
 }
 
 fn tip_displacement(n: usize, split: &[(usize, usize)], nu: f64, form: QuadFormulation) -> f64 {
+    tip_displacement_with(MaterialModel::LinearElastic, 1, n, split, nu, form)
+}
+
+fn tip_displacement_with(
+    material: MaterialModel,
+    load_steps: usize,
+    n: usize,
+    split: &[(usize, usize)],
+    nu: f64,
+    form: QuadFormulation,
+) -> f64 {
     let mesh = cook_mesh(n, split);
     let tip = (0..mesh.n_nodes())
         .find(|&k| {
@@ -56,12 +67,19 @@ fn tip_displacement(n: usize, split: &[(usize, usize)], nu: f64, form: QuadFormu
             (p[0] - 48.0).abs() < 1e-9 && (p[1] - 60.0).abs() < 1e-9
         })
         .unwrap();
-    let mat = SolidMaterial::undamped(MaterialModel::LinearElastic, 250.0, nu, 1.0).unwrap();
+    let mat = SolidMaterial::undamped(material, 250.0, nu, 1.0).unwrap();
     let mut model = SolidModel::with_formulation(mesh, &[(0, mat)], form).unwrap();
     model.fix("left", &[0, 1]).unwrap();
     model.add_traction("right", [0.0, 100.0 / 16.0]).unwrap();
     let mut u = vec![0.0; model.n_dofs()];
-    solve_static(&mut model, &mut u, 1, NewtonOptions::default()).unwrap();
+    // Plain Newton: near incompressibility the residual norm after a full step is
+    // dominated by lambda times second-order volume changes, and a norm-decrease line
+    // search rejects steps that converge quadratically.
+    let opts = NewtonOptions {
+        line_search: false,
+        ..NewtonOptions::default()
+    };
+    solve_static(&mut model, &mut u, load_steps, opts).unwrap();
     u[2 * tip + 1]
 }
 
@@ -123,4 +141,28 @@ fn cooks_membrane_fbar_is_locking_free_and_plain_q4_locks() {
         100.0 * spoil
     );
     assert!(spoil < 0.005, "triangles change the result by {spoil}");
+}
+
+/// The same in large deformation: neo-Hookean Cook's membrane (tip displacement about
+/// 14% of the width, 16 load steps, plain Newton): F-bar on 20 x 20 within 2% of the
+/// F-bar reference (10/20/40, Richardson with the observed order), plain Q4 locked.
+#[test]
+fn neo_hookean_cooks_membrane_fbar_is_locking_free() {
+    let (nu, fb, nh) = (0.4999, QuadFormulation::FBar, MaterialModel::NeoHookean);
+    let v10 = tip_displacement_with(nh, 16, 10, &[], nu, fb);
+    let v20 = tip_displacement_with(nh, 16, 20, &[], nu, fb);
+    let v40 = tip_displacement_with(nh, 16, 40, &[], nu, fb);
+    let ratio = (v20 - v10) / (v40 - v20);
+    let reference = v40 + (v40 - v20) / (ratio - 1.0);
+    let q20 = tip_displacement_with(nh, 16, 20, &[], nu, QuadFormulation::Standard);
+    let err = |v: f64| (v - reference).abs() / reference;
+    println!(
+        "neo-Hookean: v(10, 20, 40) = {v10:.5}, {v20:.5}, {v40:.5}, observed order {:.2}, \
+         reference {reference:.5}; 20 x 20 F-bar {v20:.5} ({:.2}%), plain Q4 {q20:.5} ({:.1}%)",
+        ratio.log2(),
+        100.0 * err(v20),
+        100.0 * err(q20)
+    );
+    assert!(ratio > 1.5 && (v40 - reference).abs() / reference < 0.01);
+    assert!(err(v20) < 0.02 && err(q20) > 0.30);
 }
