@@ -11,8 +11,8 @@
 //! `u_{n+1} = u_n + dt v_n + dt^2 ((1/2 - beta) a_n + beta a_{n+1})`,
 //! `v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_{n+1})`
 //!
-//! for `u_{n+1}` by Newton (from the constant-acceleration predictor, or from `u_n`
-//! if Newton fails from there) with the tangent
+//! for `u_{n+1}` by Newton (from the constant-velocity predictor `u_n + dt v_n`, or
+//! from `u_n` if Newton fails from there) with the tangent
 //! `M / (beta dt^2) + (1 + alpha) (gamma C / (beta dt) + K_T - K_ext)`.
 //! The force at the previous step, `g_n`, is kept, so a step costs the Newton
 //! iterations only. External loads (pressure values, nodal forces, prescribed
@@ -260,15 +260,16 @@ impl HhtIntegrator {
             .max(self.options.newton.rtol * forces)
             .max(self.options.newton.rtol * inertia);
         let damped = self.model.is_damped();
-        // Predictor: constant acceleration, u_n + dt v_n + dt^2 a_n / 2; if that state
-        // is inadmissible (a sudden load can give thin layers accelerations that invert
-        // them within one step), or Newton fails from it, start again from u_n.
+        // Predictor: constant velocity, u_n + dt v_n (on the layered benchmark it needs
+        // fewer Newton iterations than the constant-acceleration predictor, whose
+        // accelerations are noisy in thin layers); if Newton fails from there (e.g. an
+        // element inverted), start again from u_n.
         let mut result = Err(FemError::InvalidInput(String::new()));
         for predictor in [true, false] {
             for i in 0..self.x.len() {
                 let s = &self.state;
                 self.x[i] = if predictor {
-                    s.u[i] + dt * s.v[i] + 0.5 * dt * dt * s.a[i]
+                    s.u[i] + dt * s.v[i]
                 } else {
                     s.u[i]
                 };
