@@ -3,6 +3,8 @@
 //! superposing a rotation `R` rotates the Cauchy stress (`R sigma R^T`) and leaves the
 //! second Piola–Kirchhoff stress unchanged (frame indifference of SVK and neo-Hookean).
 
+#![allow(clippy::needless_range_loop)]
+
 use voxrs_fem::mesh::{distort_interior, structured_rectangle, CellKind};
 use voxrs_fem::solid::{MaterialModel, SolidMaterial, SolidModel};
 
