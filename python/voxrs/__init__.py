@@ -12,6 +12,8 @@ from voxrs._core import (  # noqa: F401
     InputError,
     Mesh,
     MeshError,
+    SolidModel,
+    SolidTransient,
     SolverError,
     VoxrsError,
     __version__,
@@ -20,6 +22,7 @@ from voxrs._core import (  # noqa: F401
 )
 from voxrs.flow import plot_flow_field  # noqa: F401
 from voxrs.plotting import plot_mesh  # noqa: F401
+from voxrs.solid import damping_ratio, plot_deformed, plot_modes, rayleigh_coefficients  # noqa: F401
 
 __all__ = [
     "Mesh",
@@ -33,6 +36,12 @@ __all__ = [
     "FlowSimulation",
     "flow",
     "plot_flow_field",
+    "SolidModel",
+    "SolidTransient",
+    "rayleigh_coefficients",
+    "damping_ratio",
+    "plot_deformed",
+    "plot_modes",
     "num_threads",
     "set_num_threads",
     "__version__",

@@ -4,6 +4,7 @@
 mod errors;
 mod flow;
 mod mesh;
+mod solid;
 
 use pyo3::prelude::*;
 
@@ -70,5 +71,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(bench_fem_core, m)?)?;
+    solid::register(m)?;
     Ok(())
 }
