@@ -79,12 +79,23 @@ impl ContactSurface {
 
     /// The projection of `x` onto its closest segment, searching only segments whose
     /// bounding box, grown by `search_radius`, contains `x`. `None` if none is that close.
-    pub fn closest(&self, x: [f64; 2], coords: &[[f64; 2]], search_radius: f64) -> Option<Projection> {
+    pub fn closest(
+        &self,
+        x: [f64; 2],
+        coords: &[[f64; 2]],
+        search_radius: f64,
+    ) -> Option<Projection> {
         let mut best: Option<Projection> = None;
         for (s, &[ia, ib]) in self.segments.iter().enumerate() {
             let (a, b) = (coords[ia], coords[ib]);
-            let lo = [a[0].min(b[0]) - search_radius, a[1].min(b[1]) - search_radius];
-            let hi = [a[0].max(b[0]) + search_radius, a[1].max(b[1]) + search_radius];
+            let lo = [
+                a[0].min(b[0]) - search_radius,
+                a[1].min(b[1]) - search_radius,
+            ];
+            let hi = [
+                a[0].max(b[0]) + search_radius,
+                a[1].max(b[1]) + search_radius,
+            ];
             if x[0] < lo[0] || x[0] > hi[0] || x[1] < lo[1] || x[1] > hi[1] {
                 continue;
             }
@@ -107,11 +118,23 @@ impl ContactSurface {
 
     /// The smallest distance between the nodes of `slave` and this surface, within
     /// `search_radius`, with the node and its projection.
-    pub fn min_gap_to(&self, slave_nodes: &[usize], coords: &[[f64; 2]], search_radius: f64) -> Option<(usize, Projection)> {
+    pub fn min_gap_to(
+        &self,
+        slave_nodes: &[usize],
+        coords: &[[f64; 2]],
+        search_radius: f64,
+    ) -> Option<(usize, Projection)> {
         slave_nodes
             .iter()
-            .filter_map(|&n| self.closest(coords[n], coords, search_radius).map(|p| (n, p)))
-            .min_by(|a, b| a.1.gap.partial_cmp(&b.1.gap).unwrap_or(std::cmp::Ordering::Equal))
+            .filter_map(|&n| {
+                self.closest(coords[n], coords, search_radius)
+                    .map(|p| (n, p))
+            })
+            .min_by(|a, b| {
+                a.1.gap
+                    .partial_cmp(&b.1.gap)
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
     }
 }
 

@@ -158,18 +158,19 @@ impl Newton {
             // Backtracking line search on |r|.
             let mut step = 1.0;
             let mut accepted = false;
+            let mut last_eval_error: Option<FemError> = None;
             let tries = if o.line_search { o.max_backtracks } else { 0 };
             for _ in 0..=tries {
                 for ((xt, xi), di) in self.x_trial.iter_mut().zip(x.iter()).zip(&self.dx) {
                     *xt = xi + step * di;
                 }
-                let ok = system
-                    .evaluate(&self.x_trial, &mut self.r_trial, None)
-                    .is_ok();
-                let rt = if ok {
-                    norm2(&self.r_trial)
-                } else {
-                    f64::INFINITY
+                let rt = match system.evaluate(&self.x_trial, &mut self.r_trial, None) {
+                    Ok(()) => norm2(&self.r_trial),
+                    Err(e) => {
+                        // e.g. an element inverted at the trial point: try a shorter step
+                        last_eval_error = Some(e);
+                        f64::INFINITY
+                    }
                 };
                 if rt.is_finite() && (!o.line_search || rt <= (1.0 - 1e-4 * step) * rnorm) {
                     accepted = true;
@@ -179,10 +180,17 @@ impl Newton {
                 step *= 0.5;
             }
             if !accepted {
-                return Err(diverged(
-                    format!("iteration {it}: the line search found no decrease of the residual"),
-                    &history,
-                ));
+                let why = match (&last_eval_error, o.line_search) {
+                    (Some(e), _) => format!(
+                        "iteration {it}: the residual could not be evaluated at the trial point(s), last error: {e}"
+                    ),
+                    (None, true) => format!(
+                        "iteration {it}: the line search found no decrease of the residual in {} halvings",
+                        o.max_backtracks
+                    ),
+                    (None, false) => format!("iteration {it}: the residual became non-finite"),
+                };
+                return Err(diverged(why, &history));
             }
             x.copy_from_slice(&self.x_trial);
             std::mem::swap(&mut self.r, &mut self.r_trial);

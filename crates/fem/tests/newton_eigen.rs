@@ -254,3 +254,48 @@ fn neumann_laplacian_finds_the_zero_mode_with_a_negative_shift() {
         r.values
     );
 }
+
+/// A system whose residual cannot be evaluated away from x = 0 (like an element that
+/// inverts): Newton must say so instead of blaming the line search.
+struct FailsAwayFromZero;
+impl NonlinearSystem for FailsAwayFromZero {
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+    ) -> voxrs_fem::Result<()> {
+        if x[0].abs() > 1e-3 {
+            return Err(FemError::InvalidInput("cell 4 inverted".into()));
+        }
+        r[0] = 1.0;
+        if let Some(j) = jac {
+            j[0] = -1.0;
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn newton_reports_evaluation_failures_at_trial_points() {
+    let p = Arc::new(SparsityPattern::from_element_dofs(1, [&[0usize][..]]).unwrap());
+    let mut newton = Newton::new(
+        p,
+        SolverKind::Lu,
+        NewtonOptions {
+            max_backtracks: 2,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut x = vec![0.0];
+    let e = newton
+        .solve(&mut FailsAwayFromZero, &mut x)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("could not be evaluated") && e.contains("cell 4 inverted"),
+        "{e}"
+    );
+    assert_eq!(x[0], 0.0, "the last accepted iterate is kept");
+}
