@@ -17,6 +17,7 @@ from voxrs._core import (  # noqa: F401
     set_num_threads,
 )
 from voxrs.plotting import plot_mesh  # noqa: F401
+from voxrs.case import Case, load_case, read_gmsh  # noqa: F401
 
 __all__ = [
     "Mesh",
@@ -27,6 +28,9 @@ __all__ = [
     "SolverError",
     "ConvergenceError",
     "plot_mesh",
+    "Case",
+    "load_case",
+    "read_gmsh",
     "num_threads",
     "set_num_threads",
     "__version__",

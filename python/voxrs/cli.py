@@ -19,12 +19,33 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def _cmd_modal(args) -> int:
+    import voxrs
+
+    case = voxrs.load_case(args.case)
+    fold_hz = sorted(case.fold_frequencies(args.fold_modes))
+    tract_hz = sorted(case.formants(args.formants))
+    if args.json:
+        print(json.dumps({"case": case.name, "fold_hz": fold_hz, "tract_hz": tract_hz}))
+    else:
+        print(f"case {case.name}")
+        print("fold natural frequencies [Hz]: " + ", ".join(f"{f:.2f}" for f in fold_hz))
+        print("tract formants [Hz]:           " + ", ".join(f"{f:.1f}" for f in tract_hz))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="voxrs", description="Finite-element simulation of voice production.")
     sub = p.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="version and thread count")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(func=_cmd_info)
+    modal = sub.add_parser("modal", help="natural frequencies of the fold and formants of the tract")
+    modal.add_argument("case", help="case file (TOML)")
+    modal.add_argument("--json", action="store_true", help="print one JSON object")
+    modal.add_argument("--fold-modes", type=int, default=None, help="number of fold modes (default: the case's)")
+    modal.add_argument("--formants", type=int, default=None, help="number of formants (default: the case's)")
+    modal.set_defaults(func=_cmd_modal)
     return p
 
 

@@ -1,0 +1,169 @@
+"""Case files: ``voxrs.load_case(path)`` and the meshes and probes of a case.
+
+The case is parsed and validated in Rust (``voxrs.CaseError`` names the field, the
+value and what is allowed). The built-in geometry (M5 folds, trachea, tract from an
+area function) is meshed in Rust; a case with a ``[geometry.mesh_files]`` table uses
+Gmsh ``.msh`` files instead, read here through meshio (optional dependency) with
+physical groups mapped to regions (surfaces) and boundary tags (curves).
+"""
+
+from __future__ import annotations
+
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+
+from voxrs import _core
+
+# Region ids of the built-in meshes, so Gmsh physical surfaces can be matched by name.
+LAYER_IDS = {"epithelium": 1, "slp": 2, "ligament": 3, "muscle": 4}
+AIR_IDS = {"subglottal": 10, "glottis": 11, "supraglottal": 12}
+
+
+def read_gmsh(path: str, region_ids: Optional[Dict[str, int]] = None) -> "_core.Mesh":
+    """Reads a 2D Gmsh mesh into a ``voxrs.Mesh``.
+
+    Triangles and quads become cells; the physical surface of each cell gives its
+    region (id from ``region_ids`` by physical name, else the physical tag) and the
+    region name; each physical curve becomes a boundary tag of its name (every edge of
+    a tagged curve must be a face of a cell). Needs ``meshio`` (``pip install meshio``).
+    """
+    try:
+        import meshio
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise _core.InputError(
+            "reading Gmsh files needs meshio: pip install meshio (or voxrs[mesh])"
+        ) from e
+    try:
+        m = meshio.read(path)
+    except Exception as e:  # meshio raises many kinds
+        raise _core.MeshError(f"cannot read Gmsh file {path}: {e}") from e
+    names_by_tag: Dict[Tuple[int, int], str] = {}
+    for name, (tag, dim) in (m.field_data or {}).items():
+        names_by_tag[(int(dim), int(tag))] = name
+    phys = m.cell_data.get("gmsh:physical")
+    if phys is None:
+        raise _core.MeshError(f"{path}: no physical groups (gmsh:physical) in the file")
+    cells: List[List[int]] = []
+    regions: List[int] = []
+    region_names: Dict[int, str] = {}
+    edges: Dict[str, List[Tuple[int, int]]] = {}
+    for block, tags in zip(m.cells, phys):
+        if block.type in ("triangle", "quad"):
+            for conn, t in zip(block.data, tags):
+                name = names_by_tag.get((2, int(t)), f"region {int(t)}")
+                rid = (region_ids or {}).get(name, int(t))
+                cells.append([int(v) for v in conn] + ([-1] if block.type == "triangle" else []))
+                regions.append(rid)
+                region_names[rid] = name
+        elif block.type == "line":
+            for conn, t in zip(block.data, tags):
+                name = names_by_tag.get((1, int(t)), f"curve {int(t)}")
+                edges.setdefault(name, []).append((int(conn[0]), int(conn[1])))
+    if not cells:
+        raise _core.MeshError(f"{path}: no triangles or quads in physical surfaces")
+    used = np.unique(np.array([v for c in cells for v in c if v >= 0]))
+    remap = -np.ones(len(m.points), dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    pts = np.asarray(m.points)[used, :2]
+    arr = np.array([[remap[v] if v >= 0 else -1 for v in c] for c in cells], dtype=np.int64)
+    # Gmsh orders cells counter-clockwise in the xy plane; flip any that are not.
+    for k, c in enumerate(arr):
+        c = c[c >= 0]
+        p = pts[c]
+        area = 0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
+        if area < 0:
+            arr[k, : len(c)] = c[[0] + list(range(len(c) - 1, 0, -1))]
+    mesh = _core.Mesh(pts, arr, np.asarray(regions, dtype=np.int64))
+    for name, pairs in edges.items():
+        want = {(int(remap[a]), int(remap[b])) for a, b in pairs}
+        want |= {(b, a) for a, b in want}
+        mesh = _tag_pairs(mesh, name, want)
+    return _with_region_names(mesh, region_names)
+
+
+def _tag_pairs(mesh, name, pairs):
+    """Tags the exterior edges whose node pair is in ``pairs`` (by their midpoints)."""
+    xy = mesh.nodes
+    mids = {}
+    for a, b in pairs:
+        if a < b:
+            mids[(round(float((xy[a, 0] + xy[b, 0]) / 2), 15), round(float((xy[a, 1] + xy[b, 1]) / 2), 15))] = True
+    return mesh.with_boundary_tag(name, lambda x, y: (round(x, 15), round(y, 15)) in mids)
+
+
+def _with_region_names(mesh, names):
+    # Region names live on the Rust mesh; a Python-built mesh carries them as an attribute.
+    try:
+        mesh.gmsh_region_names = names  # type: ignore[attr-defined]
+    except AttributeError:
+        pass
+    return mesh
+
+
+class Case:
+    """A validated case file with lazily built meshes.
+
+    ``data`` is the Rust-side case; ``toml`` its text; ``fold_mesh()`` both folds,
+    ``left_fold_mesh()`` one fold, ``air_mesh()`` the air, ``probes`` the probe
+    points ``{name: (x, y)}`` in metres.
+    """
+
+    def __init__(self, data: "_core.CaseData", path: Optional[str] = None):
+        self.data = data
+        self.path = path
+        self._meshes: Optional[dict] = None
+
+    @property
+    def name(self) -> str:
+        return self.data.name
+
+    @property
+    def toml(self) -> str:
+        return self.data.to_toml()
+
+    def _built(self) -> dict:
+        if self._meshes is None:
+            files = self.data.mesh_files
+            if files is None:
+                self._meshes = dict(_core.build_phonation_meshes(self.data))
+            else:
+                folds = read_gmsh(files[0], LAYER_IDS)
+                air = read_gmsh(files[1], AIR_IDS)
+                self._meshes = {"folds": folds, "left_fold": folds, "air": air, "probes": {}}
+        return self._meshes
+
+    def fold_mesh(self) -> "_core.Mesh":
+        """Both vocal folds (regions epithelium, slp, ligament, muscle)."""
+        return self._built()["folds"]
+
+    def left_fold_mesh(self) -> "_core.Mesh":
+        """The left fold alone (the built-in geometry; with Gmsh files, the fold file)."""
+        return self._built()["left_fold"]
+
+    def air_mesh(self) -> "_core.Mesh":
+        """The air: trachea, glottis and vocal tract."""
+        return self._built()["air"]
+
+    @property
+    def probes(self) -> Dict[str, Tuple[float, float]]:
+        """Probe points s, g, e, m (metres)."""
+        return dict(self._built()["probes"])
+
+    def fold_frequencies(self, n: Optional[int] = None) -> List[float]:
+        """Lowest natural frequencies of one fold (Hz), ascending."""
+        n = n or self.data.modal_counts[0]
+        return list(_core.fold_frequencies(self.left_fold_mesh(), self.data, n))
+
+    def formants(self, n: Optional[int] = None) -> List[float]:
+        """Lowest resonances of the tract (Hz), ascending: closed glottis, open lips."""
+        n = n or self.data.modal_counts[1]
+        return list(_core.tract_formants(self.air_mesh(), self.data, n))
+
+    def __repr__(self) -> str:
+        return f"Case(name={self.name!r}, path={self.path!r})"
+
+
+def load_case(path: str) -> Case:
+    """Reads and validates a case file; raises ``voxrs.CaseError`` naming the bad field."""
+    return Case(_core.CaseData.load(str(path)), str(path))
