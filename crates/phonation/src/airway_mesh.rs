@@ -122,7 +122,7 @@ fn seg_len(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// Meshes the air around the fold pair whose left fold is `fold`.
 pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
-    if p.glottis_cells < 2 || p.glottis_cells % 2 != 0 {
+    if p.glottis_cells < 2 || p.glottis_cells & 1 == 1 {
         return Err(PhonationError::Geometry(format!(
             "cells across the glottis must be even and >= 2, got {}",
             p.glottis_cells

@@ -464,7 +464,7 @@ impl Case {
             "mm",
         );
         c.int(&format!("{g}.glottis_cells"), a.glottis_cells, 2, 64);
-        if a.glottis_cells % 2 != 0 {
+        if a.glottis_cells & 1 == 1 {
             c.errors.push(PhonationError::field(
                 format!("{g}.glottis_cells"),
                 "must be even (the air mesh is mirrored about the axis)",

@@ -294,9 +294,6 @@ pub fn grid_is_valid(g: &[Vec<[f64; 2]>]) -> bool {
                     sign = cr.signum();
                 }
                 if cr * sign <= 0.0 {
-                    if std::env::var("VOXRS_DEBUG_GRID").is_ok() {
-                        eprintln!("DEBUG invalid cell ({i},{j}) corner {c} at {:?}", b);
-                    }
                     return false;
                 }
             }
@@ -387,9 +384,9 @@ impl MeshBuilder {
     /// corners covers no area and is skipped.
     pub fn add_quad(&mut self, q: [usize; 4], region: u32) {
         let mut v: Vec<usize> = Vec::with_capacity(4);
-        for k in 0..4 {
-            if !v.contains(&q[k]) {
-                v.push(q[k]);
+        for &n in &q {
+            if !v.contains(&n) {
+                v.push(n);
             }
         }
         if v.len() < 3 {

@@ -139,7 +139,7 @@ impl M5Outline {
                 "M5 needs positive medial thickness, exit radius and depth, and a non-negative gap",
             );
         }
-        if !(psi.abs() < 40f64.to_radians()) {
+        if psi.is_nan() || psi.abs() >= 40f64.to_radians() {
             return bad("M5 glottal angle must lie within +-40 degrees");
         }
         if !(theta > 5f64.to_radians() && theta < 85f64.to_radians()) {

@@ -1,6 +1,9 @@
 //! The air mesh: shares the folds' surface nodes, has the requested resolution,
 //! tags and probes, and well-shaped cells.
 
+// Indexed loops over modes read like the mathematics here.
+#![allow(clippy::needless_range_loop)]
+
 use voxrs_phonation::airway_mesh::{airway_mesh, AirwayParams, SUPRAGLOTTAL};
 use voxrs_phonation::area_function::{AreaFunction, WidthProfile};
 use voxrs_phonation::fold_mesh::{fold_pair, FoldCounts, LayerThickness};

@@ -1,6 +1,9 @@
 //! Case files: the shipped ones load and build; every malformed field is reported
 //! with its dotted name, the value found and what is allowed.
 
+// Indexed loops over modes read like the mathematics here.
+#![allow(clippy::needless_range_loop)]
+
 use voxrs_phonation::case::Case;
 use voxrs_phonation::model::PhonationModel;
 

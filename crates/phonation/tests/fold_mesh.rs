@@ -94,8 +94,8 @@ fn fold_dimensions_and_layer_thicknesses_match_the_parameters() {
     for (outer, inner, d_nominal) in depth_of {
         let mut worst: f64 = 0.0;
         let mut count = 0;
-        for n in 0..mesh.n_nodes() {
-            if !(node_regions[n].contains(&outer) && node_regions[n].contains(&inner)) {
+        for (n, regs) in node_regions.iter().enumerate() {
+            if !(regs.contains(&outer) && regs.contains(&inner)) {
                 continue;
             }
             let p = mesh.node(n);

@@ -1,6 +1,9 @@
 //! Natural frequencies of the paper's fold: close to 70.65 / 142.54 Hz and
 //! independent of the mesh.
 
+// Indexed loops over modes read like the mathematics here.
+#![allow(clippy::needless_range_loop)]
+
 use voxrs_phonation::fold_mesh::{fold_mesh, FoldCounts, LayerThickness};
 use voxrs_phonation::m5::{M5Outline, M5Params};
 use voxrs_phonation::modal::{fold_frequencies, PAPER_MATERIALS};

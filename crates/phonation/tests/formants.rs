@@ -1,6 +1,9 @@
 //! Formants of the 2D tract (Helmholtz, closed glottis, p = 0 at the lips) against
 //! the paper, the Czech [i:] ranges and an independent 1D chain-matrix computation.
 
+// Indexed loops over modes read like the mathematics here.
+#![allow(clippy::needless_range_loop)]
+
 use voxrs_phonation::airway_mesh::{airway_mesh, tract_channel_mesh, AirwayParams};
 use voxrs_phonation::area_function::{AreaFunction, WidthProfile};
 use voxrs_phonation::fold_mesh::{fold_mesh, FoldCounts, LayerThickness};

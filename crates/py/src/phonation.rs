@@ -7,8 +7,8 @@ use crate::mesh::PyMesh;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use voxrs_phonation::case::Case;
-use voxrs_phonation::model::PhonationModel;
 use voxrs_phonation::modal::{fold_frequencies_of_mesh, tract_formants_of_mesh};
+use voxrs_phonation::model::PhonationModel;
 use voxrs_phonation::PhonationError;
 
 /// Converts a phonation error into the matching Python exception.
@@ -146,8 +146,12 @@ fn tube_resonances(
             areas.len()
         )));
     }
-    if lengths_m.iter().chain(&areas).any(|v| !(v.is_finite() && *v > 0.0))
-        || !(sound_speed_m_s > 0.0)
+    if lengths_m
+        .iter()
+        .chain(&areas)
+        .any(|v| !(v.is_finite() && *v > 0.0))
+        || sound_speed_m_s.is_nan()
+        || sound_speed_m_s <= 0.0
     {
         return Err(InputError::new_err(
             "lengths, areas and the sound speed must be positive numbers",
