@@ -90,7 +90,11 @@ pub fn helmholtz_modes(
     }
     let opts = EigenOptions {
         shift: -(2.0 * std::f64::consts::PI * 1.0).powi(2),
-        tol: 1e-10,
+        // Relative residual 1e-6: with cells from 0.02 to 5 mm the mass entries span
+        // six decades and roundoff floors |K x - λ M x| / |λ M x| near 1e-8..1e-7, so
+        // the core's default 1e-10 can stall; eigenvalue errors are of the order of
+        // the residual squared, far below discretization error.
+        tol: 1e-6,
         max_basis: 400,
     };
     let pairs = lowest_eigenpairs_constrained(&k, &m, &free, n_modes, opts)?;
