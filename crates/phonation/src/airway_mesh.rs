@@ -35,7 +35,8 @@ use crate::area_function::WidthProfile;
 use crate::error::{PhonationError, Result};
 use crate::fold_mesh::FoldMesh;
 use crate::geom::{
-    graded_count, graded_params, grid_is_valid, row_edges, tfi_patch, winslow_smooth, MeshBuilder,
+    double_columns, graded_count, graded_params, grid_is_valid, row_edges, tfi_patch,
+    winslow_smooth, MeshBuilder,
 };
 use voxrs_fem::mesh::Mesh;
 
@@ -63,6 +64,9 @@ pub struct AirwayParams {
     pub end_cell_size_m: f64,
     /// Elliptic smoothing sweeps applied to a block that interpolation leaves tangled.
     pub smoothing_sweeps: usize,
+    /// Times the cells across the trachea and the tract are doubled (1:2 transition
+    /// rows) away from the glottis.
+    pub column_doublings: usize,
 }
 
 /// A named point where signals are recorded.
@@ -250,6 +254,25 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         .collect();
     let _ = u_bottom;
 
+    // More columns where the channel is wide: each doubling inserts a 1:2
+    // transition row (one quad and one triangle per coarse cell) at the first row,
+    // seen from the glottis, whose spacing is at least a quarter of the cell width, so
+    // the transition cells are not slivers; subglottal doublings go down from the
+    // trachea's top, supraglottal ones up from the end of the fold's rows.
+    let mut s_grid = s_grid;
+    let mut u_grid = u_grid;
+    let mut s_limit = m_wall.saturating_sub(2);
+    let mut u_start = n_sup_fold + 2;
+    for _ in 0..p.column_doublings {
+        if let Some(j) = first_transition(&s_grid, 1, s_limit, false) {
+            double_columns(&mut s_grid, j, false);
+            s_limit = j.saturating_sub(2);
+        }
+        if let Some(j) = first_transition(&u_grid, u_start, u_grid.len() - 2, true) {
+            double_columns(&mut u_grid, j + 1, true);
+            u_start = j + 3;
+        }
+    }
     let mirror = |g: &Vec<Vec<[f64; 2]>>| -> Vec<Vec<[f64; 2]>> {
         g.iter()
             .map(|r| r.iter().map(|q| [-q[0], q[1]]).collect())
@@ -354,6 +377,28 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         inlet_y_m: y_in,
         lips_y_m: y_lips,
     })
+}
+
+/// The first row `j` in `[lo, hi]`, counted from the glottis side (`from_low`: from
+/// `lo` up, else from `hi` down), whose spacing to the next row (at the axis end) is at
+/// least a quarter of its cell width: its transition triangles then have angles of at
+/// least ~27 deg. `None` if no row qualifies.
+fn first_transition(g: &[Vec<[f64; 2]>], lo: usize, hi: usize, from_low: bool) -> Option<usize> {
+    if lo > hi || hi + 1 >= g.len() {
+        return None;
+    }
+    let ok = |j: usize| {
+        let r = &g[j];
+        let n = r.len() - 1;
+        let width = seg_len(r[0], r[n]) / n as f64;
+        let h = seg_len(r[n], g[j + 1][g[j + 1].len() - 1]);
+        4.0 * h >= width
+    };
+    if from_low {
+        (lo..=hi).find(|&j| ok(j))
+    } else {
+        (lo..=hi).rev().find(|&j| ok(j))
+    }
 }
 
 /// The cell containing `p` (closed cells, first found).

@@ -83,6 +83,7 @@ pub struct AirwayGeometry {
     pub junction_transition_mm: f64,
     pub glottis_cells: i64,
     pub end_cell_size_mm: f64,
+    pub column_doublings: i64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -836,6 +837,7 @@ impl Case {
             glottis_cells: g.glottis_cells as usize,
             end_cell_size_m: g.end_cell_size_mm * 1e-3,
             smoothing_sweeps: 200,
+            column_doublings: g.column_doublings as usize,
         })
     }
 

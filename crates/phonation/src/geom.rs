@@ -285,6 +285,9 @@ pub fn winslow_smooth(g: &mut [Vec<[f64; 2]>], iterations: usize) {
 pub fn grid_is_valid(g: &[Vec<[f64; 2]>]) -> bool {
     let mut sign = 0.0;
     for j in 0..g.len().saturating_sub(1) {
+        if g[j].len() != g[j + 1].len() {
+            continue;
+        }
         for i in 0..g[j].len().saturating_sub(1) {
             let q = [g[j][i], g[j][i + 1], g[j + 1][i + 1], g[j + 1][i]];
             for c in 0..4 {
@@ -300,6 +303,27 @@ pub fn grid_is_valid(g: &[Vec<[f64; 2]>]) -> bool {
         }
     }
     true
+}
+
+/// Doubles the cells along every row of `g` from row `from` on (towards the end if
+/// `towards_end`, else towards row 0), by inserting the midpoint of each row edge.
+pub fn double_columns(g: &mut [Vec<[f64; 2]>], from: usize, towards_end: bool) {
+    let n = g.len();
+    let rows: Vec<usize> = if towards_end {
+        (from..n).collect()
+    } else {
+        (0..=from.min(n - 1)).collect()
+    };
+    for j in rows {
+        let r = &g[j];
+        let mut out = Vec::with_capacity(2 * r.len() - 1);
+        for i in 0..r.len() - 1 {
+            out.push(r[i]);
+            out.push([0.5 * (r[i][0] + r[i + 1][0]), 0.5 * (r[i][1] + r[i + 1][1])]);
+        }
+        out.push(r[r.len() - 1]);
+        g[j] = out;
+    }
 }
 
 /// Rows between two node rows of equal length, by linear interpolation at `params`
@@ -363,18 +387,34 @@ impl MeshBuilder {
         }
         None
     }
-    /// Adds the quads of grid `g[j][i]` in `region`; returns the node index grid.
+    /// Adds the cells of grid `g[j][i]` in `region`; returns the node index grid.
+    ///
+    /// Consecutive rows have the same number of nodes (quads), or one has `2n - 1`
+    /// nodes where the other has `n` (a 1:2 transition: per coarse edge one quad and
+    /// one triangle).
     pub fn add_grid(&mut self, g: &[Vec<[f64; 2]>], region: u32) -> Vec<Vec<usize>> {
         let ids: Vec<Vec<usize>> = g
             .iter()
             .map(|row| row.iter().map(|&p| self.node(p)).collect())
             .collect();
         for j in 0..ids.len().saturating_sub(1) {
-            for i in 0..ids[j].len().saturating_sub(1) {
-                self.add_quad(
-                    [ids[j][i], ids[j][i + 1], ids[j + 1][i + 1], ids[j + 1][i]],
-                    region,
-                );
+            let (lo, hi) = (&ids[j], &ids[j + 1]);
+            if lo.len() == hi.len() {
+                for i in 0..lo.len() - 1 {
+                    self.add_quad([lo[i], lo[i + 1], hi[i + 1], hi[i]], region);
+                }
+            } else {
+                let (coarse, fine) = if hi.len() > lo.len() {
+                    (lo, hi)
+                } else {
+                    (hi, lo)
+                };
+                for i in 0..coarse.len() - 1 {
+                    let (c0, c1) = (coarse[i], coarse[i + 1]);
+                    let (f0, f1, f2) = (fine[2 * i], fine[2 * i + 1], fine[2 * i + 2]);
+                    self.add_quad([c0, c1, f2, f1], region);
+                    self.add_quad([c0, f1, f0, f0], region);
+                }
             }
         }
         ids

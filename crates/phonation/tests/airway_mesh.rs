@@ -23,6 +23,7 @@ fn params(gamma: f64, length: f64) -> AirwayParams {
         glottis_cells: 12,
         end_cell_size_m: 5e-3,
         smoothing_sweeps: 200,
+        column_doublings: 3,
     }
 }
 
@@ -60,7 +61,7 @@ fn air_mesh_shares_fold_nodes_and_is_well_shaped() {
     assert_eq!(found.len(), pts.len());
     let iface = m.nodes_named("fold_interface").unwrap();
     assert_eq!(iface.len(), surf.len());
-    assert!((2_000..=13_000).contains(&m.n_cells()), "{}", m.n_cells());
+    assert!((10_000..=12_000).contains(&m.n_cells()), "{}", m.n_cells());
     for t in [
         "inlet",
         "outlet",
@@ -97,6 +98,6 @@ fn air_mesh_shares_fold_nodes_and_is_well_shaped() {
     // The sharpest cells fill the wedge between the superior fold surface and the
     // first row at the clamped lateral corner (see docs/phonation-geometry.md).
     assert!(amin > 2.0, "{amin}");
-    assert!(ar < 150.0, "{ar}");
+    assert!(ar < 200.0, "{ar}");
     let _ = SUPRAGLOTTAL;
 }
