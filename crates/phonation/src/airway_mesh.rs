@@ -280,8 +280,6 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     };
     // Transfinite interpolation folds the rows under the curved fold surface;
     // elliptic smoothing untangles them (boundary nodes stay where they are).
-    let mut s_grid = s_grid;
-    let mut u_grid = u_grid;
     for (name, g) in [("subglottal", &mut s_grid), ("supraglottal", &mut u_grid)] {
         if !grid_is_valid(g) {
             winslow_smooth(g, p.smoothing_sweeps);
