@@ -7,7 +7,6 @@ import sys
 
 import numpy as np
 import pytest
-
 import voxrs
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -37,10 +36,10 @@ def test_load_case_builds_meshes_and_probes():
 @pytest.mark.parametrize(
     "old,new,field",
     [
-        ("lung_pressure_pa = 270.0", "lung_pressure_pa = \"high\"", "boundary.lung_pressure_pa"),
+        ("lung_pressure_pa = 270.0", 'lung_pressure_pa = "high"', "boundary.lung_pressure_pa"),
         ("glottal_gap_mm = 0.2", "glottal_gap_mm = -1.0", "geometry.fold.glottal_gap_mm"),
         ("step_s = 1e-4", "step_s = 1e-4\nstep_size = 2", "time.step_size"),
-        ("model = \"compressible\"", "model = \"gas\"", "flow.model"),
+        ('model = "compressible"', 'model = "gas"', "flow.model"),
         ("duration_s = 0.2", "", "time.duration_s"),
     ],
 )
@@ -81,7 +80,10 @@ def test_modal_cli_bad_case_exits_with_error(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(CASE_I.read_text().replace("slp_mm = 1.0", "slp_mm = 0.0", 1))
     out = subprocess.run(
-        [sys.executable, "-m", "voxrs.cli", "modal", str(bad)], capture_output=True, text=True
+        [sys.executable, "-m", "voxrs.cli", "modal", str(bad)],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert out.returncode == 2
     assert "geometry.fold.slp_mm" in out.stderr
@@ -109,8 +111,10 @@ def test_gmsh_mesh_replaces_the_builtin_geometry(tmp_path):
     m = meshio.Mesh(
         pts,
         [("quad", quads), ("line", lines)],
-        cell_data={"gmsh:physical": [np.array([7, 7]), np.array([3])],
-                   "gmsh:geometrical": [np.array([1, 1]), np.array([1])]},
+        cell_data={
+            "gmsh:physical": [np.array([7, 7]), np.array([3])],
+            "gmsh:geometrical": [np.array([1, 1]), np.array([1])],
+        },
         field_data={"supraglottal": np.array([7, 2]), "outlet": np.array([3, 1])},
     )
     path = tmp_path / "air.msh"

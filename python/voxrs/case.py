@@ -24,8 +24,8 @@ def read_gmsh(path: str, region_ids: Optional[Dict[str, int]] = None) -> "_core.
     """Reads a 2D Gmsh mesh into a ``voxrs.Mesh``.
 
     Triangles and quads become cells; the physical surface of each cell gives its
-    region (id from ``region_ids`` by physical name, else the physical tag) and the
-    region name; each physical curve becomes a boundary tag of its name (every edge of
+    region (id from ``region_ids`` by physical name, else the physical tag); each
+    physical curve becomes a boundary tag of its name (every edge of
     a tagged curve must be a face of a cell). Needs ``meshio`` (``pip install meshio``).
     """
     try:
@@ -46,7 +46,6 @@ def read_gmsh(path: str, region_ids: Optional[Dict[str, int]] = None) -> "_core.
         raise _core.MeshError(f"{path}: no physical groups (gmsh:physical) in the file")
     cells: List[List[int]] = []
     regions: List[int] = []
-    region_names: Dict[int, str] = {}
     edges: Dict[str, List[Tuple[int, int]]] = {}
     for block, tags in zip(m.cells, phys):
         if block.type in ("triangle", "quad"):
@@ -55,7 +54,6 @@ def read_gmsh(path: str, region_ids: Optional[Dict[str, int]] = None) -> "_core.
                 rid = (region_ids or {}).get(name, int(t))
                 cells.append([int(v) for v in conn] + ([-1] if block.type == "triangle" else []))
                 regions.append(rid)
-                region_names[rid] = name
         elif block.type == "line":
             for conn, t in zip(block.data, tags):
                 name = names_by_tag.get((1, int(t)), f"curve {int(t)}")
@@ -79,7 +77,9 @@ def read_gmsh(path: str, region_ids: Optional[Dict[str, int]] = None) -> "_core.
         want = {(int(remap[a]), int(remap[b])) for a, b in pairs}
         want |= {(b, a) for a, b in want}
         mesh = _tag_pairs(mesh, name, want)
-    return _with_region_names(mesh, region_names)
+    # voxrs.Mesh built from arrays carries no region names; the ids follow
+    # ``region_ids`` (LAYER_IDS / AIR_IDS for the built-in names).
+    return mesh
 
 
 def _tag_pairs(mesh, name, pairs):
@@ -88,17 +88,13 @@ def _tag_pairs(mesh, name, pairs):
     mids = {}
     for a, b in pairs:
         if a < b:
-            mids[(round(float((xy[a, 0] + xy[b, 0]) / 2), 15), round(float((xy[a, 1] + xy[b, 1]) / 2), 15))] = True
+            mids[
+                (
+                    round(float((xy[a, 0] + xy[b, 0]) / 2), 15),
+                    round(float((xy[a, 1] + xy[b, 1]) / 2), 15),
+                )
+            ] = True
     return mesh.with_boundary_tag(name, lambda x, y: (round(x, 15), round(y, 15)) in mids)
-
-
-def _with_region_names(mesh, names):
-    # Region names live on the Rust mesh; a Python-built mesh carries them as an attribute.
-    try:
-        mesh.gmsh_region_names = names  # type: ignore[attr-defined]
-    except AttributeError:
-        pass
-    return mesh
 
 
 class Case:

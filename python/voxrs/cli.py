@@ -40,11 +40,17 @@ def build_parser() -> argparse.ArgumentParser:
     info = sub.add_parser("info", help="version and thread count")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(func=_cmd_info)
-    modal = sub.add_parser("modal", help="natural frequencies of the fold and formants of the tract")
+    modal = sub.add_parser(
+        "modal", help="natural frequencies of the fold and formants of the tract"
+    )
     modal.add_argument("case", help="case file (TOML)")
     modal.add_argument("--json", action="store_true", help="print one JSON object")
-    modal.add_argument("--fold-modes", type=int, default=None, help="number of fold modes (default: the case's)")
-    modal.add_argument("--formants", type=int, default=None, help="number of formants (default: the case's)")
+    modal.add_argument(
+        "--fold-modes", type=int, default=None, help="number of fold modes (default: the case's)"
+    )
+    modal.add_argument(
+        "--formants", type=int, default=None, help="number of formants (default: the case's)"
+    )
     modal.set_defaults(func=_cmd_modal)
     return p
 

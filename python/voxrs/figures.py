@@ -56,7 +56,9 @@ def model_figure(case, path: Optional[str] = None, glottis_box_mm=(-2.0, 2.0, -4
     ax_c.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, color="r", lw=1.0))
     for name, (x, y) in case.probes.items():
         ax_c.plot([x * 1e3], [y * 1e3], "o", color="tab:blue", ms=4)
-        ax_c.annotate(name, (x * 1e3, y * 1e3), xytext=(4, 0), textcoords="offset points", fontsize=8)
+        ax_c.annotate(
+            name, (x * 1e3, y * 1e3), xytext=(4, 0), textcoords="offset points", fontsize=8
+        )
     ax_c.set_title(f"c) {case.name}: whole model")
     for ax in (ax_a, ax_b, ax_c):
         ax.set_aspect("equal")
