@@ -192,13 +192,17 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     // into equal cells. Rows with ordered ends on both sides cannot cross, so no
     // cell inverts as long as every row stays inside the channel. The fold's rows
     // fan onto the axis up to `fan_top` above the folds (the flat part of the
-    // junction plus 60% of its transition, counted up to 2 mm, at most 3 mm: the row
-    // from the lateral corner then stays below the narrowing cosine wall, and the
-    // rows leaving the narrowing wall are shallower than it, so the cells there stay
-    // convex); the wall rows then meet the axis at their own height plus an
+    // junction, at most 3 mm, or without one 60% of the transition counted up to
+    // 2 mm: the row from the lateral corner then stays below the narrowing cosine
+    // wall, and the rows leaving the narrowing wall are shallower than it, so the
+    // cells there stay convex); the wall rows then meet the axis at their own height plus an
     // offset that fades out, so the tract rows are level.
-    let fan_top = (p.junction_flat_length_m + 0.6 * p.junction_transition_length_m.min(2e-3))
-        .clamp(0.3e-3, 3e-3);
+    let fan_top = if p.junction_flat_length_m > 0.0 {
+        p.junction_flat_length_m.min(3e-3)
+    } else {
+        0.6 * p.junction_transition_length_m.min(2e-3)
+    }
+    .max(0.3e-3);
     let n_sup_fold = n_pts - pu;
     let h_k5 = seg_len(pts[n_pts], pts[n_pts - 1]);
     // Wall nodes by arc length along the wall, so a steep junction gets as many as
@@ -254,13 +258,31 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         .collect();
     let _ = u_bottom;
 
+    let mirror = |g: &Vec<Vec<[f64; 2]>>| -> Vec<Vec<[f64; 2]>> {
+        g.iter()
+            .map(|r| r.iter().map(|q| [-q[0], q[1]]).collect())
+            .collect()
+    };
+    // Transfinite interpolation folds the rows under the curved fold surface;
+    // elliptic smoothing untangles them (boundary nodes stay where they are).
+    let mut s_grid = s_grid;
+    let mut u_grid = u_grid;
+    for (name, g) in [("subglottal", &mut s_grid), ("supraglottal", &mut u_grid)] {
+        if !grid_is_valid(g) {
+            winslow_smooth(g, p.smoothing_sweeps);
+        }
+        if !grid_is_valid(g) {
+            return Err(PhonationError::Geometry(format!(
+                "the {name} air block has inverted cells after smoothing; \
+                 a longer or less steep supraglottal junction avoids this"
+            )));
+        }
+    }
     // More columns where the channel is wide: each doubling inserts a 1:2
     // transition row (one quad and one triangle per coarse cell) at the first row,
     // seen from the glottis, whose spacing is at least a quarter of the cell width, so
     // the transition cells are not slivers; subglottal doublings go down from the
     // trachea's top, supraglottal ones up from the end of the fold's rows.
-    let mut s_grid = s_grid;
-    let mut u_grid = u_grid;
     let mut s_limit = m_wall.saturating_sub(2);
     let mut u_start = n_sup_fold + 2;
     for _ in 0..p.column_doublings {
@@ -271,24 +293,6 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         if let Some(j) = first_transition(&u_grid, u_start, u_grid.len() - 2, true) {
             double_columns(&mut u_grid, j + 1, true);
             u_start = j + 3;
-        }
-    }
-    let mirror = |g: &Vec<Vec<[f64; 2]>>| -> Vec<Vec<[f64; 2]>> {
-        g.iter()
-            .map(|r| r.iter().map(|q| [-q[0], q[1]]).collect())
-            .collect()
-    };
-    // Transfinite interpolation folds the rows under the curved fold surface;
-    // elliptic smoothing untangles them (boundary nodes stay where they are).
-    for (name, g) in [("subglottal", &mut s_grid), ("supraglottal", &mut u_grid)] {
-        if !grid_is_valid(g) {
-            winslow_smooth(g, p.smoothing_sweeps);
-        }
-        if !grid_is_valid(g) {
-            return Err(PhonationError::Geometry(format!(
-                "the {name} air block has inverted cells after smoothing; \
-                 a longer or less steep supraglottal junction avoids this"
-            )));
         }
     }
     let mut b = MeshBuilder::new();

@@ -248,9 +248,13 @@ pub fn winslow_smooth(g: &mut [Vec<[f64; 2]>], iterations: usize) {
     if ny < 3 {
         return;
     }
-    let nx = g[0].len();
     for _ in 0..iterations {
         for j in 1..ny - 1 {
+            let nx = g[j].len();
+            // Only rows between rows of the same length (no transition rows).
+            if g[j - 1].len() != nx || g[j + 1].len() != nx {
+                continue;
+            }
             for i in 1..nx - 1 {
                 let (e, w, n, s) = (g[j][i + 1], g[j][i - 1], g[j + 1][i], g[j - 1][i]);
                 let (ne, nw, se, sw) = (

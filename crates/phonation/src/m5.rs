@@ -123,8 +123,49 @@ fn intersect(p: [f64; 2], u: [f64; 2], q: [f64; 2], v: [f64; 2]) -> Option<[f64;
 }
 
 impl M5Outline {
-    /// Builds the outline, checking the parameters.
+    /// Builds the outline, checking the parameters. `half_gap_m` is the distance of
+    /// the fold's medial-most point from the axis: for a divergent glottis (psi < 0)
+    /// that is on the entrance arc, not on the exit arc where the relations above put
+    /// it, so the outline is shifted laterally until it is.
     pub fn new(params: M5Params) -> Result<Self> {
+        let o = Self::construct(params)?;
+        let overshoot = o.medial_most_x() + params.half_gap_m;
+        if overshoot > 1e-15 {
+            let mut shifted = Self::construct(M5Params {
+                half_gap_m: params.half_gap_m + overshoot,
+                ..params
+            })?;
+            // Depth and gap keep their meaning: recompute the lateral end from the
+            // requested gap.
+            shifted.params = params;
+            let x_lateral = -params.half_gap_m - params.depth_m;
+            let theta = params.inferior_angle_rad;
+            shifted.x_lateral = x_lateral;
+            shifted.k0 = [
+                x_lateral,
+                shifted.e[1] - (shifted.e[0] - x_lateral) * theta.tan(),
+            ];
+            shifted.k5 = [x_lateral, 0.0];
+            return Ok(shifted);
+        }
+        Ok(o)
+    }
+
+    /// Largest `x` of the outline (its medial-most point).
+    pub fn medial_most_x(&self) -> f64 {
+        let p = self.params.glottal_angle_rad / 2.0;
+        let mut x = self.c[0].max(self.d[0]).max(self.b[0]).max(self.e[0]);
+        // Exit arc spans angles [-p, 90 deg] about G; entrance arc [theta - 90 deg, -p] about H.
+        if -p <= 0.0 {
+            x = x.max(self.g_center[0] + self.r_psi);
+        }
+        if -p >= 0.0 {
+            x = x.max(self.h_center[0] + self.r_l);
+        }
+        x
+    }
+
+    fn construct(params: M5Params) -> Result<Self> {
         let M5Params {
             medial_thickness_m: t_med,
             exit_radius_m: r_o,
@@ -330,6 +371,27 @@ mod tests {
         assert!(close(o.d, [0.0, -3.0e-3]));
         assert!(close(o.h_center, [-1.5e-3, -3.0e-3]));
         assert!((o.height() - 11.25e-3).abs() < 0.01e-3, "{}", o.height());
+    }
+
+    #[test]
+    fn medial_most_point_is_at_the_half_gap_for_any_glottal_angle() {
+        for psi in [-20f64, -10.0, 0.0, 10.0, 20.0] {
+            let o = M5Outline::new(M5Params {
+                glottal_angle_rad: psi.to_radians(),
+                ..Default::default()
+            })
+            .unwrap();
+            let c = o.outline().whole();
+            let l = c.length();
+            let xmax = (0..=20000)
+                .map(|k| c.point_at(l * k as f64 / 20000.0)[0])
+                .fold(f64::MIN, f64::max);
+            assert!(
+                (xmax + 0.1e-3).abs() < 1e-9,
+                "psi {psi}: medial-most x {xmax}"
+            );
+            assert!((o.x_lateral + 9.1e-3).abs() < 1e-15);
+        }
     }
 
     #[test]

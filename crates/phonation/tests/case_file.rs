@@ -211,3 +211,28 @@ fn a_table_file_can_replace_the_shipped_area_function() {
     assert!((a.length() - 0.16).abs() < 1e-12);
     assert!(a.areas_m2.iter().all(|v| (v - 3e-4).abs() < 1e-15));
 }
+
+/// The built-in geometry builds for parameter values around the paper's.
+#[test]
+fn model_builds_over_a_range_of_parameters() {
+    let variations: [(&str, &str); 11] = [
+        ("glottal_angle_deg", "glottal_angle_deg = -10.0"),
+        ("glottal_angle_deg", "glottal_angle_deg = 10.0"),
+        ("glottal_gap_mm", "glottal_gap_mm = 0.05"),
+        ("glottal_gap_mm", "glottal_gap_mm = 1.0"),
+        ("mesh_density", "mesh_density = 0.5"),
+        ("mesh_density", "mesh_density = 2.0"),
+        ("column_doublings", "column_doublings = 0"),
+        ("junction_flat_mm", "junction_flat_mm = 2.0"),
+        ("width_exponent", "width_exponent = 1.0"),
+        ("glottis_cells", "glottis_cells = 8"),
+        ("ligament_mm", "ligament_mm = 0.3"),
+    ];
+    for (key, line) in variations {
+        let case = Case::parse(&replace(key, line), "variation", CASES).unwrap();
+        match PhonationModel::build(&case) {
+            Ok(m) => println!("{line}: {} air cells", m.air.mesh.n_cells()),
+            Err(e) => panic!("{line}: {e}"),
+        }
+    }
+}
