@@ -2,7 +2,7 @@
 //! `voxrs.CaseError`), the built-in meshes as `voxrs.Mesh`, probes, and the modal
 //! analyses of fold and tract. Conversion only; the numerics are in Rust crates.
 
-use crate::errors::{fem_err, CaseError, InputError, MeshError};
+use crate::errors::{fem_err, CaseError, InputError, MeshError, VoxrsError};
 use crate::mesh::PyMesh;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -20,6 +20,24 @@ pub fn phon_err(e: PhonationError) -> PyErr {
         PhonationError::Io { .. } => CaseError::new_err(e.to_string()),
         PhonationError::Geometry(_) => MeshError::new_err(e.to_string()),
         PhonationError::Fem(f) => fem_err(f),
+    }
+}
+
+/// Runs `f`, turning a panic (a bug, never expected) into `voxrs.VoxrsError`, so none
+/// crosses into Python.
+fn guarded<T>(what: &str, f: impl FnOnce() -> Result<T, PhonationError>) -> PyResult<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(r) => r.map_err(phon_err),
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(VoxrsError::new_err(format!(
+                "internal error in {what}: {msg}"
+            )))
+        }
     }
 }
 
@@ -84,9 +102,7 @@ impl PyCase {
 /// ``air`` (``voxrs.Mesh`` each) and ``probes`` (``{name: (x, y)}`` in metres).
 #[pyfunction]
 fn build_phonation_meshes<'py>(py: Python<'py>, case: &PyCase) -> PyResult<Bound<'py, PyDict>> {
-    let model = py
-        .detach(|| PhonationModel::build(&case.inner))
-        .map_err(phon_err)?;
+    let model = py.detach(|| guarded("meshing", || PhonationModel::build(&case.inner)))?;
     let d = PyDict::new(py);
     let probes = PyDict::new(py);
     for p in &model.air.probes {
@@ -112,8 +128,11 @@ fn fold_frequencies(py: Python<'_>, mesh: &PyMesh, case: &PyCase, n: usize) -> P
     }
     let mats = case.inner.layer_materials();
     let m = mesh.inner.clone();
-    py.detach(|| fold_frequencies_of_mesh(&m, &mats, n))
-        .map_err(phon_err)
+    py.detach(|| {
+        guarded("the fold modal analysis", || {
+            fold_frequencies_of_mesh(&m, &mats, n)
+        })
+    })
 }
 
 /// The lowest ``n`` formants (Hz) of an air mesh (its ``supraglottal`` region if it
@@ -125,8 +144,11 @@ fn tract_formants(py: Python<'_>, mesh: &PyMesh, case: &PyCase, n: usize) -> PyR
     }
     let c = case.inner.air.sound_speed_m_s;
     let m = mesh.inner.clone();
-    py.detach(|| tract_formants_of_mesh(&m, c, n))
-        .map_err(phon_err)
+    py.detach(|| {
+        guarded("the tract modal analysis", || {
+            tract_formants_of_mesh(&m, c, n)
+        })
+    })
 }
 
 /// 1D chain-matrix resonances (Hz, below ``f_max_hz``) of tube sections closed at the
