@@ -16,6 +16,8 @@ CASE_I = ROOT / "cases" / "vowel_i.toml"
 def test_load_case_builds_meshes_and_probes():
     case = voxrs.load_case(CASE_I)
     assert case.name == "vowel_i"
+    assert case.config["geometry"]["fold"]["glottal_gap_mm"] == pytest.approx(0.2)
+    assert case.config["air"]["sound_speed_m_s"] == pytest.approx(353.0)
     folds, air = case.fold_mesh(), case.air_mesh()
     assert isinstance(folds, voxrs.Mesh) and isinstance(air, voxrs.Mesh)
     assert set(folds.region_names.values()) == {"epithelium", "slp", "ligament", "muscle"}

@@ -116,7 +116,17 @@ class Case:
 
     @property
     def toml(self) -> str:
+        """The validated case as TOML text."""
         return self.data.to_toml()
+
+    @property
+    def config(self) -> dict:
+        """The validated case as nested dicts (``config["geometry"]["fold"]``, ...)."""
+        try:
+            import tomllib
+        except ImportError:  # Python < 3.11
+            import tomli as tomllib  # type: ignore[no-redef]
+        return tomllib.loads(self.toml)
 
     def _built(self) -> dict:
         if self._meshes is None:
