@@ -23,6 +23,7 @@ from voxrs._core import (  # noqa: F401
 from voxrs.flow import plot_flow_field  # noqa: F401
 from voxrs.plotting import plot_mesh  # noqa: F401
 from voxrs.solid import damping_ratio, plot_deformed, plot_modes, rayleigh_coefficients  # noqa: F401
+from voxrs.case import Case, load_case, read_gmsh  # noqa: F401
 
 __all__ = [
     "Mesh",
@@ -42,6 +43,9 @@ __all__ = [
     "damping_ratio",
     "plot_deformed",
     "plot_modes",
+    "Case",
+    "load_case",
+    "read_gmsh",
     "num_threads",
     "set_num_threads",
     "__version__",

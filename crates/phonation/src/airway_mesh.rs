@@ -35,7 +35,8 @@ use crate::area_function::WidthProfile;
 use crate::error::{PhonationError, Result};
 use crate::fold_mesh::FoldMesh;
 use crate::geom::{
-    graded_count, graded_params, grid_is_valid, row_edges, tfi_patch, winslow_smooth, MeshBuilder,
+    double_columns, graded_count, graded_params, grid_is_valid, row_edges, tfi_patch,
+    winslow_smooth, MeshBuilder,
 };
 use voxrs_fem::mesh::Mesh;
 
@@ -63,6 +64,9 @@ pub struct AirwayParams {
     pub end_cell_size_m: f64,
     /// Elliptic smoothing sweeps applied to a block that interpolation leaves tangled.
     pub smoothing_sweeps: usize,
+    /// Times the cells across the trachea and the tract are doubled (1:2 transition
+    /// rows) away from the glottis.
+    pub column_doublings: usize,
 }
 
 /// A named point where signals are recorded.
@@ -122,7 +126,7 @@ fn seg_len(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// Meshes the air around the fold pair whose left fold is `fold`.
 pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
-    if p.glottis_cells < 2 || p.glottis_cells % 2 != 0 {
+    if p.glottis_cells < 2 || p.glottis_cells & 1 == 1 {
         return Err(PhonationError::Geometry(format!(
             "cells across the glottis must be even and >= 2, got {}",
             p.glottis_cells
@@ -188,13 +192,17 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     // into equal cells. Rows with ordered ends on both sides cannot cross, so no
     // cell inverts as long as every row stays inside the channel. The fold's rows
     // fan onto the axis up to `fan_top` above the folds (the flat part of the
-    // junction plus 60% of its transition, counted up to 2 mm, at most 3 mm: the row
-    // from the lateral corner then stays below the narrowing cosine wall, and the
-    // rows leaving the narrowing wall are shallower than it, so the cells there stay
-    // convex); the wall rows then meet the axis at their own height plus an
+    // junction, at most 3 mm, or without one 60% of the transition counted up to
+    // 2 mm: the row from the lateral corner then stays below the narrowing cosine
+    // wall, and the rows leaving the narrowing wall are shallower than it, so the
+    // cells there stay convex); the wall rows then meet the axis at their own height plus an
     // offset that fades out, so the tract rows are level.
-    let fan_top = (p.junction_flat_length_m + 0.6 * p.junction_transition_length_m.min(2e-3))
-        .clamp(0.3e-3, 3e-3);
+    let fan_top = if p.junction_flat_length_m > 0.0 {
+        p.junction_flat_length_m.min(3e-3)
+    } else {
+        0.6 * p.junction_transition_length_m.min(2e-3)
+    }
+    .max(0.3e-3);
     let n_sup_fold = n_pts - pu;
     let h_k5 = seg_len(pts[n_pts], pts[n_pts - 1]);
     // Wall nodes by arc length along the wall, so a steep junction gets as many as
@@ -268,6 +276,23 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
                 "the {name} air block has inverted cells after smoothing; \
                  a longer or less steep supraglottal junction avoids this"
             )));
+        }
+    }
+    // More columns where the channel is wide: each doubling inserts a 1:2
+    // transition row (one quad and one triangle per coarse cell) at the first row,
+    // seen from the glottis, whose spacing is at least a quarter of the cell width, so
+    // the transition cells are not slivers; subglottal doublings go down from the
+    // trachea's top, supraglottal ones up from the end of the fold's rows.
+    let mut s_limit = m_wall.saturating_sub(2);
+    let mut u_start = n_sup_fold + 2;
+    for _ in 0..p.column_doublings {
+        if let Some(j) = first_transition(&s_grid, 1, s_limit, false) {
+            double_columns(&mut s_grid, j, false);
+            s_limit = j.saturating_sub(2);
+        }
+        if let Some(j) = first_transition(&u_grid, u_start, u_grid.len() - 2, true) {
+            double_columns(&mut u_grid, j + 1, true);
+            u_start = j + 3;
         }
     }
     let mut b = MeshBuilder::new();
@@ -354,6 +379,28 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         inlet_y_m: y_in,
         lips_y_m: y_lips,
     })
+}
+
+/// The first row `j` in `[lo, hi]`, counted from the glottis side (`from_low`: from
+/// `lo` up, else from `hi` down), whose spacing to the next row (at the axis end) is at
+/// least a quarter of its cell width: its transition triangles then have angles of at
+/// least ~27 deg. `None` if no row qualifies.
+fn first_transition(g: &[Vec<[f64; 2]>], lo: usize, hi: usize, from_low: bool) -> Option<usize> {
+    if lo > hi || hi + 1 >= g.len() {
+        return None;
+    }
+    let ok = |j: usize| {
+        let r = &g[j];
+        let n = r.len() - 1;
+        let width = seg_len(r[0], r[n]) / n as f64;
+        let h = seg_len(r[n], g[j + 1][g[j + 1].len() - 1]);
+        4.0 * h >= width
+    };
+    if from_low {
+        (lo..=hi).find(|&j| ok(j))
+    } else {
+        (lo..=hi).rev().find(|&j| ok(j))
+    }
 }
 
 /// The cell containing `p` (closed cells, first found).

@@ -83,6 +83,7 @@ pub struct AirwayGeometry {
     pub junction_transition_mm: f64,
     pub glottis_cells: i64,
     pub end_cell_size_mm: f64,
+    pub column_doublings: i64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -464,7 +465,7 @@ impl Case {
             "mm",
         );
         c.int(&format!("{g}.glottis_cells"), a.glottis_cells, 2, 64);
-        if a.glottis_cells % 2 != 0 {
+        if a.glottis_cells & 1 == 1 {
             c.errors.push(PhonationError::field(
                 format!("{g}.glottis_cells"),
                 "must be even (the air mesh is mirrored about the axis)",
@@ -836,6 +837,7 @@ impl Case {
             glottis_cells: g.glottis_cells as usize,
             end_cell_size_m: g.end_cell_size_mm * 1e-3,
             smoothing_sweeps: 200,
+            column_doublings: g.column_doublings as usize,
         })
     }
 

@@ -1,6 +1,9 @@
 //! Case files: the shipped ones load and build; every malformed field is reported
 //! with its dotted name, the value found and what is allowed.
 
+// Indexed loops over modes read like the mathematics here.
+#![allow(clippy::needless_range_loop)]
+
 use voxrs_phonation::case::Case;
 use voxrs_phonation::model::PhonationModel;
 
@@ -207,4 +210,29 @@ fn a_table_file_can_replace_the_shipped_area_function() {
     let a = case.area_function().unwrap();
     assert!((a.length() - 0.16).abs() < 1e-12);
     assert!(a.areas_m2.iter().all(|v| (v - 3e-4).abs() < 1e-15));
+}
+
+/// The built-in geometry builds for parameter values around the paper's.
+#[test]
+fn model_builds_over_a_range_of_parameters() {
+    let variations: [(&str, &str); 11] = [
+        ("glottal_angle_deg", "glottal_angle_deg = -10.0"),
+        ("glottal_angle_deg", "glottal_angle_deg = 10.0"),
+        ("glottal_gap_mm", "glottal_gap_mm = 0.05"),
+        ("glottal_gap_mm", "glottal_gap_mm = 1.0"),
+        ("mesh_density", "mesh_density = 0.5"),
+        ("mesh_density", "mesh_density = 2.0"),
+        ("column_doublings", "column_doublings = 0"),
+        ("junction_flat_mm", "junction_flat_mm = 2.0"),
+        ("width_exponent", "width_exponent = 1.0"),
+        ("glottis_cells", "glottis_cells = 8"),
+        ("ligament_mm", "ligament_mm = 0.3"),
+    ];
+    for (key, line) in variations {
+        let case = Case::parse(&replace(key, line), "variation", CASES).unwrap();
+        match PhonationModel::build(&case) {
+            Ok(m) => println!("{line}: {} air cells", m.air.mesh.n_cells()),
+            Err(e) => panic!("{line}: {e}"),
+        }
+    }
 }

@@ -5,6 +5,7 @@ mod errors;
 mod flow;
 mod mesh;
 mod solid;
+mod phonation;
 
 use pyo3::prelude::*;
 
@@ -72,5 +73,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(bench_fem_core, m)?)?;
     solid::register(m)?;
+    phonation::register(m)?;
     Ok(())
 }
