@@ -19,3 +19,19 @@ def test_info_json():
 def test_unknown_command_fails():
     r = run("nonsense")
     assert r.returncode != 0
+
+
+def test_figure_writes_the_model_picture(tmp_path):
+    from pathlib import Path
+
+    case = Path(__file__).resolve().parent.parent / "cases" / "vowel_i.toml"
+    out = tmp_path / "model.png"
+    r = run("figure", str(case), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert out.stat().st_size > 10_000
+
+
+def test_figure_of_a_missing_case_is_an_error(tmp_path):
+    r = run("figure", str(tmp_path / "nope.toml"))
+    assert r.returncode == 2
+    assert "nope.toml" in r.stderr

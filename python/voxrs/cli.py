@@ -34,6 +34,16 @@ def _cmd_modal(args) -> int:
     return 0
 
 
+def _cmd_figure(args) -> int:
+    import voxrs
+    from voxrs.figures import model_figure
+
+    case = voxrs.load_case(args.case)
+    model_figure(case, path=args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="voxrs", description="Finite-element simulation of voice production.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -52,6 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--formants", type=int, default=None, help="number of formants (default: the case's)"
     )
     modal.set_defaults(func=_cmd_modal)
+    figure = sub.add_parser(
+        "figure", help="figure of the whole model and of the glottal region (like the paper's Fig. 1)"
+    )
+    figure.add_argument("case", help="case file (TOML)")
+    figure.add_argument("--out", default="model.png", help="output image (PNG, PDF, SVG)")
+    figure.set_defaults(func=_cmd_figure)
     return p
 
 
