@@ -53,8 +53,11 @@ pub struct KernelParams {
     pub dt: f64,
     /// d(ẏ_{n+alpha_m}) / d(y_{n+1}) = alpha_m / (gamma dt) [1/s].
     pub c_rate: f64,
-    /// d(y_{n+alpha_f}) / d(y_{n+1}) = alpha_f.
+    /// d(y_{n+alpha_f}) / d(y_{n+1}) = alpha_f (velocity).
     pub c_state: f64,
+    /// d(pressure in the residual) / d(p_{n+1}): alpha_f, or 1 when the pressure is
+    /// taken at t_{n+1} (see `FlowOptions::pressure_at_step_end`).
+    pub c_state_p: f64,
     /// Scale of the SUPG/PSPG terms (1 = on, 0 = off; for studies only).
     pub supg_pspg: f64,
     /// Scale of the LSIC term.
@@ -64,6 +67,9 @@ pub struct KernelParams {
 }
 
 /// Nodal input of one cell.
+///
+/// `state` holds the velocity at t_{n+alpha_f} and the pressure at the level of
+/// `KernelParams::c_state_p` (t_{n+alpha_f}, or t_{n+1}).
 pub struct CellInput<'a> {
     /// Node coordinates at t_{n+alpha_f} [m].
     pub coords: &'a [[f64; 2]],
@@ -127,7 +133,7 @@ pub fn cell_residual(
     let inv_k = 1.0 / p.bulk_modulus;
     let beta = p.rho0 * inv_k; // d rho / d p
     let nu = p.mu / p.rho0;
-    let (cm, cf) = (p.c_rate, p.c_state);
+    let (cm, cf, cfp) = (p.c_rate, p.c_state, p.c_state_p);
     let mut area = 0.0;
     for q in 0..cv.n_points() {
         area += cv.jxw(q);
@@ -205,14 +211,14 @@ pub fn cell_residual(
                 }
             }
             // d inertia_i / d p_b and d r_M,i / d p_b
-            let din_dp = [cf * beta * nb[b] * acc[0], cf * beta * nb[b] * acc[1]];
-            let drm_dp = [din_dp[0] + cf * g[b][0], din_dp[1] + cf * g[b][1]];
+            let din_dp = [cfp * beta * nb[b] * acc[0], cfp * beta * nb[b] * acc[1]];
+            let drm_dp = [din_dp[0] + cfp * g[b][0], din_dp[1] + cfp * g[b][1]];
             // d r_C / d v_{b,j} and d r_C / d p_b
             let drc_dv = [
                 cf * (inv_k * nb[b] * gp[0] + g[b][0]),
                 cf * (inv_k * nb[b] * gp[1] + g[b][1]),
             ];
-            let drc_dp = inv_k * (cm * nb[b] + cf * adv_gb);
+            let drc_dp = inv_k * (cm * nb[b] + cfp * adv_gb);
             let gab = |a: usize| g[a][0] * g[b][0] + g[a][1] * g[b][1];
             for a in 0..nn {
                 let adg = at[0] * g[a][0] + at[1] * g[a][1];
@@ -227,7 +233,7 @@ pub fn cell_residual(
                                 + p.rho0 * tau_c * g[a][i] * drc_dv[j]);
                     }
                     jac[row + 3 * b + 2] += dx
-                        * (nb[a] * din_dp[i] - cf * g[a][i] * nb[b]
+                        * (nb[a] * din_dp[i] - cfp * g[a][i] * nb[b]
                             + tau_m * adg * drm_dp[i]
                             + p.rho0 * tau_c * g[a][i] * drc_dp);
                 }

@@ -72,6 +72,21 @@ pub struct FlowOptions {
     /// `dt` (Tezduyar's choice). A fixed value makes the semi-discrete system
     /// independent of `dt` (temporal convergence studies).
     pub stabilization_dt: f64,
+    /// For `rho_inf < 1`: make the first step after the state is set (or the solver
+    /// built) a backward-Euler step, which yields a rate consistent with the discrete
+    /// equations. Generalized-alpha with `rho_inf < 1` carries an error of the initial
+    /// rate `delta` into the state as `O(dt delta)` (coefficient
+    /// `(alpha_m - gamma)/alpha_m = (alpha_f - 1/2)/alpha_m`, zero only for
+    /// `rho_inf = 1`): with the rate of the continuous solution, or zero, as initial
+    /// data the run is first order (measured; docs/flow.md).
+    pub consistent_start: bool,
+    /// Take the pressure in the residual at t_{n+1} instead of t_{n+alpha_f}
+    /// (as Bazilevs et al. 2007 do for incompressible flow, where the pressure is a
+    /// Lagrange multiplier without a rate). Default off: measured on the
+    /// manufactured solution (incompressible, rho_inf = 0.5) the velocity is the
+    /// same and second order either way, but `p_{n+1}` then approximates the
+    /// pressure at t_{n+alpha_f} and its temporal rate drops (0.3 against 1.2).
+    pub pressure_at_step_end: bool,
 }
 
 impl Default for FlowOptions {
@@ -90,6 +105,8 @@ impl Default for FlowOptions {
             supg_pspg: 1.0,
             lsic: 1.0,
             stabilization_dt: 0.0,
+            consistent_start: true,
+            pressure_at_step_end: false,
         }
     }
 }
@@ -172,6 +189,11 @@ pub struct FlowSolver {
     opts: FlowOptions,
     state_eq: StateEquation,
     ga: GeneralizedAlpha,
+    /// Parameters of the step being taken (or last taken): `ga`, or backward Euler
+    /// for the start step.
+    step_ga: GeneralizedAlpha,
+    /// The rate `yd_n` is not known to be consistent (new solver, state set).
+    start_pending: bool,
     dofmap: DofMap,
     assembler: Assembler,
     lu: SparseLu,
@@ -260,6 +282,8 @@ impl FlowSolver {
             opts,
             state_eq,
             ga,
+            step_ga: ga,
+            start_pending: true,
             dofmap,
             assembler,
             lu,
@@ -429,10 +453,13 @@ impl FlowSolver {
         self.y_n.copy_from_slice(y);
         self.y.copy_from_slice(y);
         self.yd_n.iter_mut().for_each(|v| *v = 0.0);
+        self.start_pending = true;
         Ok(())
     }
 
-    /// Sets the state and its rates (for exact initial data).
+    /// Sets the state and its rates (for exact initial data). With `rho_inf < 1` and
+    /// `consistent_start` the first step is still a backward-Euler step: the rate
+    /// of a continuous solution is not the rate of the discrete equations.
     pub fn set_state_and_rate(&mut self, y: &[f64], yd: &[f64]) -> Result<()> {
         self.set_state(y)?;
         if yd.len() != self.yd_n.len() {
@@ -545,15 +572,25 @@ impl FlowSolver {
         }
     }
 
+    /// Whether the residual takes the pressure at t_{n+1}.
+    fn pressure_at_end(&self) -> bool {
+        self.opts.pressure_at_step_end
+    }
+
     /// Rates and intermediate states from the current iterate `y`.
     fn update_levels(&mut self) {
-        let g = self.ga.gamma;
+        let g = self.step_ga.gamma;
         let dt = self.opts.dt;
-        let (am, af) = (self.ga.alpha_m, self.ga.alpha_f);
+        let (am, af) = (self.step_ga.alpha_m, self.step_ga.alpha_f);
         for i in 0..self.y.len() {
             self.yd[i] = (self.y[i] - self.y_n[i]) / (g * dt) - (1.0 - g) / g * self.yd_n[i];
             self.yd_am[i] = self.yd_n[i] + am * (self.yd[i] - self.yd_n[i]);
             self.y_af[i] = self.y_n[i] + af * (self.y[i] - self.y_n[i]);
+        }
+        if self.pressure_at_end() {
+            for i in (2..self.y.len()).step_by(3) {
+                self.y_af[i] = self.y[i];
+            }
         }
     }
 
@@ -569,8 +606,13 @@ impl FlowSolver {
             } else {
                 self.opts.dt
             },
-            c_rate: self.ga.rate_coefficient(self.opts.dt),
-            c_state: self.ga.alpha_f,
+            c_rate: self.step_ga.rate_coefficient(self.opts.dt),
+            c_state: self.step_ga.alpha_f,
+            c_state_p: if self.pressure_at_end() {
+                1.0
+            } else {
+                self.step_ga.alpha_f
+            },
             supg_pspg: self.opts.supg_pspg,
             lsic: self.opts.lsic,
             pspg: 1.0,
@@ -688,7 +730,18 @@ impl FlowSolver {
     pub fn step(&mut self) -> Result<StepReport> {
         let t_start = Instant::now();
         let dt = self.opts.dt;
-        let af = self.ga.alpha_f;
+        let euler_start = self.start_pending && self.opts.consistent_start && self.ga.rho_inf < 1.0;
+        let new_ga = if euler_start {
+            GeneralizedAlpha::backward_euler()
+        } else {
+            self.ga
+        };
+        if new_ga != self.step_ga {
+            // Other coefficients in the Jacobian: stale factors would not do.
+            self.factorized = false;
+        }
+        self.step_ga = new_ga;
+        let af = self.step_ga.alpha_f;
         let t1 = self.time + dt;
         let t_af = self.time + af * dt;
         for i in 0..self.x_n.len() {
@@ -795,6 +848,7 @@ impl FlowSolver {
         self.x_n.copy_from_slice(&self.x_next);
         self.time = t1;
         self.steps += 1;
+        self.start_pending = false;
         rep.total_s = t_start.elapsed().as_secs_f64();
         self.last_report = rep.clone();
         Ok(rep)
@@ -826,7 +880,7 @@ impl FlowSolver {
         let nodes = self.mesh.tag_nodes(tag).map_err(fem)?;
         // Re-evaluate the interior residual at the converged levels of the last step.
         let saved = self.res.clone();
-        let t_af = self.time - (1.0 - self.ga.alpha_f) * self.opts.dt;
+        let t_af = self.time - (1.0 - self.step_ga.alpha_f) * self.opts.dt;
         self.assemble(false, false, t_af)?;
         let mut f = vec![0.0; 2 * self.mesh.n_nodes()];
         for &n in &nodes {

@@ -62,6 +62,21 @@ impl GeneralizedAlpha {
         })
     }
 
+    /// Backward Euler in the same form (`alpha_m = alpha_f = gamma = 1`): the residual
+    /// and the rate are both at `t_{n+1}`, so after one step the rate `ẏ_{n+1}` is
+    /// consistent with `y_{n+1}` (it satisfies the semi-discrete equations there,
+    /// also for the algebraic pressure of the incompressible model). Used as the
+    /// start step of `rho_inf < 1` runs (see the solver): its local error is
+    /// `O(dt^2)`, taken once, so the run stays second order.
+    pub fn backward_euler() -> Self {
+        GeneralizedAlpha {
+            rho_inf: 0.0,
+            alpha_m: 1.0,
+            alpha_f: 1.0,
+            gamma: 1.0,
+        }
+    }
+
     /// Response of the mode `ẏ = i omega y` to steps of `dt`: with `s = dt ẏ`,
     /// `y_1 (alpha_m/gamma - z alpha_f) = y_0 (alpha_m/gamma + z (1 - alpha_f))
     /// + s_0 (alpha_m (1-gamma)/gamma - (1 - alpha_m))` and

@@ -36,6 +36,8 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
         dt: 1e-4,
         c_rate: 1.0 / (0.75e-4),
         c_state: 0.6,
+        // Pressure at another level than the velocity (as with pressure_at_step_end).
+        c_state_p: 0.9,
         supg_pspg: 1.0,
         lsic: 1.0,
         pspg: 0.3,
@@ -64,9 +66,10 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
         let eps = 1e-6 * (1.0 + state[k].abs());
         let (mut sp, mut rp, mut sm, mut rm) =
             (state.clone(), rate.clone(), state.clone(), rate.clone());
-        sp[k] += p.c_state * eps;
+        let cs = if k % 3 == 2 { p.c_state_p } else { p.c_state };
+        sp[k] += cs * eps;
         rp[k] += p.c_rate * eps;
-        sm[k] -= p.c_state * eps;
+        sm[k] -= cs * eps;
         rm[k] -= p.c_rate * eps;
         let (fp, fm) = (eval(&sp, &rp, None), eval(&sm, &rm, None));
         for i in 0..nd {

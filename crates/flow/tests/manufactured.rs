@@ -70,6 +70,7 @@ fn solve(
     stabilization_dt: f64,
     k: f64,
     rho_inf: f64,
+    consistent_start: bool,
 ) -> FlowSolver {
     let mesh = channel(n, n, 1.0, 1.0, CellKind::Quad4, distortion);
     let air = Air {
@@ -85,6 +86,7 @@ fn solve(
         rho_inf,
         rtol: 1e-11,
         stabilization_dt,
+        consistent_start,
         ..Default::default()
     };
     let bcs = ["left", "right", "bottom", "top"]
@@ -150,7 +152,7 @@ fn manufactured_solution_converges_at_second_order_in_space() {
     let mut hs = vec![];
     let (mut ev, mut ep) = (vec![], vec![]);
     for n in [8usize, 16, 32] {
-        let s = solve(n, 32, 0.2, 0.0, K_SLOW, 0.5);
+        let s = solve(n, 32, 0.2, 0.0, K_SLOW, 0.5, true);
         let (v, p) = (l2_error(&s, None, &[0, 1]), l2_error(&s, None, &[2]));
         println!("n = {n}: velocity L2 error {v:.3e}, pressure L2 error {p:.3e}");
         hs.push(1.0 / n as f64);
@@ -163,30 +165,23 @@ fn manufactured_solution_converges_at_second_order_in_space() {
     assert!(rp > 1.4, "pressure rate {rp}");
 }
 
-/// Temporal self-convergence of the compressible model (K = 100 Pa, c = 10 m/s) with
-/// rho_inf = 1, against dt = T/1024 on the same mesh.
-///
-/// Measured (velocity): local rates 1.91 and 2.01 between T/32, T/64, T/128 (fitted
-/// below). Not met for rho_inf < 1: with rho_inf = 0.5 the fitted rate over
-/// T/16..T/128 is 1.80, and the incompressible variant (K = 1e15 Pa) shows a first-order
-/// tail at a tiny level for rho_inf = 0.8 and 0 (velocity differences 1e-5 .. 1e-6),
-/// while rho_inf = 1 is second order there too; see docs/flow.md.
-#[test]
-fn manufactured_solution_converges_at_second_order_in_time() {
-    // tau_M with a fixed time scale, so that every run integrates the same
-    // semi-discrete system (with tau ~ dt/2 the spatial operator itself changes with
-    // dt and a self-convergence study mixes in its spatial error).
+/// Temporal self-convergence on an 8 x 8 distorted mesh against dt = T/1024, with
+/// tau_M on a fixed time scale (with tau ~ dt/2 the spatial operator itself changes
+/// with dt and a self-convergence study mixes in its spatial error). Returns the
+/// fitted velocity and pressure rates over dt = T/steps.
+fn temporal_rates(k: f64, rho_inf: f64, consistent_start: bool, steps: &[usize]) -> (f64, f64) {
     let n = 8;
     let tau_dt = T_END / 32.0;
-    let reference = solve(n, 1024, 0.2, tau_dt, K_SLOW, 1.0);
+    let reference = solve(n, 1024, 0.2, tau_dt, k, rho_inf, consistent_start);
     let mut dts = vec![];
     let (mut ev, mut ep) = (vec![], vec![]);
-    for steps in [32usize, 64, 128] {
-        let s = solve(n, steps, 0.2, tau_dt, K_SLOW, 1.0);
+    for &steps in steps {
+        let s = solve(n, steps, 0.2, tau_dt, k, rho_inf, consistent_start);
         let v = l2_error(&s, Some(&reference), &[0, 1]);
         let p = l2_error(&s, Some(&reference), &[2]);
         println!(
-            "dt = T/{steps}: L2 difference to dt = T/1024: velocity {v:.3e}, pressure {p:.3e}"
+            "K = {k:e}, rho_inf = {rho_inf}, consistent start {consistent_start}: dt = T/{steps}: \
+             L2 difference to dt = T/1024: velocity {v:.3e}, pressure {p:.3e}"
         );
         dts.push(T_END / steps as f64);
         ev.push(v);
@@ -194,5 +189,42 @@ fn manufactured_solution_converges_at_second_order_in_time() {
     }
     let (rv, rp) = (fitted_rate(&dts, &ev), fitted_rate(&dts, &ep));
     println!("fitted temporal rates: velocity {rv:.3}, pressure {rp:.3}");
+    (rv, rp)
+}
+
+/// Compressible model (K = 100 Pa, c = 10 m/s), rho_inf = 1 (midpoint rule).
+#[test]
+fn manufactured_solution_converges_at_second_order_in_time() {
+    let (rv, _) = temporal_rates(K_SLOW, 1.0, true, &[32, 64, 128]);
     assert!((rv - 2.0).abs() < 0.15, "temporal rate {rv}");
+}
+
+/// Compressible, rho_inf = 0.5: second order only with a consistent initial rate
+/// (the backward-Euler start step); with the continuous solution's rate as initial
+/// data the error of that rate enters the state at first order.
+#[test]
+fn manufactured_solution_second_order_in_time_with_dissipation() {
+    let (rv, rp) = temporal_rates(K_SLOW, 0.5, true, &[32, 64, 128]);
+    assert!((rv - 2.0).abs() < 0.15, "velocity temporal rate {rv}");
+    assert!((rp - 2.0).abs() < 0.15, "pressure temporal rate {rp}");
+}
+
+/// Incompressible (K = 1e15 Pa), rho_inf = 0.5 and 0.
+#[test]
+fn manufactured_solution_incompressible_second_order_in_time_with_dissipation() {
+    for rho_inf in [0.5, 0.0] {
+        let (rv, _) = temporal_rates(1e15, rho_inf, true, &[32, 64, 128]);
+        assert!(
+            (rv - 2.0).abs() < 0.15,
+            "rho_inf {rho_inf}: velocity temporal rate {rv}"
+        );
+    }
+}
+
+/// The cause, measured: the same runs without the consistent start.
+#[test]
+#[ignore = "diagnostic (about 20 s): prints the first-order rates without the consistent start"]
+fn manufactured_temporal_rate_without_consistent_start() {
+    temporal_rates(K_SLOW, 0.5, false, &[16, 32, 64, 128]);
+    temporal_rates(1e15, 0.5, false, &[32, 64, 128]);
 }
