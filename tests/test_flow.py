@@ -54,6 +54,27 @@ def test_compressible_density_follows_the_pressure():
     assert np.allclose(sim.density, expected, rtol=1e-12)
 
 
+def test_stagnation_temperature_option_gives_the_temperature_field():
+    mesh = voxrs.Mesh.rectangle(16, 8, size=(L, H))
+    conds = [
+        flow.pressure("left", DP),
+        flow.pressure("right", 0.0),
+        flow.no_slip("top"),
+        flow.no_slip("bottom"),
+    ]
+    sim = voxrs.FlowSimulation(mesh, conds, dt=1e-3, thermal="stagnation_temperature")
+    sim.step(5)
+    v = sim.velocity
+    expected = 309.0 - (v**2).sum(axis=1) / (2 * 1004.0)
+    assert np.allclose(sim.temperature, expected, rtol=0, atol=1e-12)
+    baro = voxrs.FlowSimulation(mesh, conds, dt=1e-3)
+    assert np.all(baro.temperature == 309.0)
+    with pytest.raises(voxrs.InputError, match="thermal"):
+        voxrs.FlowSimulation(mesh, conds, thermal="isothermal")
+    with pytest.raises(voxrs.InputError, match="thermal"):
+        voxrs.FlowSimulation(mesh, conds, model="incompressible", thermal="stagnation_temperature")
+
+
 def test_bad_input_raises_clear_errors():
     mesh = voxrs.Mesh.rectangle(4, 2, size=(L, H))
     conds = [flow.no_slip("top")]

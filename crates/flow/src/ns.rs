@@ -38,6 +38,7 @@
 //! derivative of the discrete residual (checked by finite differences in the tests),
 //! and it lags the solution only at second order in dt.
 
+use crate::state::IdealGas;
 use voxrs_fem::CellValues;
 
 /// Parameters of one residual/Jacobian evaluation (constant over the mesh).
@@ -62,6 +63,12 @@ pub struct KernelParams {
     pub supg_pspg: f64,
     /// Scale of the LSIC term.
     pub lsic: f64,
+    /// Stagnation-temperature ideal gas: `K = rho_0 kappa R T(v~)` per point, with
+    /// `T = T0 - |v~|^2/(2 Cp)` from the (known) stabilization velocity `v~` at
+    /// t_{n+alpha_f}, instead of the constant `bulk_modulus`. Taking the temperature
+    /// from `v~` keeps the system's structure (and the Jacobian exact); it lags the
+    /// solution at second order in dt, like tau.
+    pub ideal_gas: Option<IdealGas>,
     /// Extra scale of the PSPG term alone (0 in cells on a closure, see the solver).
     pub pspg: f64,
 }
@@ -130,8 +137,7 @@ pub fn cell_residual(
 ) {
     let nn = cv.n_nodes();
     let nd = 3 * nn;
-    let inv_k = 1.0 / p.bulk_modulus;
-    let beta = p.rho0 * inv_k; // d rho / d p
+    let inv_k_const = 1.0 / p.bulk_modulus;
     let nu = p.mu / p.rho0;
     let (cm, cf, cfp) = (p.c_rate, p.c_state, p.c_state_p);
     let mut area = 0.0;
@@ -163,6 +169,15 @@ pub fn cell_residual(
             pd += nb[a] * r[2];
         }
         let adv = [v[0] - w[0], v[1] - w[1]];
+        let inv_k = match &p.ideal_gas {
+            Some(gas) => {
+                let vt = [at[0] + w[0], at[1] + w[1]];
+                let t = gas.temperature(vt[0] * vt[0] + vt[1] * vt[1]);
+                1.0 / (p.rho0 * gas.kappa_r * t)
+            }
+            None => inv_k_const,
+        };
+        let beta = p.rho0 * inv_k; // d rho / d p
         let rho = p.rho0 * (1.0 + pr * inv_k);
         let (f, src) = match input.sources {
             Some(s) => ([s[q][0], s[q][1]], s[q][2]),

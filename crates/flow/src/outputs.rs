@@ -28,10 +28,35 @@ pub fn pressure(s: &FlowSolver) -> Vec<f64> {
     s.state().chunks(3).map(|c| c[2]).collect()
 }
 
+/// Nodal static temperature [K]: `T0 - |v|^2 / (2 Cp)` with the stagnation-temperature
+/// model, the air's `T0` (uniform) otherwise.
+pub fn temperature(s: &FlowSolver) -> Vec<f64> {
+    let air = s.options().air;
+    match s.ideal_gas() {
+        Some(gas) => s
+            .state()
+            .chunks(3)
+            .map(|c| gas.temperature(c[0] * c[0] + c[1] * c[1]))
+            .collect(),
+        None => vec![air.stagnation_temperature_k; s.mesh().n_nodes()],
+    }
+}
+
 /// Nodal density [kg/m^3] from the state equation.
 pub fn density(s: &FlowSolver) -> Vec<f64> {
     let eq = *s.state_equation();
-    s.state().chunks(3).map(|c| eq.density(c[2])).collect()
+    match s.ideal_gas() {
+        // rho = rho_0 (1 + p / K(T)), K = rho_0 kappa R T.
+        Some(gas) => s
+            .state()
+            .chunks(3)
+            .map(|c| {
+                let t = gas.temperature(c[0] * c[0] + c[1] * c[1]);
+                eq.rho0 * (1.0 + c[2] / (eq.rho0 * gas.kappa_r * t))
+            })
+            .collect(),
+        None => s.state().chunks(3).map(|c| eq.density(c[2])).collect(),
+    }
 }
 
 /// Nodal vorticity [1/s] by lumped L2 projection on the current configuration.

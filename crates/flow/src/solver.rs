@@ -24,7 +24,7 @@ use crate::air::Air;
 use crate::bc::BoundaryCondition;
 use crate::error::{FlowError, Result};
 use crate::ns::{cell_residual, CellInput, KernelParams};
-use crate::state::{FlowModel, StateEquation};
+use crate::state::{FlowModel, IdealGas, StateEquation, ThermalModel};
 use crate::time::GeneralizedAlpha;
 use std::sync::Arc;
 use std::time::Instant;
@@ -45,6 +45,8 @@ pub const CLOSURE_PSPG_SCALE: f64 = 0.1;
 pub struct FlowOptions {
     /// The air model (the paper's switch).
     pub model: FlowModel,
+    /// Thermal model on top of the compressible one (barotropic by default).
+    pub thermal: ThermalModel,
     /// Air properties.
     pub air: Air,
     /// Time step [s].
@@ -93,6 +95,7 @@ impl Default for FlowOptions {
     fn default() -> Self {
         FlowOptions {
             model: FlowModel::Compressible,
+            thermal: ThermalModel::Barotropic,
             air: Air::paper_36c(),
             dt: 1e-4,
             rho_inf: 1.0,
@@ -117,6 +120,17 @@ impl FlowOptions {
         self.air.validate()?;
         crate::error::positive("dt", self.dt)?;
         GeneralizedAlpha::new(self.rho_inf)?;
+        if self.thermal == ThermalModel::StagnationTemperature
+            && self.model != FlowModel::Compressible
+        {
+            return Err(FlowError::InvalidParameter {
+                field: "thermal",
+                value: "stagnation_temperature".into(),
+                allowed:
+                    "requires model = compressible (the incompressible model has no sound speed)"
+                        .into(),
+            });
+        }
         let bad = |field: &'static str, v: f64, allowed: &str| FlowError::InvalidParameter {
             field,
             value: format!("{v}"),
@@ -572,6 +586,12 @@ impl FlowSolver {
         }
     }
 
+    /// The ideal-gas data when the stagnation-temperature model is on.
+    pub fn ideal_gas(&self) -> Option<IdealGas> {
+        (self.opts.thermal == ThermalModel::StagnationTemperature)
+            .then(|| IdealGas::of(&self.opts.air))
+    }
+
     /// Whether the residual takes the pressure at t_{n+1}.
     fn pressure_at_end(&self) -> bool {
         self.opts.pressure_at_step_end
@@ -615,6 +635,7 @@ impl FlowSolver {
             },
             supg_pspg: self.opts.supg_pspg,
             lsic: self.opts.lsic,
+            ideal_gas: self.ideal_gas(),
             pspg: 1.0,
         };
         let closure_cells = &self.closure_cells;

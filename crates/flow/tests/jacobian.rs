@@ -2,7 +2,9 @@
 //! for quads and triangles, with convection, mesh velocity, compressibility and sources.
 
 use voxrs_fem::{CellKind, CellValues};
+use voxrs_flow::air::Air;
 use voxrs_flow::ns::{cell_residual, CellInput, KernelParams};
+use voxrs_flow::state::IdealGas;
 
 fn lcg(seed: &mut u64) -> f64 {
     *seed = seed
@@ -11,7 +13,7 @@ fn lcg(seed: &mut u64) -> f64 {
     ((*seed >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
 }
 
-fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
+fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool) {
     let nn = coords.len();
     let nd = 3 * nn;
     let mut seed = 42u64;
@@ -40,6 +42,7 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
         c_state_p: 0.9,
         supg_pspg: 1.0,
         lsic: 1.0,
+        ideal_gas: ideal.then(|| IdealGas::of(&Air::default())),
         pspg: 0.3,
     };
     let mut cv = CellValues::new(2);
@@ -93,12 +96,15 @@ fn jacobian_matches_finite_differences_on_a_distorted_quad() {
         [1.3e-3, 0.9e-3],
         [-0.1e-3, 1.2e-3],
     ];
-    check(CellKind::Quad4, &c, 1.205 * 353.0 * 353.0);
-    check(CellKind::Quad4, &c, 1e15);
+    check(CellKind::Quad4, &c, 1.205 * 353.0 * 353.0, false);
+    // Stagnation-temperature ideal gas (K per point from the stabilization velocity).
+    check(CellKind::Quad4, &c, 1.205 * 353.0 * 353.0, true);
+    check(CellKind::Quad4, &c, 1e15, false);
 }
 
 #[test]
 fn jacobian_matches_finite_differences_on_a_triangle() {
     let c = [[0.0, 0.0], [1.0e-3, 0.2e-3], [0.3e-3, 0.8e-3]];
-    check(CellKind::Tri3, &c, 1.205 * 353.0 * 353.0);
+    check(CellKind::Tri3, &c, 1.205 * 353.0 * 353.0, false);
+    check(CellKind::Tri3, &c, 1.205 * 353.0 * 353.0, true);
 }

@@ -14,7 +14,7 @@ use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::error::FlowError;
 use voxrs_flow::outputs;
 use voxrs_flow::solver::{FlowOptions, FlowSolver, StepReport};
-use voxrs_flow::state::FlowModel;
+use voxrs_flow::state::{FlowModel, ThermalModel};
 
 /// Converts a flow error into the matching Python exception.
 pub fn flow_err(e: FlowError) -> PyErr {
@@ -104,7 +104,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -116,8 +116,10 @@ impl PyFlowSimulation {
         reuse_factorization: bool,
         max_iterations: usize,
         rtol: f64,
+        thermal: &str,
     ) -> PyResult<Self> {
         let model = FlowModel::parse(model).map_err(flow_err)?;
+        let thermal = ThermalModel::parse(thermal).map_err(flow_err)?;
         let mut a = Air::default();
         if let Some(d) = air {
             for (k, v) in d.iter() {
@@ -143,6 +145,7 @@ impl PyFlowSimulation {
         }
         let opts = FlowOptions {
             model,
+            thermal,
             air: a,
             dt,
             rho_inf,
@@ -214,6 +217,11 @@ impl PyFlowSimulation {
     #[getter]
     fn pressure<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, outputs::pressure(&self.inner))
+    }
+    /// Static temperature [K] (T0 - |v|^2/(2 Cp) with thermal="stagnation_temperature").
+    #[getter]
+    fn temperature<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, outputs::temperature(&self.inner))
     }
     /// Density [kg/m^3] from the state equation.
     #[getter]
