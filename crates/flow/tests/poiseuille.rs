@@ -146,3 +146,38 @@ fn wall_forces_balance_the_pressure_drop_and_match_the_traction_integral() {
         "normal (t_y, -t_x) = +x"
     );
 }
+
+/// What the stabilized Q1/P1 solution does reproduce (the exact field is not in the
+/// space, and PSPG with the strong residual lacking `mu lap v` is not consistent for it):
+/// the outlet flow rate against `G H^3 / (12 mu)` and the pressure drop (imposed weakly
+/// at both ends) on distorted meshes; both converge, neither is round-off exact.
+#[test]
+fn incompressible_poiseuille_flow_rate_and_pressure_drop_converge() {
+    let mu = FlowOptions::default().air.viscosity_pa_s;
+    let q_exact = DP / L * H.powi(3) / (12.0 * mu);
+    for kind in [CellKind::Quad4, CellKind::Tri3] {
+        let (mut hs, mut eq, mut edp) = (vec![], vec![], vec![]);
+        for n in [4usize, 8, 16] {
+            let (_, _, s) = run(2 * n, n, kind, 0.25, FlowModel::Incompressible);
+            let q = outputs::flow_rate_tag(&s, "right").unwrap();
+            // Mean pressure over each end: the drop that drives the flow.
+            let p_end = |tag: &str| {
+                let nodes = s.mesh().tag_nodes(tag).unwrap();
+                nodes.iter().map(|&i| s.state()[3 * i + 2]).sum::<f64>() / nodes.len() as f64
+            };
+            let dp = p_end("left") - p_end("right");
+            let (e_q, e_dp) = ((q / q_exact - 1.0).abs(), (dp / DP - 1.0).abs());
+            println!("{kind:?} n={n}: outlet flow rate error {e_q:.3e}, pressure drop error {e_dp:.3e}");
+            hs.push(1.0 / n as f64);
+            eq.push(e_q);
+            edp.push(e_dp);
+        }
+        let rq = fitted_rate(&hs, &eq);
+        let rdp = fitted_rate(&hs, &edp);
+        println!("{kind:?}: fitted rates: flow rate {rq:.3}, pressure drop {rdp:.3}");
+        assert!(rdp > 1.0, "pressure drop error rate {rdp}");
+        assert!(rq > 1.7, "flow rate error rate {rq}");
+        assert!(eq[2] < 0.025, "flow rate error {}", eq[2]);
+        assert!(edp[2] < 0.03, "pressure drop error {}", edp[2]);
+    }
+}
