@@ -6,10 +6,17 @@ channel flow starting from rest at dt = 1e-4 s: assembly, factorization, solve,
 Newton iterations and factorizations per step, and the whole step. Writes
 benchmarks/results/bench_flow.json. Timings are measured inside Rust (StepReport).
 
-    python benchmarks/bench_flow.py [--steps 10] [--nx 220 --ny 50]
+    python benchmarks/bench_flow.py [--steps 20] [--warmup 5] [--nx 220 --ny 50]
 
-Newton tolerance: rtol = 1e-9 (the library default) and 1e-6 (residual reduced a
-million-fold per step), both reported.
+Statistics (median, mean, max) are over the `--steps` steps after `--warmup` steps
+(the start from rest: first factorization, the initial pressure wave); the JSON also
+gives the total Newton iterations and LU factorizations of the timed steps.
+
+Configurations: Newton rtol = 1e-9 (the library default) and 1e-6 (residual reduced a
+million-fold per step); predictor constant rate (default) or constant state; and a
+"flow-scaled" increment test xtol = 1e-8 (update below 1e-8 of the largest velocity /
+pressure; with LU reuse the contraction is <= 0.1 per iteration, so the remaining error
+is ~1e-9 of the flow's scale, far below the O(dt^2) time error at dt = 1e-4 s).
 """
 
 import argparse
@@ -23,7 +30,7 @@ import voxrs
 from voxrs import flow
 
 
-def run(mesh, model, reuse, steps, dt, rtol):
+def run(mesh, model, reuse, warmup, steps, dt, rtol, xtol=1e-12, predictor="constant_state"):
     conds = [
         flow.pressure("left", 10.0),
         flow.pressure("right", 0.0),
@@ -32,13 +39,21 @@ def run(mesh, model, reuse, steps, dt, rtol):
     ]
     t0 = time.perf_counter()
     sim = voxrs.FlowSimulation(
-        mesh, conds, model=model, dt=dt, rho_inf=1.0, reuse_factorization=reuse, rtol=rtol
+        mesh,
+        conds,
+        model=model,
+        dt=dt,
+        rho_inf=1.0,
+        reuse_factorization=reuse,
+        rtol=rtol,
+        xtol=xtol,
+        predictor=predictor,
     )
     setup_s = time.perf_counter() - t0
     reports = []
-    for _ in range(steps):
+    for _ in range(warmup + steps):
         reports.append(sim.step())
-    first, rest = reports[0], reports[1:]
+    first, rest = reports[0], reports[warmup:]
 
     def stat(key):
         vals = [r[key] for r in rest]
@@ -51,6 +66,9 @@ def run(mesh, model, reuse, steps, dt, rtol):
         "model": model,
         "reuse_factorization": reuse,
         "newton_rtol": rtol,
+        "newton_xtol": xtol,
+        "predictor": predictor,
+        "warmup_steps": warmup,
         "dt_s": dt,
         "setup_s (pattern, symbolic LU)": setup_s,
         "first_step": {
@@ -71,6 +89,8 @@ def run(mesh, model, reuse, steps, dt, rtol):
         "step_solve_s": stat("solve_s"),
         "newton_iterations_per_step": stat("iterations"),
         "factorizations_per_step": stat("factorizations"),
+        "newton_iterations_total": n_it,
+        "factorizations_total": n_fact,
         "time_per_factorization_s": fact_time / n_fact if n_fact else None,
         "time_per_back_substitution_s": sum(r["solve_s"] for r in rest) / n_it if n_it else None,
     }
@@ -78,7 +98,8 @@ def run(mesh, model, reuse, steps, dt, rtol):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--steps", type=int, default=10)
+    ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--warmup", type=int, default=5)
     ap.add_argument("--nx", type=int, default=220)
     ap.add_argument("--ny", type=int, default=50)
     ap.add_argument(
@@ -88,15 +109,17 @@ def main():
     mesh = voxrs.Mesh.rectangle(args.nx, args.ny, size=(0.2, 0.02))
     results = []
     configs = [
-        (m, reuse, rtol)
+        (m, True, rtol, 1e-12, pred)
         for m in ("compressible", "incompressible")
-        for reuse in (True, False)
         for rtol in (1e-9, 1e-6)
+        for pred in ("constant_rate", "constant_state")
     ]
-    for model, reuse, rtol in configs:
-        r = run(mesh, model, reuse, args.steps + 1, 1e-4, rtol)
+    configs += [(m, True, 1e-9, 1e-8, "constant_state") for m in ("compressible", "incompressible")]
+    configs += [(m, False, 1e-9, 1e-12, "constant_state") for m in ("compressible", "incompressible")]
+    for model, reuse, rtol, xtol, pred in configs:
+        r = run(mesh, model, reuse, args.warmup, args.steps, 1e-4, rtol, xtol, pred)
         print(
-            f"{model:15s} reuse={reuse!s:5s} rtol={rtol:.0e}: step {r['step_total_s']['median'] * 1e3:8.1f} ms, "
+            f"{model:15s} reuse={reuse!s:5s} rtol={rtol:.0e} xtol={xtol:.0e} {pred:14s}: step {r['step_total_s']['median'] * 1e3:8.1f} ms, "
             f"{r['newton_iterations_per_step']['mean']:.1f} it, {r['factorizations_per_step']['mean']:.2f} LU/step, "
             f"assembly {r['step_assembly_s']['median'] * 1e3:.1f} ms, LU {r['step_factorization_s']['median'] * 1e3:.1f} ms, "
             f"solve {r['step_solve_s']['median'] * 1e3:.1f} ms"

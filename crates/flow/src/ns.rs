@@ -69,7 +69,7 @@ pub struct KernelParams {
     /// from `v~` keeps the system's structure (and the Jacobian exact); it lags the
     /// solution at second order in dt, like tau.
     pub ideal_gas: Option<IdealGas>,
-    /// Extra scale of the PSPG term alone (0 in cells on a closure, see the solver).
+    /// Extra scale of the PSPG term alone (the solver uses 1; for studies).
     pub pspg: f64,
 }
 

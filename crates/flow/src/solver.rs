@@ -36,9 +36,37 @@ use voxrs_fem::{
 /// (manufactured solutions, gravity-free forcing).
 pub type SourceFn = Arc<dyn Fn([f64; 2], f64) -> [f64; 3] + Send + Sync>;
 
-/// Scale of the PSPG term in cells on a zero-velocity node set (glottal closure):
-/// the leak through the closure is proportional to it.
-pub const CLOSURE_PSPG_SCALE: f64 = 0.1;
+/// Initial guess of `y_{n+1}` in each step's Newton iteration (the converged step
+/// does not depend on it, only the number of iterations).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Predictor {
+    /// `y_{n+1} = y_n`: initial residual `O(dt)`.
+    #[default]
+    ConstantState,
+    /// `y_{n+1} = y_n + dt ẏ_n`: initial residual `O(dt^2)` for smooth motion.
+    /// Measured (benchmarks/bench_flow.py, channel from rest): no fewer iterations,
+    /// since the convergence test is relative to the smaller initial residual.
+    ConstantRate,
+}
+
+impl Predictor {
+    /// Parses "constant_state" / "constant_rate".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "constant_state" => Ok(Predictor::ConstantState),
+            "constant_rate" => Ok(Predictor::ConstantRate),
+            other => Err(FlowError::InvalidParameter {
+                field: "predictor",
+                value: other.to_string(),
+                allowed: "\"constant_state\" or \"constant_rate\"".into(),
+            }),
+        }
+    }
+}
+
+/// Residual reduction in a step below which a Newton iteration whose residual stopped
+/// contracting (ratio > 1/2) is taken as converged at the round-off floor.
+pub const STAGNATION_REDUCTION: f64 = 1e-6;
 
 /// Options of a flow simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,8 +88,14 @@ pub struct FlowOptions {
     pub rtol: f64,
     /// ... or below `atol` ...
     pub atol: f64,
-    /// ... or the largest increment is below `xtol` times the largest unknown of its kind.
+    /// ... or the largest increment is below `xtol` times the largest unknown of its
+    /// kind (velocity, pressure). Checked right after the update, so such a step needs
+    /// no final residual assembly. With `reuse_factorization` the contraction per
+    /// iteration is at most `reuse_max_ratio`, so the remaining error is below
+    /// `xtol reuse_max_ratio / (1 - reuse_max_ratio)` of the flow's scale.
     pub xtol: f64,
+    /// Initial guess of each step.
+    pub predictor: Predictor,
     /// Modified Newton: keep LU factors across iterations and steps.
     pub reuse_factorization: bool,
     /// With reuse: refactor when the residual contracts by less than this per iteration.
@@ -103,6 +137,7 @@ impl Default for FlowOptions {
             rtol: 1e-9,
             atol: 1e-14,
             xtol: 1e-12,
+            predictor: Predictor::ConstantState,
             reuse_factorization: false,
             reuse_max_ratio: 0.1,
             supg_pspg: 1.0,
@@ -232,8 +267,10 @@ pub struct FlowSolver {
     /// Nodes of each strong condition.
     strong_nodes: Vec<(usize, Vec<usize>)>,
     closed_nodes: Vec<usize>,
-    /// Cells with an edge on the zero-velocity set: PSPG is off there (see `rebuild_dirichlet`).
+    /// Cells with all nodes on the zero-velocity set: cut out (see `rebuild_dirichlet`).
     closure_cells: Vec<bool>,
+    /// Nodes without any fluid cell (inside a closure): pressure held at its value.
+    frozen_pressure: Vec<usize>,
     dirichlet: DirichletBc,
     /// Prescribed values at the constrained dofs (same order as `dirichlet.dofs()`).
     dir_values: Vec<f64>,
@@ -321,6 +358,7 @@ impl FlowSolver {
             strong_nodes,
             closed_nodes: Vec::new(),
             closure_cells: vec![false; mesh.n_cells()],
+            frozen_pressure: Vec::new(),
             dirichlet,
             dir_values: Vec::new(),
             dir_scratch: vec![0.0; nd],
@@ -354,18 +392,32 @@ impl FlowSolver {
             dofs.push(self.dofmap.dof(n, 0));
             dofs.push(self.dofmap.dof(n, 1));
         }
-        // PSPG adds the mass flux (tau/rho) grad p, which with linear elements (no
-        // mu lap v in r_M) leaks through a closed node set; it is scaled down by
-        // CLOSURE_PSPG_SCALE in the cells with at least two closed nodes (switching it
-        // off entirely leaves the incompressible pressure there without control and
-        // Newton diverges: measured).
+        // Cells whose nodes are all closed are cut out of the fluid (no momentum, no
+        // continuity, no stabilization): with linear elements PSPG adds the mass flux
+        // (tau/rho) grad p (no mu lap v in r_M), which leaked through the closed
+        // region while its cells were kept (9.4% of the open flow; 1.1% with PSPG
+        // scaled by 0.1 there). Cutting them disconnects the two sides. The pressure
+        // at nodes left without any fluid cell is held at its value (no equation).
         let mut is_closed = vec![false; self.mesh.n_nodes()];
         for &n in &self.closed_nodes {
             is_closed[n] = true;
         }
+        let mut has_fluid = vec![false; self.mesh.n_nodes()];
         for c in 0..self.mesh.n_cells() {
-            let k = self.mesh.cell(c).iter().filter(|&&n| is_closed[n]).count();
-            self.closure_cells[c] = k >= 2;
+            let cell = self.mesh.cell(c);
+            self.closure_cells[c] = cell.iter().all(|&n| is_closed[n]);
+            if !self.closure_cells[c] {
+                for &n in cell {
+                    has_fluid[n] = true;
+                }
+            }
+        }
+        self.frozen_pressure.clear();
+        for (n, &f) in has_fluid.iter().enumerate() {
+            if !f {
+                self.frozen_pressure.push(n);
+                dofs.push(self.dofmap.dof(n, 2));
+            }
         }
         self.dirichlet = DirichletBc::new(self.assembler.pattern(), &dofs).map_err(fem)?;
         self.dir_values = vec![0.0; self.dirichlet.dofs().len()];
@@ -581,6 +633,9 @@ impl FlowSolver {
             val[3 * n] = 0.0;
             val[3 * n + 1] = 0.0;
         }
+        for &n in &self.frozen_pressure {
+            val[3 * n + 2] = self.y_n[3 * n + 2];
+        }
         for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.dir_values[k] = val[d];
         }
@@ -663,6 +718,10 @@ impl FlowSolver {
                 },
                 |s, local| {
                     let e = local.element;
+                    if closure_cells[e] {
+                        // Cut out of the fluid by a closure.
+                        return Ok(());
+                    }
                     let nodes = mesh.cell(e);
                     s.coords.clear();
                     s.state.clear();
@@ -701,11 +760,7 @@ impl FlowSolver {
                     } else {
                         None
                     };
-                    let mut cp = params;
-                    if closure_cells[e] {
-                        cp.pspg = CLOSURE_PSPG_SCALE;
-                    }
-                    cell_residual(&s.cv, &cp, &input, local.vector, jac);
+                    cell_residual(&s.cv, &params, &input, local.vector, jac);
                     Ok(())
                 },
             )
@@ -778,8 +833,15 @@ impl FlowSolver {
                 self.y_n[3 * i + 1] + af * dt * self.yd_n[3 * i + 1],
             ];
         }
-        // Constant predictor (y_{n+1} = y_n), consistent rate, prescribed values.
-        self.y.copy_from_slice(&self.y_n);
+        // Predictor, then the prescribed values; the rates follow from y.
+        match self.opts.predictor {
+            Predictor::ConstantState => self.y.copy_from_slice(&self.y_n),
+            Predictor::ConstantRate => {
+                for ((y, y0), r0) in self.y.iter_mut().zip(&self.y_n).zip(&self.yd_n) {
+                    *y = y0 + dt * r0;
+                }
+            }
+        }
         self.update_dirichlet_values(t1);
         for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.y[d] = self.dir_values[k];
@@ -808,7 +870,10 @@ impl FlowSolver {
                 converged = true;
                 break;
             }
-            if it > 0 && self.increment_small() {
+            // Round-off floor: the residual no longer contracts after it has fallen by
+            // STAGNATION_REDUCTION (a good predictor can leave `rtol r0` below what
+            // round-off can reach).
+            if it >= 2 && r > 0.5 * r_prev && r <= STAGNATION_REDUCTION * r0 {
                 converged = true;
                 break;
             }
@@ -851,6 +916,12 @@ impl FlowSolver {
             rep.solve_s += ts.elapsed().as_secs_f64();
             rep.iterations += 1;
             r_prev = r;
+            if self.increment_ratio() <= self.opts.xtol {
+                // Converged on the increment: no final residual assembly needed.
+                self.update_levels();
+                converged = true;
+                break;
+            }
         }
         if !converged {
             self.y.copy_from_slice(&self.y_n);
@@ -875,7 +946,10 @@ impl FlowSolver {
         Ok(rep)
     }
 
-    fn increment_small(&self) -> bool {
+    /// Largest increment of the last update relative to the largest unknown of its
+    /// kind: `max(|dv|_inf / |v|_inf, |dp|_inf / |p|_inf)` (a kind that is zero
+    /// everywhere with a zero increment counts as 0).
+    fn increment_ratio(&self) -> f64 {
         let (mut dv, mut vmax, mut dp, mut pmax) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for n in 0..self.x_n.len() {
             for i in 0..2 {
@@ -885,8 +959,8 @@ impl FlowSolver {
             dp = dp.max(self.dy[3 * n + 2].abs());
             pmax = pmax.max(self.y[3 * n + 2].abs());
         }
-        let x = self.opts.xtol;
-        dv <= x * vmax && dp <= x * pmax
+        let ratio = |d: f64, m: f64| if d == 0.0 { 0.0 } else { d / m };
+        ratio(dv, vmax).max(ratio(dp, pmax))
     }
 
     /// Consistent nodal forces [N/m] that the fluid exerts on the boundary `tag`

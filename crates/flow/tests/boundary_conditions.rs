@@ -41,6 +41,22 @@ fn closing_a_node_set_stops_the_flow_and_reopening_restores_it() {
         .map(|(i, _)| i)
         .collect();
     assert_eq!(closed.len(), 21);
+    // Two columns already close a channel (one column of cut cells between them).
+    let two: Vec<usize> = mesh
+        .nodes()
+        .iter()
+        .enumerate()
+        .filter(|(_, x)| (x[0] - 2.1e-3).abs() < 0.1e-3 + 1e-9)
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(two.len(), 14);
+    s.set_zero_velocity_nodes(&two).unwrap();
+    for _ in 0..50 {
+        s.step().unwrap();
+    }
+    let q_two = outputs::flow_rate_tag(&s, "right").unwrap();
+    println!("two closed columns: flow rate {q_two:.4e} m^2/s");
+    assert!(q_two.abs() < 1e-12 * q_open, "leak {q_two:e}");
     s.set_zero_velocity_nodes(&closed).unwrap();
     for _ in 0..100 {
         s.step().unwrap();
@@ -56,11 +72,11 @@ fn closing_a_node_set_stops_the_flow_and_reopening_restores_it() {
     }
     let q_reopened = outputs::flow_rate_tag(&s, "right").unwrap();
     println!("flow rate open {q_open:.4e}, closed {q_closed:.4e}, reopened {q_reopened:.4e} m^2/s");
-    // What crosses the closed region is the PSPG flux (tau/rho) grad p of linear
-    // elements, scaled by CLOSURE_PSPG_SCALE = 0.1 in the closure cells: measured 1.1%
-    // of the open flow (9.4% with the full PSPG term). After reopening the flow
-    // returns (10 ms of 67 ms viscous time: within 2%).
-    assert!(q_closed.abs() < 0.02 * q_open);
+    // The cells with all nodes closed are cut out of the fluid, so nothing crosses
+    // (measured -1.1e-27 m^2/s against 8.8e-6 open; before, the PSPG flux
+    // (tau/rho) grad p of linear elements leaked 9.4%, 1.1% with PSPG scaled by 0.1).
+    // After reopening the flow returns (10 ms of 67 ms viscous time: within 2%).
+    assert!(q_closed.abs() < 1e-12 * q_open, "leak {q_closed:e}");
     assert!((q_reopened - q_open).abs() < 0.02 * q_open);
     assert!(s.set_zero_velocity_nodes(&[10_000]).is_err());
 }

@@ -167,7 +167,9 @@ fn incompressible_poiseuille_flow_rate_and_pressure_drop_converge() {
             };
             let dp = p_end("left") - p_end("right");
             let (e_q, e_dp) = ((q / q_exact - 1.0).abs(), (dp / DP - 1.0).abs());
-            println!("{kind:?} n={n}: outlet flow rate error {e_q:.3e}, pressure drop error {e_dp:.3e}");
+            println!(
+                "{kind:?} n={n}: outlet flow rate error {e_q:.3e}, pressure drop error {e_dp:.3e}"
+            );
             hs.push(1.0 / n as f64);
             eq.push(e_q);
             edp.push(e_dp);

@@ -13,7 +13,7 @@ use voxrs_flow::air::Air;
 use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::error::FlowError;
 use voxrs_flow::outputs;
-use voxrs_flow::solver::{FlowOptions, FlowSolver, StepReport};
+use voxrs_flow::solver::{FlowOptions, FlowSolver, Predictor, StepReport};
 use voxrs_flow::state::{FlowModel, ThermalModel};
 
 /// Converts a flow error into the matching Python exception.
@@ -104,7 +104,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic"))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -117,7 +117,10 @@ impl PyFlowSimulation {
         max_iterations: usize,
         rtol: f64,
         thermal: &str,
+        xtol: f64,
+        predictor: &str,
     ) -> PyResult<Self> {
+        let predictor = Predictor::parse(predictor).map_err(flow_err)?;
         let model = FlowModel::parse(model).map_err(flow_err)?;
         let thermal = ThermalModel::parse(thermal).map_err(flow_err)?;
         let mut a = Air::default();
@@ -152,6 +155,8 @@ impl PyFlowSimulation {
             reuse_factorization,
             max_iterations,
             rtol,
+            xtol,
+            predictor,
             ..Default::default()
         };
         let mut bcs = Vec::new();
