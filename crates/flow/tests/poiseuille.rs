@@ -183,3 +183,29 @@ fn incompressible_poiseuille_flow_rate_and_pressure_drop_converge() {
         assert!(edp[2] < 0.03, "pressure drop error {}", edp[2]);
     }
 }
+
+/// Where the Poiseuille error comes from (structured 16 x 8 quads): the Galerkin part
+/// alone (no SUPG/PSPG/LSIC) is nodally exact for the velocity (1D linear elements are
+/// nodally exact for a constant load), to the Newton tolerance, though its
+/// equal-order pressure is then unstable (checkerboard); with the stabilization
+/// scaled by s the velocity error grows in proportion to s: it is all the
+/// inconsistency of PSPG/SUPG without `mu lap v` in the strong residual.
+#[test]
+fn poiseuille_velocity_error_is_the_stabilization_inconsistency() {
+    let (e0, p0, _) = run_with(16, 8, CellKind::Quad4, 0.0, FlowModel::Incompressible, 0.0);
+    let (e3, p3, _) = run_with(16, 8, CellKind::Quad4, 0.0, FlowModel::Incompressible, 1e-3);
+    let (e1, p1, _) = run_with(16, 8, CellKind::Quad4, 0.0, FlowModel::Incompressible, 1.0);
+    println!(
+        "stabilization scale 0: velocity {e0:.3e}, pressure {p0:.3e}; 1e-3: {e3:.3e}, {p3:.3e}; 1: {e1:.3e}, {p1:.3e}"
+    );
+    assert!(e0 < 1e-8, "Galerkin nodal velocity error {e0}");
+    assert!(
+        p0 > 0.1,
+        "without stabilization the pressure should be unstable: {p0}"
+    );
+    let ratio = e1 / e3;
+    assert!(
+        ratio > 300.0 && ratio < 3000.0,
+        "error not proportional to the scale: {ratio}"
+    );
+}
