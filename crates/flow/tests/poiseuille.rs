@@ -23,7 +23,6 @@ fn run(
     run_with(nx, ny, kind, distortion, model, 1.0)
 }
 
-#[allow(dead_code)]
 fn run_with(
     nx: usize,
     ny: usize,
