@@ -38,6 +38,7 @@
 //! derivative of the discrete residual (checked by finite differences in the tests),
 //! and it lags the solution only at second order in dt.
 
+use crate::state::IdealGas;
 use voxrs_fem::CellValues;
 
 /// Parameters of one residual/Jacobian evaluation (constant over the mesh).
@@ -53,17 +54,29 @@ pub struct KernelParams {
     pub dt: f64,
     /// d(ẏ_{n+alpha_m}) / d(y_{n+1}) = alpha_m / (gamma dt) [1/s].
     pub c_rate: f64,
-    /// d(y_{n+alpha_f}) / d(y_{n+1}) = alpha_f.
+    /// d(y_{n+alpha_f}) / d(y_{n+1}) = alpha_f (velocity).
     pub c_state: f64,
+    /// d(pressure in the residual) / d(p_{n+1}): alpha_f, or 1 when the pressure is
+    /// taken at t_{n+1} (see `FlowOptions::pressure_at_step_end`).
+    pub c_state_p: f64,
     /// Scale of the SUPG/PSPG terms (1 = on, 0 = off; for studies only).
     pub supg_pspg: f64,
     /// Scale of the LSIC term.
     pub lsic: f64,
-    /// Extra scale of the PSPG term alone (0 in cells on a closure, see the solver).
+    /// Stagnation-temperature ideal gas: `K = rho_0 kappa R T(v~)` per point, with
+    /// `T = T0 - |v~|^2/(2 Cp)` from the (known) stabilization velocity `v~` at
+    /// t_{n+alpha_f}, instead of the constant `bulk_modulus`. Taking the temperature
+    /// from `v~` keeps the system's structure (and the Jacobian exact); it lags the
+    /// solution at second order in dt, like tau.
+    pub ideal_gas: Option<IdealGas>,
+    /// Extra scale of the PSPG term alone (the solver uses 1; for studies).
     pub pspg: f64,
 }
 
 /// Nodal input of one cell.
+///
+/// `state` holds the velocity at t_{n+alpha_f} and the pressure at the level of
+/// `KernelParams::c_state_p` (t_{n+alpha_f}, or t_{n+1}).
 pub struct CellInput<'a> {
     /// Node coordinates at t_{n+alpha_f} [m].
     pub coords: &'a [[f64; 2]],
@@ -124,10 +137,9 @@ pub fn cell_residual(
 ) {
     let nn = cv.n_nodes();
     let nd = 3 * nn;
-    let inv_k = 1.0 / p.bulk_modulus;
-    let beta = p.rho0 * inv_k; // d rho / d p
+    let inv_k_const = 1.0 / p.bulk_modulus;
     let nu = p.mu / p.rho0;
-    let (cm, cf) = (p.c_rate, p.c_state);
+    let (cm, cf, cfp) = (p.c_rate, p.c_state, p.c_state_p);
     let mut area = 0.0;
     for q in 0..cv.n_points() {
         area += cv.jxw(q);
@@ -157,6 +169,15 @@ pub fn cell_residual(
             pd += nb[a] * r[2];
         }
         let adv = [v[0] - w[0], v[1] - w[1]];
+        let inv_k = match &p.ideal_gas {
+            Some(gas) => {
+                let vt = [at[0] + w[0], at[1] + w[1]];
+                let t = gas.temperature(vt[0] * vt[0] + vt[1] * vt[1]);
+                1.0 / (p.rho0 * gas.kappa_r * t)
+            }
+            None => inv_k_const,
+        };
+        let beta = p.rho0 * inv_k; // d rho / d p
         let rho = p.rho0 * (1.0 + pr * inv_k);
         let (f, src) = match input.sources {
             Some(s) => ([s[q][0], s[q][1]], s[q][2]),
@@ -205,14 +226,14 @@ pub fn cell_residual(
                 }
             }
             // d inertia_i / d p_b and d r_M,i / d p_b
-            let din_dp = [cf * beta * nb[b] * acc[0], cf * beta * nb[b] * acc[1]];
-            let drm_dp = [din_dp[0] + cf * g[b][0], din_dp[1] + cf * g[b][1]];
+            let din_dp = [cfp * beta * nb[b] * acc[0], cfp * beta * nb[b] * acc[1]];
+            let drm_dp = [din_dp[0] + cfp * g[b][0], din_dp[1] + cfp * g[b][1]];
             // d r_C / d v_{b,j} and d r_C / d p_b
             let drc_dv = [
                 cf * (inv_k * nb[b] * gp[0] + g[b][0]),
                 cf * (inv_k * nb[b] * gp[1] + g[b][1]),
             ];
-            let drc_dp = inv_k * (cm * nb[b] + cf * adv_gb);
+            let drc_dp = inv_k * (cm * nb[b] + cfp * adv_gb);
             let gab = |a: usize| g[a][0] * g[b][0] + g[a][1] * g[b][1];
             for a in 0..nn {
                 let adg = at[0] * g[a][0] + at[1] * g[a][1];
@@ -227,7 +248,7 @@ pub fn cell_residual(
                                 + p.rho0 * tau_c * g[a][i] * drc_dv[j]);
                     }
                     jac[row + 3 * b + 2] += dx
-                        * (nb[a] * din_dp[i] - cf * g[a][i] * nb[b]
+                        * (nb[a] * din_dp[i] - cfp * g[a][i] * nb[b]
                             + tau_m * adg * drm_dp[i]
                             + p.rho0 * tau_c * g[a][i] * drc_dp);
                 }

@@ -24,7 +24,7 @@ use crate::air::Air;
 use crate::bc::BoundaryCondition;
 use crate::error::{FlowError, Result};
 use crate::ns::{cell_residual, CellInput, KernelParams};
-use crate::state::{FlowModel, StateEquation};
+use crate::state::{FlowModel, IdealGas, StateEquation, ThermalModel};
 use crate::time::GeneralizedAlpha;
 use std::sync::Arc;
 use std::time::Instant;
@@ -36,15 +36,45 @@ use voxrs_fem::{
 /// (manufactured solutions, gravity-free forcing).
 pub type SourceFn = Arc<dyn Fn([f64; 2], f64) -> [f64; 3] + Send + Sync>;
 
-/// Scale of the PSPG term in cells on a zero-velocity node set (glottal closure):
-/// the leak through the closure is proportional to it.
-pub const CLOSURE_PSPG_SCALE: f64 = 0.1;
+/// Initial guess of `y_{n+1}` in each step's Newton iteration (the converged step
+/// does not depend on it, only the number of iterations).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Predictor {
+    /// `y_{n+1} = y_n`: initial residual `O(dt)`.
+    #[default]
+    ConstantState,
+    /// `y_{n+1} = y_n + dt ẏ_n`: initial residual `O(dt^2)` for smooth motion.
+    /// Measured (benchmarks/bench_flow.py, channel from rest): no fewer iterations,
+    /// since the convergence test is relative to the smaller initial residual.
+    ConstantRate,
+}
+
+impl Predictor {
+    /// Parses "constant_state" / "constant_rate".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "constant_state" => Ok(Predictor::ConstantState),
+            "constant_rate" => Ok(Predictor::ConstantRate),
+            other => Err(FlowError::InvalidParameter {
+                field: "predictor",
+                value: other.to_string(),
+                allowed: "\"constant_state\" or \"constant_rate\"".into(),
+            }),
+        }
+    }
+}
+
+/// Residual reduction in a step below which a Newton iteration whose residual stopped
+/// contracting (ratio > 1/2) is taken as converged at the round-off floor.
+pub const STAGNATION_REDUCTION: f64 = 1e-6;
 
 /// Options of a flow simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlowOptions {
     /// The air model (the paper's switch).
     pub model: FlowModel,
+    /// Thermal model on top of the compressible one (barotropic by default).
+    pub thermal: ThermalModel,
     /// Air properties.
     pub air: Air,
     /// Time step [s].
@@ -58,8 +88,14 @@ pub struct FlowOptions {
     pub rtol: f64,
     /// ... or below `atol` ...
     pub atol: f64,
-    /// ... or the largest increment is below `xtol` times the largest unknown of its kind.
+    /// ... or the largest increment is below `xtol` times the largest unknown of its
+    /// kind (velocity, pressure). Checked right after the update, so such a step needs
+    /// no final residual assembly. With `reuse_factorization` the contraction per
+    /// iteration is at most `reuse_max_ratio`, so the remaining error is below
+    /// `xtol reuse_max_ratio / (1 - reuse_max_ratio)` of the flow's scale.
     pub xtol: f64,
+    /// Initial guess of each step.
+    pub predictor: Predictor,
     /// Modified Newton: keep LU factors across iterations and steps.
     pub reuse_factorization: bool,
     /// With reuse: refactor when the residual contracts by less than this per iteration.
@@ -72,12 +108,28 @@ pub struct FlowOptions {
     /// `dt` (Tezduyar's choice). A fixed value makes the semi-discrete system
     /// independent of `dt` (temporal convergence studies).
     pub stabilization_dt: f64,
+    /// For `rho_inf < 1`: make the first step after the state is set (or the solver
+    /// built) a backward-Euler step, which yields a rate consistent with the discrete
+    /// equations. Generalized-alpha with `rho_inf < 1` carries an error of the initial
+    /// rate `delta` into the state as `O(dt delta)` (coefficient
+    /// `(alpha_m - gamma)/alpha_m = (alpha_f - 1/2)/alpha_m`, zero only for
+    /// `rho_inf = 1`): with the rate of the continuous solution, or zero, as initial
+    /// data the run is first order (measured; docs/flow.md).
+    pub consistent_start: bool,
+    /// Take the pressure in the residual at t_{n+1} instead of t_{n+alpha_f}
+    /// (as Bazilevs et al. 2007 do for incompressible flow, where the pressure is a
+    /// Lagrange multiplier without a rate). Default off: measured on the
+    /// manufactured solution (incompressible, rho_inf = 0.5) the velocity is the
+    /// same and second order either way, but `p_{n+1}` then approximates the
+    /// pressure at t_{n+alpha_f} and its temporal rate drops (0.3 against 1.2).
+    pub pressure_at_step_end: bool,
 }
 
 impl Default for FlowOptions {
     fn default() -> Self {
         FlowOptions {
             model: FlowModel::Compressible,
+            thermal: ThermalModel::Barotropic,
             air: Air::paper_36c(),
             dt: 1e-4,
             rho_inf: 1.0,
@@ -85,11 +137,14 @@ impl Default for FlowOptions {
             rtol: 1e-9,
             atol: 1e-14,
             xtol: 1e-12,
+            predictor: Predictor::ConstantState,
             reuse_factorization: false,
             reuse_max_ratio: 0.1,
             supg_pspg: 1.0,
             lsic: 1.0,
             stabilization_dt: 0.0,
+            consistent_start: true,
+            pressure_at_step_end: false,
         }
     }
 }
@@ -100,6 +155,17 @@ impl FlowOptions {
         self.air.validate()?;
         crate::error::positive("dt", self.dt)?;
         GeneralizedAlpha::new(self.rho_inf)?;
+        if self.thermal == ThermalModel::StagnationTemperature
+            && self.model != FlowModel::Compressible
+        {
+            return Err(FlowError::InvalidParameter {
+                field: "thermal",
+                value: "stagnation_temperature".into(),
+                allowed:
+                    "requires model = compressible (the incompressible model has no sound speed)"
+                        .into(),
+            });
+        }
         let bad = |field: &'static str, v: f64, allowed: &str| FlowError::InvalidParameter {
             field,
             value: format!("{v}"),
@@ -172,6 +238,11 @@ pub struct FlowSolver {
     opts: FlowOptions,
     state_eq: StateEquation,
     ga: GeneralizedAlpha,
+    /// Parameters of the step being taken (or last taken): `ga`, or backward Euler
+    /// for the start step.
+    step_ga: GeneralizedAlpha,
+    /// The rate `yd_n` is not known to be consistent (new solver, state set).
+    start_pending: bool,
     dofmap: DofMap,
     assembler: Assembler,
     lu: SparseLu,
@@ -196,8 +267,10 @@ pub struct FlowSolver {
     /// Nodes of each strong condition.
     strong_nodes: Vec<(usize, Vec<usize>)>,
     closed_nodes: Vec<usize>,
-    /// Cells with an edge on the zero-velocity set: PSPG is off there (see `rebuild_dirichlet`).
+    /// Cells with all nodes on the zero-velocity set: cut out (see `rebuild_dirichlet`).
     closure_cells: Vec<bool>,
+    /// Nodes without any fluid cell (inside a closure): pressure held at its value.
+    frozen_pressure: Vec<usize>,
     dirichlet: DirichletBc,
     /// Prescribed values at the constrained dofs (same order as `dirichlet.dofs()`).
     dir_values: Vec<f64>,
@@ -260,6 +333,8 @@ impl FlowSolver {
             opts,
             state_eq,
             ga,
+            step_ga: ga,
+            start_pending: true,
             dofmap,
             assembler,
             lu,
@@ -283,6 +358,7 @@ impl FlowSolver {
             strong_nodes,
             closed_nodes: Vec::new(),
             closure_cells: vec![false; mesh.n_cells()],
+            frozen_pressure: Vec::new(),
             dirichlet,
             dir_values: Vec::new(),
             dir_scratch: vec![0.0; nd],
@@ -316,18 +392,32 @@ impl FlowSolver {
             dofs.push(self.dofmap.dof(n, 0));
             dofs.push(self.dofmap.dof(n, 1));
         }
-        // PSPG adds the mass flux (tau/rho) grad p, which with linear elements (no
-        // mu lap v in r_M) leaks through a closed node set; it is scaled down by
-        // CLOSURE_PSPG_SCALE in the cells with at least two closed nodes (switching it
-        // off entirely leaves the incompressible pressure there without control and
-        // Newton diverges: measured).
+        // Cells whose nodes are all closed are cut out of the fluid (no momentum, no
+        // continuity, no stabilization): with linear elements PSPG adds the mass flux
+        // (tau/rho) grad p (no mu lap v in r_M), which leaked through the closed
+        // region while its cells were kept (9.4% of the open flow; 1.1% with PSPG
+        // scaled by 0.1 there). Cutting them disconnects the two sides. The pressure
+        // at nodes left without any fluid cell is held at its value (no equation).
         let mut is_closed = vec![false; self.mesh.n_nodes()];
         for &n in &self.closed_nodes {
             is_closed[n] = true;
         }
+        let mut has_fluid = vec![false; self.mesh.n_nodes()];
         for c in 0..self.mesh.n_cells() {
-            let k = self.mesh.cell(c).iter().filter(|&&n| is_closed[n]).count();
-            self.closure_cells[c] = k >= 2;
+            let cell = self.mesh.cell(c);
+            self.closure_cells[c] = cell.iter().all(|&n| is_closed[n]);
+            if !self.closure_cells[c] {
+                for &n in cell {
+                    has_fluid[n] = true;
+                }
+            }
+        }
+        self.frozen_pressure.clear();
+        for (n, &f) in has_fluid.iter().enumerate() {
+            if !f {
+                self.frozen_pressure.push(n);
+                dofs.push(self.dofmap.dof(n, 2));
+            }
         }
         self.dirichlet = DirichletBc::new(self.assembler.pattern(), &dofs).map_err(fem)?;
         self.dir_values = vec![0.0; self.dirichlet.dofs().len()];
@@ -429,10 +519,13 @@ impl FlowSolver {
         self.y_n.copy_from_slice(y);
         self.y.copy_from_slice(y);
         self.yd_n.iter_mut().for_each(|v| *v = 0.0);
+        self.start_pending = true;
         Ok(())
     }
 
-    /// Sets the state and its rates (for exact initial data).
+    /// Sets the state and its rates (for exact initial data). With `rho_inf < 1` and
+    /// `consistent_start` the first step is still a backward-Euler step: the rate
+    /// of a continuous solution is not the rate of the discrete equations.
     pub fn set_state_and_rate(&mut self, y: &[f64], yd: &[f64]) -> Result<()> {
         self.set_state(y)?;
         if yd.len() != self.yd_n.len() {
@@ -540,20 +633,39 @@ impl FlowSolver {
             val[3 * n] = 0.0;
             val[3 * n + 1] = 0.0;
         }
+        for &n in &self.frozen_pressure {
+            val[3 * n + 2] = self.y_n[3 * n + 2];
+        }
         for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.dir_values[k] = val[d];
         }
     }
 
+    /// The ideal-gas data when the stagnation-temperature model is on.
+    pub fn ideal_gas(&self) -> Option<IdealGas> {
+        (self.opts.thermal == ThermalModel::StagnationTemperature)
+            .then(|| IdealGas::of(&self.opts.air))
+    }
+
+    /// Whether the residual takes the pressure at t_{n+1}.
+    fn pressure_at_end(&self) -> bool {
+        self.opts.pressure_at_step_end
+    }
+
     /// Rates and intermediate states from the current iterate `y`.
     fn update_levels(&mut self) {
-        let g = self.ga.gamma;
+        let g = self.step_ga.gamma;
         let dt = self.opts.dt;
-        let (am, af) = (self.ga.alpha_m, self.ga.alpha_f);
+        let (am, af) = (self.step_ga.alpha_m, self.step_ga.alpha_f);
         for i in 0..self.y.len() {
             self.yd[i] = (self.y[i] - self.y_n[i]) / (g * dt) - (1.0 - g) / g * self.yd_n[i];
             self.yd_am[i] = self.yd_n[i] + am * (self.yd[i] - self.yd_n[i]);
             self.y_af[i] = self.y_n[i] + af * (self.y[i] - self.y_n[i]);
+        }
+        if self.pressure_at_end() {
+            for i in (2..self.y.len()).step_by(3) {
+                self.y_af[i] = self.y[i];
+            }
         }
     }
 
@@ -569,10 +681,16 @@ impl FlowSolver {
             } else {
                 self.opts.dt
             },
-            c_rate: self.ga.rate_coefficient(self.opts.dt),
-            c_state: self.ga.alpha_f,
+            c_rate: self.step_ga.rate_coefficient(self.opts.dt),
+            c_state: self.step_ga.alpha_f,
+            c_state_p: if self.pressure_at_end() {
+                1.0
+            } else {
+                self.step_ga.alpha_f
+            },
             supg_pspg: self.opts.supg_pspg,
             lsic: self.opts.lsic,
+            ideal_gas: self.ideal_gas(),
             pspg: 1.0,
         };
         let closure_cells = &self.closure_cells;
@@ -600,6 +718,10 @@ impl FlowSolver {
                 },
                 |s, local| {
                     let e = local.element;
+                    if closure_cells[e] {
+                        // Cut out of the fluid by a closure.
+                        return Ok(());
+                    }
                     let nodes = mesh.cell(e);
                     s.coords.clear();
                     s.state.clear();
@@ -638,11 +760,7 @@ impl FlowSolver {
                     } else {
                         None
                     };
-                    let mut cp = params;
-                    if closure_cells[e] {
-                        cp.pspg = CLOSURE_PSPG_SCALE;
-                    }
-                    cell_residual(&s.cv, &cp, &input, local.vector, jac);
+                    cell_residual(&s.cv, &params, &input, local.vector, jac);
                     Ok(())
                 },
             )
@@ -688,7 +806,18 @@ impl FlowSolver {
     pub fn step(&mut self) -> Result<StepReport> {
         let t_start = Instant::now();
         let dt = self.opts.dt;
-        let af = self.ga.alpha_f;
+        let euler_start = self.start_pending && self.opts.consistent_start && self.ga.rho_inf < 1.0;
+        let new_ga = if euler_start {
+            GeneralizedAlpha::backward_euler()
+        } else {
+            self.ga
+        };
+        if new_ga != self.step_ga {
+            // Other coefficients in the Jacobian: stale factors would not do.
+            self.factorized = false;
+        }
+        self.step_ga = new_ga;
+        let af = self.step_ga.alpha_f;
         let t1 = self.time + dt;
         let t_af = self.time + af * dt;
         for i in 0..self.x_n.len() {
@@ -704,8 +833,15 @@ impl FlowSolver {
                 self.y_n[3 * i + 1] + af * dt * self.yd_n[3 * i + 1],
             ];
         }
-        // Constant predictor (y_{n+1} = y_n), consistent rate, prescribed values.
-        self.y.copy_from_slice(&self.y_n);
+        // Predictor, then the prescribed values; the rates follow from y.
+        match self.opts.predictor {
+            Predictor::ConstantState => self.y.copy_from_slice(&self.y_n),
+            Predictor::ConstantRate => {
+                for ((y, y0), r0) in self.y.iter_mut().zip(&self.y_n).zip(&self.yd_n) {
+                    *y = y0 + dt * r0;
+                }
+            }
+        }
         self.update_dirichlet_values(t1);
         for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.y[d] = self.dir_values[k];
@@ -734,7 +870,10 @@ impl FlowSolver {
                 converged = true;
                 break;
             }
-            if it > 0 && self.increment_small() {
+            // Round-off floor: the residual no longer contracts after it has fallen by
+            // STAGNATION_REDUCTION (a good predictor can leave `rtol r0` below what
+            // round-off can reach).
+            if it >= 2 && r > 0.5 * r_prev && r <= STAGNATION_REDUCTION * r0 {
                 converged = true;
                 break;
             }
@@ -777,6 +916,12 @@ impl FlowSolver {
             rep.solve_s += ts.elapsed().as_secs_f64();
             rep.iterations += 1;
             r_prev = r;
+            if self.increment_ratio() <= self.opts.xtol {
+                // Converged on the increment: no final residual assembly needed.
+                self.update_levels();
+                converged = true;
+                break;
+            }
         }
         if !converged {
             self.y.copy_from_slice(&self.y_n);
@@ -795,12 +940,16 @@ impl FlowSolver {
         self.x_n.copy_from_slice(&self.x_next);
         self.time = t1;
         self.steps += 1;
+        self.start_pending = false;
         rep.total_s = t_start.elapsed().as_secs_f64();
         self.last_report = rep.clone();
         Ok(rep)
     }
 
-    fn increment_small(&self) -> bool {
+    /// Largest increment of the last update relative to the largest unknown of its
+    /// kind: `max(|dv|_inf / |v|_inf, |dp|_inf / |p|_inf)` (a kind that is zero
+    /// everywhere with a zero increment counts as 0).
+    fn increment_ratio(&self) -> f64 {
         let (mut dv, mut vmax, mut dp, mut pmax) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for n in 0..self.x_n.len() {
             for i in 0..2 {
@@ -810,8 +959,8 @@ impl FlowSolver {
             dp = dp.max(self.dy[3 * n + 2].abs());
             pmax = pmax.max(self.y[3 * n + 2].abs());
         }
-        let x = self.opts.xtol;
-        dv <= x * vmax && dp <= x * pmax
+        let ratio = |d: f64, m: f64| if d == 0.0 { 0.0 } else { d / m };
+        ratio(dv, vmax).max(ratio(dp, pmax))
     }
 
     /// Consistent nodal forces [N/m] that the fluid exerts on the boundary `tag`
@@ -826,7 +975,7 @@ impl FlowSolver {
         let nodes = self.mesh.tag_nodes(tag).map_err(fem)?;
         // Re-evaluate the interior residual at the converged levels of the last step.
         let saved = self.res.clone();
-        let t_af = self.time - (1.0 - self.ga.alpha_f) * self.opts.dt;
+        let t_af = self.time - (1.0 - self.step_ga.alpha_f) * self.opts.dt;
         self.assemble(false, false, t_af)?;
         let mut f = vec![0.0; 2 * self.mesh.n_nodes()];
         for &n in &nodes {

@@ -2,7 +2,9 @@
 //! for quads and triangles, with convection, mesh velocity, compressibility and sources.
 
 use voxrs_fem::{CellKind, CellValues};
+use voxrs_flow::air::Air;
 use voxrs_flow::ns::{cell_residual, CellInput, KernelParams};
+use voxrs_flow::state::IdealGas;
 
 fn lcg(seed: &mut u64) -> f64 {
     *seed = seed
@@ -11,7 +13,7 @@ fn lcg(seed: &mut u64) -> f64 {
     ((*seed >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
 }
 
-fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
+fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool) {
     let nn = coords.len();
     let nd = 3 * nn;
     let mut seed = 42u64;
@@ -36,8 +38,11 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
         dt: 1e-4,
         c_rate: 1.0 / (0.75e-4),
         c_state: 0.6,
+        // Pressure at another level than the velocity (as with pressure_at_step_end).
+        c_state_p: 0.9,
         supg_pspg: 1.0,
         lsic: 1.0,
+        ideal_gas: ideal.then(|| IdealGas::of(&Air::default())),
         pspg: 0.3,
     };
     let mut cv = CellValues::new(2);
@@ -64,9 +69,10 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64) {
         let eps = 1e-6 * (1.0 + state[k].abs());
         let (mut sp, mut rp, mut sm, mut rm) =
             (state.clone(), rate.clone(), state.clone(), rate.clone());
-        sp[k] += p.c_state * eps;
+        let cs = if k % 3 == 2 { p.c_state_p } else { p.c_state };
+        sp[k] += cs * eps;
         rp[k] += p.c_rate * eps;
-        sm[k] -= p.c_state * eps;
+        sm[k] -= cs * eps;
         rm[k] -= p.c_rate * eps;
         let (fp, fm) = (eval(&sp, &rp, None), eval(&sm, &rm, None));
         for i in 0..nd {
@@ -90,12 +96,15 @@ fn jacobian_matches_finite_differences_on_a_distorted_quad() {
         [1.3e-3, 0.9e-3],
         [-0.1e-3, 1.2e-3],
     ];
-    check(CellKind::Quad4, &c, 1.205 * 353.0 * 353.0);
-    check(CellKind::Quad4, &c, 1e15);
+    check(CellKind::Quad4, &c, 1.205 * 353.0 * 353.0, false);
+    // Stagnation-temperature ideal gas (K per point from the stabilization velocity).
+    check(CellKind::Quad4, &c, 1.205 * 353.0 * 353.0, true);
+    check(CellKind::Quad4, &c, 1e15, false);
 }
 
 #[test]
 fn jacobian_matches_finite_differences_on_a_triangle() {
     let c = [[0.0, 0.0], [1.0e-3, 0.2e-3], [0.3e-3, 0.8e-3]];
-    check(CellKind::Tri3, &c, 1.205 * 353.0 * 353.0);
+    check(CellKind::Tri3, &c, 1.205 * 353.0 * 353.0, false);
+    check(CellKind::Tri3, &c, 1.205 * 353.0 * 353.0, true);
 }

@@ -23,7 +23,6 @@ fn run(
     run_with(nx, ny, kind, distortion, model, 1.0)
 }
 
-#[allow(dead_code)]
 fn run_with(
     nx: usize,
     ny: usize,
@@ -144,5 +143,68 @@ fn wall_forces_balance_the_pressure_drop_and_match_the_traction_integral() {
     assert!(
         (q_line - q_exact).abs() < 0.05 * q_exact,
         "normal (t_y, -t_x) = +x"
+    );
+}
+
+/// What the stabilized Q1/P1 solution does reproduce (the exact field is not in the
+/// space, and PSPG with the strong residual lacking `mu lap v` is not consistent for it):
+/// the outlet flow rate against `G H^3 / (12 mu)` and the pressure drop (imposed weakly
+/// at both ends) on distorted meshes; both converge, neither is round-off exact.
+#[test]
+fn incompressible_poiseuille_flow_rate_and_pressure_drop_converge() {
+    let mu = FlowOptions::default().air.viscosity_pa_s;
+    let q_exact = DP / L * H.powi(3) / (12.0 * mu);
+    for kind in [CellKind::Quad4, CellKind::Tri3] {
+        let (mut hs, mut eq, mut edp) = (vec![], vec![], vec![]);
+        for n in [4usize, 8, 16] {
+            let (_, _, s) = run(2 * n, n, kind, 0.25, FlowModel::Incompressible);
+            let q = outputs::flow_rate_tag(&s, "right").unwrap();
+            // Mean pressure over each end: the drop that drives the flow.
+            let p_end = |tag: &str| {
+                let nodes = s.mesh().tag_nodes(tag).unwrap();
+                nodes.iter().map(|&i| s.state()[3 * i + 2]).sum::<f64>() / nodes.len() as f64
+            };
+            let dp = p_end("left") - p_end("right");
+            let (e_q, e_dp) = ((q / q_exact - 1.0).abs(), (dp / DP - 1.0).abs());
+            println!(
+                "{kind:?} n={n}: outlet flow rate error {e_q:.3e}, pressure drop error {e_dp:.3e}"
+            );
+            hs.push(1.0 / n as f64);
+            eq.push(e_q);
+            edp.push(e_dp);
+        }
+        let rq = fitted_rate(&hs, &eq);
+        let rdp = fitted_rate(&hs, &edp);
+        println!("{kind:?}: fitted rates: flow rate {rq:.3}, pressure drop {rdp:.3}");
+        assert!(rdp > 1.0, "pressure drop error rate {rdp}");
+        assert!(rq > 1.7, "flow rate error rate {rq}");
+        assert!(eq[2] < 0.025, "flow rate error {}", eq[2]);
+        assert!(edp[2] < 0.03, "pressure drop error {}", edp[2]);
+    }
+}
+
+/// Where the Poiseuille error comes from (structured 16 x 8 quads): the Galerkin part
+/// alone (no SUPG/PSPG/LSIC) is nodally exact for the velocity (1D linear elements are
+/// nodally exact for a constant load), to the Newton tolerance, though its
+/// equal-order pressure is then unstable (checkerboard); with the stabilization
+/// scaled by s the velocity error grows in proportion to s: it is all the
+/// inconsistency of PSPG/SUPG without `mu lap v` in the strong residual.
+#[test]
+fn poiseuille_velocity_error_is_the_stabilization_inconsistency() {
+    let (e0, p0, _) = run_with(16, 8, CellKind::Quad4, 0.0, FlowModel::Incompressible, 0.0);
+    let (e3, p3, _) = run_with(16, 8, CellKind::Quad4, 0.0, FlowModel::Incompressible, 1e-3);
+    let (e1, p1, _) = run_with(16, 8, CellKind::Quad4, 0.0, FlowModel::Incompressible, 1.0);
+    println!(
+        "stabilization scale 0: velocity {e0:.3e}, pressure {p0:.3e}; 1e-3: {e3:.3e}, {p3:.3e}; 1: {e1:.3e}, {p1:.3e}"
+    );
+    assert!(e0 < 1e-8, "Galerkin nodal velocity error {e0}");
+    assert!(
+        p0 > 0.1,
+        "without stabilization the pressure should be unstable: {p0}"
+    );
+    let ratio = e1 / e3;
+    assert!(
+        ratio > 300.0 && ratio < 3000.0,
+        "error not proportional to the scale: {ratio}"
     );
 }
