@@ -4,8 +4,8 @@
 mod errors;
 mod flow;
 mod mesh;
-mod solid;
 mod phonation;
+mod solid;
 
 use pyo3::prelude::*;
 

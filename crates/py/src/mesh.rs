@@ -239,7 +239,7 @@ impl PyMesh {
                 [a, b]
             })
             .collect();
-        Ok(PyArray1::from_vec(py, flat).reshape([n, 2])?)
+        PyArray1::from_vec(py, flat).reshape([n, 2])
     }
     /// A new mesh with tag ``name`` added on the exterior edges whose midpoint satisfies
     /// ``predicate(x, y) -> bool``.
