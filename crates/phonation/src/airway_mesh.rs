@@ -35,7 +35,7 @@ use crate::area_function::WidthProfile;
 use crate::error::{PhonationError, Result};
 use crate::fold_mesh::FoldMesh;
 use crate::geom::{
-    double_columns, graded_count, graded_params, grid_is_valid, row_edges, tfi_patch,
+    double_columns, graded_params, grid_is_valid, row_edges, size_field_params, tfi_patch,
     winslow_smooth, MeshBuilder,
 };
 use voxrs_fem::mesh::Mesh;
@@ -67,7 +67,13 @@ pub struct AirwayParams {
     /// Times the cells across the trachea and the tract are doubled (1:2 transition
     /// rows) away from the glottis.
     pub column_doublings: usize,
+    /// Air cells wanted (before column doublings); 0: rows sized by `end_cell_size_m`
+    /// and the grading alone. Rows follow the channel width (see [`airway_mesh`]).
+    pub target_cells: usize,
 }
+
+/// Growth of the row size per unit length (neighbouring rows differ by about 10 %).
+pub const ROW_GRADE: f64 = 0.1;
 
 /// A named point where signals are recorded.
 #[derive(Debug, Clone, PartialEq)]
@@ -157,13 +163,78 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     let g_top = line(pts[i_c], axis(pts[i_c][1]), &across);
     let g_grid = tfi_patch(&g_bottom, &g_top, &g_left, &g_right);
 
-    // Subglottal block.
+    // Row sizes. Rows follow the channel: the row length targets `c W(y)` (W the
+    // full channel width), at most `end_cell_size`, growing by at most ROW_GRADE per
+    // unit length from the glottis edges and from every narrow place. `c` is found by
+    // bisection so that the mesh gets `target_cells` cells: cells across a row are
+    // `W / glottis_cells`, so the cells' length-to-width ratio is about
+    // `c glottis_cells` wherever the target, not the grading or `end_cell_size`, sets
+    // the row length; narrow places get short rows instead of needle cells.
+    let l_axis = pts[i_d][1] - y_in;
+    let n_sample = 20_000;
+    let wall_at = |y: f64| [-p.half_width_above(y, trachea_width), y];
+    let mut wall_s = vec![0.0; n_sample + 1];
+    let mut prev = wall_at(0.0);
+    for i in 1..=n_sample {
+        let q = wall_at(y_lips * i as f64 / n_sample as f64);
+        wall_s[i] = wall_s[i - 1] + seg_len(prev, q);
+        prev = q;
+    }
+    let wall_len = wall_s[n_sample];
+    // Arc length along the tract wall -> y.
+    let y_of_s = |target: f64| -> f64 {
+        let k = wall_s.partition_point(|&v| v < target).clamp(1, n_sample);
+        let f = (target - wall_s[k - 1]) / (wall_s[k] - wall_s[k - 1]).max(1e-300);
+        y_lips * ((k - 1) as f64 + f.clamp(0.0, 1.0)) / n_sample as f64
+    };
+    let h_k5 = seg_len(pts[pts.len() - 1], pts[pts.len() - 2]);
     let ps = i_d - k;
+    let n_sup_fold = pts.len() - 1 - (i_c + k);
+    let sizing = |c: f64| -> (Vec<f64>, Vec<f64>) {
+        let axis_t = size_field_params(l_axis, h_glottis, ROW_GRADE, 2_000, |_| {
+            h_end.min(c * trachea_width)
+        });
+        let tract_t = size_field_params(wall_len, h_k5, ROW_GRADE, n_sample, |s| {
+            h_end.min(c * 2.0 * p.half_width_above(y_of_s(s), trachea_width))
+        });
+        (axis_t, tract_t)
+    };
+    let cells_for = |c: f64| -> usize {
+        let (a, t) = sizing(c);
+        p.glottis_cells * ((a.len() - 1).max(ps + 4) + (i_c - i_d) + n_sup_fold + t.len() - 1)
+    };
+    let c_rows = if p.target_cells == 0 {
+        f64::INFINITY
+    } else {
+        let (mut lo, mut hi) = (1e-4_f64, 10.0_f64);
+        for _ in 0..40 {
+            let mid = (lo * hi).sqrt();
+            if cells_for(mid) > p.target_cells {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        // The closer of the two brackets.
+        let (nl, nh) = (cells_for(lo), cells_for(hi));
+        if nl.abs_diff(p.target_cells) < nh.abs_diff(p.target_cells) {
+            lo
+        } else {
+            hi
+        }
+    };
+    let (axis_t, tract_t) = sizing(c_rows);
+    let n_axis = (axis_t.len() - 1).max(ps + 4);
+    let axis_t = if n_axis == axis_t.len() - 1 {
+        axis_t
+    } else {
+        graded_params(n_axis, l_axis, h_glottis)
+    };
+    let m_wall = n_axis - ps;
+
+    // Subglottal block.
     let mut s_top: Vec<[f64; 2]> = pts[ps..=i_d].to_vec();
     s_top.extend(g_bottom.iter().skip(1));
-    let l_axis = pts[i_d][1] - y_in;
-    let n_axis = graded_count(l_axis, h_glottis, h_end).max(ps + 4);
-    let m_wall = n_axis - ps;
     // Wall from the inlet up to K0, sized so that its top edge matches the fold's.
     let h_k0 = seg_len(pts[0], pts[1]);
     let wall_t = graded_params(m_wall, y_low - y_in, h_k0);
@@ -173,7 +244,6 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         .map(|t| [x_wall, y_low - t * (y_low - y_in)])
         .collect();
     s_left.extend(pts[1..=ps].iter());
-    let axis_t = graded_params(n_axis, l_axis, h_glottis);
     let s_right: Vec<[f64; 2]> = axis_t
         .iter()
         .rev()
@@ -203,31 +273,9 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         0.6 * p.junction_transition_length_m.min(2e-3)
     }
     .max(0.3e-3);
-    let n_sup_fold = n_pts - pu;
-    let h_k5 = seg_len(pts[n_pts], pts[n_pts - 1]);
     // Wall nodes by arc length along the wall, so a steep junction gets as many as
     // its length asks for and the wall chords follow it.
-    let wall_at = |y: f64| [-p.half_width_above(y, trachea_width), y];
-    let n_sample = 20_000;
-    let mut wall_s = vec![0.0; n_sample + 1];
-    let mut prev = wall_at(0.0);
-    for i in 1..=n_sample {
-        let q = wall_at(y_lips * i as f64 / n_sample as f64);
-        wall_s[i] = wall_s[i - 1] + seg_len(prev, q);
-        prev = q;
-    }
-    let wall_len = wall_s[n_sample];
-    let m_tract = graded_count(wall_len, h_k5, h_end).max(4);
-    let tract_t = graded_params(m_tract, wall_len, h_k5);
-    let wall_y: Vec<f64> = tract_t
-        .iter()
-        .map(|t| {
-            let target = t * wall_len;
-            let k = wall_s.partition_point(|&v| v < target).clamp(1, n_sample);
-            let f = (target - wall_s[k - 1]) / (wall_s[k] - wall_s[k - 1]).max(1e-300);
-            y_lips * ((k - 1) as f64 + f.clamp(0.0, 1.0)) / n_sample as f64
-        })
-        .collect();
+    let wall_y: Vec<f64> = tract_t.iter().map(|t| y_of_s(t * wall_len)).collect();
     let mut u_left: Vec<[f64; 2]> = pts[pu..=n_pts].to_vec();
     u_left.extend(wall_y.iter().skip(1).map(|&y| wall_at(y)));
     let fold_side = &pts[i_c..=n_pts];

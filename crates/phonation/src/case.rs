@@ -84,6 +84,13 @@ pub struct AirwayGeometry {
     pub glottis_cells: i64,
     pub end_cell_size_mm: f64,
     pub column_doublings: i64,
+    /// Air cells wanted before column doublings (rows follow the channel width).
+    #[serde(default = "default_air_cells")]
+    pub air_cells: i64,
+}
+
+fn default_air_cells() -> i64 {
+    11_000
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -481,6 +488,7 @@ impl Case {
             false,
             "mm",
         );
+        c.int(&format!("{g}.air_cells"), a.air_cells, 0, 200_000);
         let t = &self.geometry.tract;
         let g = "geometry.tract";
         if let Some(l) = t.length_mm {
@@ -838,6 +846,7 @@ impl Case {
             end_cell_size_m: g.end_cell_size_mm * 1e-3,
             smoothing_sweeps: 200,
             column_doublings: g.column_doublings as usize,
+            target_cells: g.air_cells as usize,
         })
     }
 

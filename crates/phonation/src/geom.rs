@@ -148,6 +148,58 @@ pub fn graded_params(n: usize, length: f64, first: f64) -> Vec<f64> {
     t
 }
 
+/// Node parameters along a curve of arc length `length` from a size field: the
+/// local edge length is
+///
+/// `h(s) = min( h_first + g s,  min_s' [ target(s') + g |s - s'| ] )`,
+///
+/// the `target` size limited to grow by at most `grade` (`g`, edge length per unit
+/// length: neighbouring edges differ by a factor of about `1 + g`) from `h_first` at
+/// `s = 0` and from every place where the target is small. The nodes sit where
+/// `F(s) = int_0^s ds / h` takes the values `k F(L) / n`, `n = max(1, round F(L))`, so
+/// edges follow `h` up to a uniform factor. `target` is sampled at `samples + 1`
+/// points. Returns the parameters `s / L` in [0, 1].
+pub fn size_field_params(
+    length: f64,
+    h_first: f64,
+    grade: f64,
+    samples: usize,
+    target: impl Fn(f64) -> f64,
+) -> Vec<f64> {
+    let n_s = samples.max(2);
+    let ds = length / n_s as f64;
+    let mut h: Vec<f64> = (0..=n_s)
+        .map(|i| target(i as f64 * ds).max(1e-300))
+        .collect();
+    h[0] = h[0].min(h_first);
+    // Two sweeps give the Lipschitz envelope min_s' (h(s') + g |s - s'|).
+    for i in 1..=n_s {
+        h[i] = h[i].min(h[i - 1] + grade * ds);
+    }
+    for i in (0..n_s).rev() {
+        h[i] = h[i].min(h[i + 1] + grade * ds);
+    }
+    let mut f = vec![0.0; n_s + 1];
+    for i in 1..=n_s {
+        f[i] = f[i - 1] + 0.5 * ds * (1.0 / h[i - 1] + 1.0 / h[i]);
+    }
+    let total = f[n_s];
+    let n = (total.round() as usize).max(1);
+    let mut t = Vec::with_capacity(n + 1);
+    t.push(0.0);
+    let mut j = 1;
+    for k in 1..n {
+        let v = total * k as f64 / n as f64;
+        while j < n_s && f[j] < v {
+            j += 1;
+        }
+        let w = (v - f[j - 1]) / (f[j] - f[j - 1]).max(1e-300);
+        t.push(((j - 1) as f64 + w.clamp(0.0, 1.0)) / n_s as f64);
+    }
+    t.push(1.0);
+    t
+}
+
 /// Number of edges of a geometric grading from `first` to about `last` over `length`.
 pub fn graded_count(length: f64, first: f64, last: f64) -> usize {
     if last <= first * 1.0001 {

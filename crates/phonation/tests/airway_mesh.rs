@@ -23,7 +23,8 @@ fn params(gamma: f64, length: f64) -> AirwayParams {
         glottis_cells: 12,
         end_cell_size_m: 5e-3,
         smoothing_sweeps: 200,
-        column_doublings: 3,
+        column_doublings: 0,
+        target_cells: 11_000,
     }
 }
 
@@ -95,9 +96,8 @@ fn air_mesh_shares_fold_nodes_and_is_well_shaped() {
         })
         .count();
     assert_eq!(across, 12);
-    // The sharpest cells fill the wedge between the superior fold surface and the
-    // first row at the clamped lateral corner (see docs/phonation-geometry.md).
+    // The sharpest cells sit in the supraglottal junction (see docs/phonation-geometry.md).
     assert!(amin > 2.0, "{amin}");
-    assert!(ar < 200.0, "{ar}");
+    assert!(ar < 30.0, "{ar}");
     let _ = SUPRAGLOTTAL;
 }

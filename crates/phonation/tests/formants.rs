@@ -29,7 +29,8 @@ fn full_model(tract: WidthProfile, flat: f64, transition: f64) -> AirwayParams {
         glottis_cells: 12,
         end_cell_size_m: 5e-3,
         smoothing_sweeps: 200,
-        column_doublings: 3,
+        column_doublings: 0,
+        target_cells: 11_000,
     }
 }
 
