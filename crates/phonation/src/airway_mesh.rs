@@ -35,8 +35,8 @@ use crate::area_function::WidthProfile;
 use crate::error::{PhonationError, Result};
 use crate::fold_mesh::FoldMesh;
 use crate::geom::{
-    double_columns, graded_params, grid_is_valid, row_edges, size_field_params, tfi_patch,
-    winslow_smooth, MeshBuilder,
+    double_columns, grid_is_valid, row_edges, size_field_params, tfi_patch, winslow_smooth,
+    MeshBuilder,
 };
 use voxrs_fem::mesh::Mesh;
 
@@ -151,7 +151,6 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     let y_low = o.k0[1];
     let y_in = y_low - p.trachea_length_m;
     let y_lips = p.tract.length();
-    let h_glottis = seg_len(pts[i_d], pts[i_d + 1]);
     let h_end = p.end_cell_size_m;
     let axis = |y: f64| [0.0, y];
 
@@ -170,7 +169,8 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     // `W / glottis_cells`, so the cells' length-to-width ratio is about
     // `c glottis_cells` wherever the target, not the grading or `end_cell_size`, sets
     // the row length; narrow places get short rows instead of needle cells.
-    let l_axis = pts[i_d][1] - y_in;
+    // Trachea wall below K0, its top edge matching the fold's first edge.
+    let h_k0 = seg_len(pts[0], pts[1]);
     let n_sample = 20_000;
     let wall_at = |y: f64| [-p.half_width_above(y, trachea_width), y];
     let mut wall_s = vec![0.0; n_sample + 1];
@@ -187,21 +187,51 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         let f = (target - wall_s[k - 1]) / (wall_s[k] - wall_s[k - 1]).max(1e-300);
         y_lips * ((k - 1) as f64 + f.clamp(0.0, 1.0)) / n_sample as f64
     };
-    let h_k5 = seg_len(pts[pts.len() - 1], pts[pts.len() - 2]);
+    let n_pts = pts.len() - 1;
     let ps = i_d - k;
-    let n_sup_fold = pts.len() - 1 - (i_c + k);
+    let chamber = junction_chamber(p, pts, i_c, trachea_width);
+    // The supraglottal chain (see below): fold nodes `pts[i_c..=i_p]`, the chamber's
+    // last column `col_p` up to `J` (where the wall is 45 deg steep), the wall from J.
+    let (i_p, col_p, ch_grid) = match &chamber {
+        Some(c) => (c.i_p, c.grid[c.grid.len() - 1].clone(), c.grid.clone()),
+        None => (n_pts, vec![pts[n_pts]], Vec::new()),
+    };
+    let n_f = i_p - i_c;
+    let n_col = col_p.len() - 1;
+    let y_j = col_p[n_col][1];
+    let s_j = {
+        let f = (y_j / y_lips * n_sample as f64).clamp(0.0, n_sample as f64);
+        let i = (f.floor() as usize).min(n_sample - 1);
+        wall_s[i] + (f - i as f64) * (wall_s[i + 1] - wall_s[i])
+    };
+    let h_j = if n_col > 0 {
+        seg_len(col_p[n_col], col_p[n_col - 1])
+    } else {
+        seg_len(pts[n_pts], pts[n_pts - 1])
+    };
+    let ch_cells: usize = (1..ch_grid.len())
+        .map(|j| {
+            let (a, b) = (ch_grid[j - 1].len() - 1, ch_grid[j].len() - 1);
+            if a == b {
+                a
+            } else {
+                2 * a.min(b)
+            }
+        })
+        .sum();
     let sizing = |c: f64| -> (Vec<f64>, Vec<f64>) {
-        let axis_t = size_field_params(l_axis, h_glottis, ROW_GRADE, 2_000, |_| {
+        let axis_t = size_field_params(y_low - y_in, h_k0, ROW_GRADE, 2_000, |_| {
             h_end.min(c * trachea_width)
         });
-        let tract_t = size_field_params(wall_len, h_k5, ROW_GRADE, n_sample, |s| {
-            h_end.min(c * 2.0 * p.half_width_above(y_of_s(s), trachea_width))
+        let tract_t = size_field_params(wall_len - s_j, h_j, ROW_GRADE, n_sample, |s| {
+            h_end.min(c * 2.0 * p.half_width_above(y_of_s(s_j + s), trachea_width))
         });
         (axis_t, tract_t)
     };
     let cells_for = |c: f64| -> usize {
         let (a, t) = sizing(c);
-        p.glottis_cells * ((a.len() - 1).max(ps + 4) + (i_c - i_d) + n_sup_fold + t.len() - 1)
+        p.glottis_cells * ((a.len() - 1) + ps + (i_c - i_d) + n_f + n_col + t.len() - 1)
+            + 2 * ch_cells
     };
     let c_rows = if p.target_cells == 0 {
         f64::INFINITY
@@ -223,40 +253,25 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
             hi
         }
     };
-    let (axis_t, tract_t) = sizing(c_rows);
-    let n_axis = (axis_t.len() - 1).max(ps + 4);
-    let axis_t = if n_axis == axis_t.len() - 1 {
-        axis_t
-    } else {
-        graded_params(n_axis, l_axis, h_glottis)
-    };
-    let m_wall = n_axis - ps;
+    let (wall_t, tract_t) = sizing(c_rows);
+    let m_wall = wall_t.len() - 1;
 
-    // Subglottal block.
+    // Subglottal block. Rows are level: the axis nodes sit at the heights of the
+    // fold's inferior surface nodes (from the glottis down to K0) and of the trachea
+    // wall nodes, so the transfinite interpolation gets no shear from them.
     let mut s_top: Vec<[f64; 2]> = pts[ps..=i_d].to_vec();
     s_top.extend(g_bottom.iter().skip(1));
-    // Wall from the inlet up to K0, sized so that its top edge matches the fold's.
-    let h_k0 = seg_len(pts[0], pts[1]);
-    let wall_t = graded_params(m_wall, y_low - y_in, h_k0);
     let mut s_left: Vec<[f64; 2]> = wall_t
         .iter()
         .rev()
         .map(|t| [x_wall, y_low - t * (y_low - y_in)])
         .collect();
     s_left.extend(pts[1..=ps].iter());
-    let s_right: Vec<[f64; 2]> = axis_t
-        .iter()
-        .rev()
-        .map(|t| axis(pts[i_d][1] - t * l_axis))
-        .collect();
+    let s_right: Vec<[f64; 2]> = s_left.iter().map(|q| axis(q[1])).collect();
     let s_bottom = line([x_wall, y_in], axis(y_in), &uniform(k + half));
     let s_grid = tfi_patch(&s_bottom, &s_top, &s_left, &s_right);
 
     // Supraglottal block.
-    let n_pts = pts.len() - 1;
-    let pu = i_c + k;
-    let mut u_bottom: Vec<[f64; 2]> = pts[i_c..=pu].iter().rev().copied().collect();
-    u_bottom.extend(g_top.iter().skip(1));
     // Ruled rows: row j joins the j-th node of the left side (the exit arc and the
     // superior fold surface, then the tract wall) to the j-th node on the axis, split
     // into equal cells. Rows with ordered ends on both sides cannot cross, so no
@@ -267,7 +282,11 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     // wall, and the rows leaving the narrowing wall are shallower than it, so the
     // cells there stay convex); the wall rows then meet the axis at their own height plus an
     // offset that fades out, so the tract rows are level.
-    let fan_top = if p.junction_flat_length_m > 0.0 {
+    // With a junction chamber, rows from its column at P rise to the axis by
+    // `fan_top` = |x_P| / 2 at P (so the fold surface meets the row from P at 27 deg).
+    let fan_top = if let Some(c) = &chamber {
+        0.5 * c.x_p.abs()
+    } else if p.junction_flat_length_m > 0.0 {
         p.junction_flat_length_m.min(3e-3)
     } else {
         0.6 * p.junction_transition_length_m.min(2e-3)
@@ -275,10 +294,14 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     .max(0.3e-3);
     // Wall nodes by arc length along the wall, so a steep junction gets as many as
     // its length asks for and the wall chords follow it.
-    let wall_y: Vec<f64> = tract_t.iter().map(|t| y_of_s(t * wall_len)).collect();
-    let mut u_left: Vec<[f64; 2]> = pts[pu..=n_pts].to_vec();
+    let wall_y: Vec<f64> = tract_t
+        .iter()
+        .map(|t| y_of_s(s_j + t * (wall_len - s_j)))
+        .collect();
+    let mut u_left: Vec<[f64; 2]> = pts[i_c..=i_p].to_vec();
+    u_left.extend(col_p.iter().skip(1));
     u_left.extend(wall_y.iter().skip(1).map(|&y| wall_at(y)));
-    let fold_side = &pts[i_c..=n_pts];
+    let fold_side = &pts[i_c..=i_p];
     let mut s_frac = vec![0.0; fold_side.len()];
     for j in 1..fold_side.len() {
         s_frac[j] = s_frac[j - 1] + seg_len(fold_side[j - 1], fold_side[j]);
@@ -291,12 +314,9 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         .collect();
     // Above the fan, rows meet the axis at max-blend heights `fan_top + y/2` up to
     // `y = 2 fan_top`, then level: shallower than the narrowing wall, so they stay in.
-    u_right.extend(
-        wall_y
-            .iter()
-            .skip(1)
-            .map(|&y| axis(y + fan_top * (1.0 - y / (2.0 * fan_top)).max(0.0))),
-    );
+    let above = |y: f64| axis(y + fan_top * (1.0 - y / (2.0 * fan_top)).max(0.0));
+    u_right.extend(col_p.iter().skip(1).map(|q| above(q[1])));
+    u_right.extend(wall_y.iter().skip(1).map(|&y| above(y)));
     let last = u_right.len() - 1;
     u_right[last] = axis(y_lips);
     let u_grid: Vec<Vec<[f64; 2]>> = u_left
@@ -304,7 +324,6 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         .zip(&u_right)
         .map(|(l, r)| line(*l, *r, &across))
         .collect();
-    let _ = u_bottom;
 
     let mirror = |g: &Vec<Vec<[f64; 2]>>| -> Vec<Vec<[f64; 2]>> {
         g.iter()
@@ -332,7 +351,7 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     // the transition cells are not slivers; subglottal doublings go down from the
     // trachea's top, supraglottal ones up from the end of the fold's rows.
     let mut s_limit = m_wall.saturating_sub(2);
-    let mut u_start = n_sup_fold + 2;
+    let mut u_start = n_f + n_col + 2;
     for _ in 0..p.column_doublings {
         if let Some(j) = first_transition(&s_grid, 1, s_limit, false) {
             double_columns(&mut s_grid, j, false);
@@ -349,6 +368,7 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         (&s_grid, SUBGLOTTAL),
         (&g_grid, GLOTTIS),
         (&u_grid, SUPRAGLOTTAL),
+        (&ch_grid, SUPRAGLOTTAL),
     ] {
         let l = b.add_grid(grid, region);
         let r = b.add_grid(&mirror(grid), region);
@@ -358,7 +378,7 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     mesh.set_region_name(SUBGLOTTAL, "subglottal");
     mesh.set_region_name(GLOTTIS, "glottis");
     mesh.set_region_name(SUPRAGLOTTAL, "supraglottal");
-    let ((s_l, s_r), (g_l, g_r), (u_l, u_r)) = (&ids[0], &ids[1], &ids[2]);
+    let ((s_l, s_r), (g_l, g_r), (u_l, u_r), (c_l, c_r)) = (&ids[0], &ids[1], &ids[2], &ids[3]);
     let col = |g: &Vec<Vec<usize>>, i: usize| -> Vec<usize> { g.iter().map(|r| r[i]).collect() };
     // Inlet and outlet rows.
     let mut inlet = row_edges(&s_l[0]);
@@ -370,32 +390,44 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
     // Fold interfaces: the subglottal left column above the wall, the subglottal top
     // row on the fold, the glottis left column, the supraglottal bottom row on the
     // fold and its left column up to K5.
-    let fold_edges = |s: &Vec<Vec<usize>>, g: &Vec<Vec<usize>>, u: &Vec<Vec<usize>>| {
-        let mut e = Vec::new();
-        let s_col = col(s, 0);
-        e.extend(row_edges(&s_col[m_wall..]));
-        let s_toprow = &s[s.len() - 1];
-        e.extend(row_edges(&s_toprow[..=k]));
-        e.extend(row_edges(&col(g, 0)));
-        e.extend(row_edges(&u[0][..=k]));
-        let u_col = col(u, 0);
-        e.extend(row_edges(&u_col[..=n_sup_fold]));
-        e
-    };
-    let left_fold = fold_edges(s_l, g_l, u_l);
-    let right_fold = fold_edges(s_r, g_r, u_r);
+    // The chamber: column bottoms on the fold, column tops (and its first column, the
+    // flat part of the junction) on the wall.
+    let fold_edges =
+        |s: &Vec<Vec<usize>>, g: &Vec<Vec<usize>>, u: &Vec<Vec<usize>>, ch: &Vec<Vec<usize>>| {
+            let mut e = Vec::new();
+            let s_col = col(s, 0);
+            e.extend(row_edges(&s_col[m_wall..]));
+            let s_toprow = &s[s.len() - 1];
+            e.extend(row_edges(&s_toprow[..=k]));
+            e.extend(row_edges(&col(g, 0)));
+            e.extend(row_edges(&u[0][..=k]));
+            let u_col = col(u, 0);
+            e.extend(row_edges(&u_col[..=n_f]));
+            e.extend(row_edges(&ch.iter().map(|r| r[0]).collect::<Vec<_>>()));
+            e
+        };
+    let left_fold = fold_edges(s_l, g_l, u_l, c_l);
+    let right_fold = fold_edges(s_r, g_r, u_r, c_r);
     mesh.add_tagged_edges("left_fold_interface", &left_fold)?;
     mesh.add_tagged_edges("right_fold_interface", &right_fold)?;
     let mut both = left_fold.clone();
     both.extend(right_fold.iter());
     mesh.add_tagged_edges("fold_interface", &both)?;
-    let walls_of = |s: &Vec<Vec<usize>>, u: &Vec<Vec<usize>>| {
+    let walls_of = |s: &Vec<Vec<usize>>, u: &Vec<Vec<usize>>, ch: &Vec<Vec<usize>>| {
         let mut e = row_edges(&col(s, 0)[..=m_wall]);
-        e.extend(row_edges(&col(u, 0)[n_sup_fold..]));
+        e.extend(row_edges(&col(u, 0)[n_f + n_col..]));
+        if let Some(first) = ch.first() {
+            let mut c0 = first.clone();
+            c0.dedup();
+            e.extend(row_edges(&c0));
+            e.extend(row_edges(
+                &ch.iter().map(|r| r[r.len() - 1]).collect::<Vec<_>>(),
+            ));
+        }
         e
     };
-    let mut walls = walls_of(s_l, u_l);
-    walls.extend(walls_of(s_r, u_r));
+    let mut walls = walls_of(s_l, u_l, c_l);
+    walls.extend(walls_of(s_r, u_r, c_r));
     mesh.add_tagged_edges("walls", &walls)?;
 
     let probes = [
@@ -426,6 +458,120 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         trachea_width_m: trachea_width,
         inlet_y_m: y_in,
         lips_y_m: y_lips,
+    })
+}
+
+/// The junction chamber: the air between the superior fold surface and a junction
+/// wall flatter than 45 deg, meshed by vertical columns.
+struct Chamber {
+    /// Index (in the fold surface points) of the column's foot where the chamber ends.
+    i_p: usize,
+    /// `x` of that foot, m.
+    x_p: f64,
+    /// Columns from the lateral corner K5 to P, each from the fold surface up to the
+    /// wall, with 1, 2, 4 or 8 equal cells.
+    grid: Vec<Vec<[f64; 2]>>,
+}
+
+/// Most cells up a chamber column.
+const CHAMBER_MAX_CELLS: usize = 8;
+
+/// Where the narrowing wall is flatter than 45 deg (a steep junction), rows from the
+/// wall to the axis would run almost along it and cut needle cells out of the wedge
+/// of air above the fold's superior surface. There the air is meshed by vertical
+/// columns from the fold surface nodes up to the wall instead (cells with the
+/// wall's slope, at least 45 deg, as their worst angle), from the lateral corner K5
+/// (a degenerate column: the first cell is a triangle) to the fold node P nearest
+/// below the last place where the wall is 45 deg steep. Columns start with one cell
+/// and are doubled (1:2 transitions) wherever their cells would be more than twice
+/// as tall as the columns are apart. `None` if the wall is nowhere flatter than 45 deg
+/// or P would be the corner itself.
+fn junction_chamber(
+    p: &AirwayParams,
+    pts: &[[f64; 2]],
+    i_c: usize,
+    trachea_width: f64,
+) -> Option<Chamber> {
+    let hw = |y: f64| p.half_width_above(y, trachea_width);
+    let (a, b) = (p.junction_flat_length_m, p.junction_transition_length_m);
+    let n_j = 4000;
+    let mut y_p = None;
+    for i in 0..n_j {
+        let y0 = a + b * i as f64 / n_j as f64;
+        let y1 = a + b * (i + 1) as f64 / n_j as f64;
+        if hw(y0) - hw(y1) >= y1 - y0 {
+            y_p = Some(y1);
+        }
+    }
+    let x_target = -hw(y_p?);
+    let n_pts = pts.len() - 1;
+    // Feet on the flat superior surface only (not on the exit arc).
+    let i_b = (i_c..=n_pts).find(|&i| pts[i][1].abs() < 1e-12)?;
+    let i_p = (i_b..=n_pts).min_by(|&i, &j| {
+        (pts[i][0] - x_target)
+            .abs()
+            .total_cmp(&(pts[j][0] - x_target).abs())
+    })?;
+    if i_p + 2 > n_pts {
+        return None;
+    }
+    // Height of the wall above a foot at x: the last y with hw(y) >= |x|.
+    let top = |x: f64| -> f64 {
+        let (mut lo, mut hi) = (0.0, a + b);
+        if hw(lo) < x.abs() {
+            return 0.0;
+        }
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if hw(mid) >= x.abs() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let mut grid: Vec<Vec<[f64; 2]>> = (i_p..=n_pts)
+        .rev()
+        .map(|i| {
+            let q = pts[i];
+            let y = if i == n_pts { a } else { top(q[0]).max(a) };
+            vec![q, [q[0], y]]
+        })
+        .collect();
+    let mut n = 1;
+    let mut start = 1;
+    while n < CHAMBER_MAX_CELLS {
+        let j = (start..grid.len()).find(|&j| {
+            let h = grid[j][grid[j].len() - 1][1] / n as f64;
+            let dx = (grid[j][0][0] - grid[j - 1][0][0]).abs();
+            h >= 2.0 * dx
+        });
+        match j {
+            Some(j) => {
+                // The first column is replaced by the wall below (see after the loop).
+                double_columns(&mut grid, if j == 1 { 0 } else { j }, true);
+                n *= 2;
+                start = j + 2;
+            }
+            None => break,
+        }
+    }
+    // The first column: the wall itself from K5 up to the second column's top, its
+    // nodes at that column's heights. The corner cell keeps K5's right angle and the
+    // strip's top cell is a triangle whose angle at the top follows the wall's turn.
+    let heights: Vec<f64> = grid[1].iter().map(|q| q[1]).collect();
+    let n1 = heights.len() - 1;
+    grid[0] = heights.iter().map(|&y| [-hw(y), y]).collect();
+    grid[0][0] = pts[n_pts];
+    grid[0][n1] = grid[1][n1];
+    if grid[0][0] == grid[0][n1] {
+        return None;
+    }
+    Some(Chamber {
+        i_p,
+        x_p: pts[i_p][0],
+        grid,
     })
 }
 

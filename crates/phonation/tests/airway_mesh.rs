@@ -96,8 +96,9 @@ fn air_mesh_shares_fold_nodes_and_is_well_shaped() {
         })
         .count();
     assert_eq!(across, 12);
-    // The sharpest cells sit in the supraglottal junction (see docs/phonation-geometry.md).
-    assert!(amin > 2.0, "{amin}");
-    assert!(ar < 30.0, "{ar}");
+    // The sharpest cells sit at the foot of the junction chamber's last column
+    // (see docs/phonation-geometry.md).
+    assert!(amin > 25.0, "{amin}");
+    assert!(ar < 10.0, "{ar}");
     let _ = SUPRAGLOTTAL;
 }

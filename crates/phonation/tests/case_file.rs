@@ -215,23 +215,41 @@ fn a_table_file_can_replace_the_shipped_area_function() {
 /// The built-in geometry builds for parameter values around the paper's.
 #[test]
 fn model_builds_over_a_range_of_parameters() {
-    let variations: [(&str, &str); 11] = [
+    let variations: [(&str, &str); 15] = [
         ("glottal_angle_deg", "glottal_angle_deg = -10.0"),
         ("glottal_angle_deg", "glottal_angle_deg = 10.0"),
         ("glottal_gap_mm", "glottal_gap_mm = 0.05"),
         ("glottal_gap_mm", "glottal_gap_mm = 1.0"),
         ("mesh_density", "mesh_density = 0.5"),
         ("mesh_density", "mesh_density = 2.0"),
-        ("column_doublings", "column_doublings = 0"),
+        ("column_doublings", "column_doublings = 2"),
         ("junction_flat_mm", "junction_flat_mm = 2.0"),
+        ("junction_flat_mm", "junction_flat_mm = 0.5"),
+        ("junction_transition_mm", "junction_transition_mm = 6.0"),
+        ("junction_transition_mm", "junction_transition_mm = 10.0"),
         ("width_exponent", "width_exponent = 1.0"),
         ("glottis_cells", "glottis_cells = 8"),
         ("ligament_mm", "ligament_mm = 0.3"),
+        ("air_cells", "air_cells = 30000"),
     ];
     for (key, line) in variations {
         let case = Case::parse(&replace(key, line), "variation", CASES).unwrap();
         match PhonationModel::build(&case) {
-            Ok(m) => println!("{line}: {} air cells", m.air.mesh.n_cells()),
+            Ok(m) => {
+                let air = &m.air.mesh;
+                let amin = (0..air.n_cells())
+                    .map(|c| air.cell_quality(c).1)
+                    .fold(180.0f64, f64::min);
+                println!(
+                    "{line}: {} air cells, minimum angle {amin:.1} deg",
+                    air.n_cells()
+                );
+                // Column doublings run 1:2 transitions through the narrow tract
+                // (documented); every other variation keeps the shipped shape bound.
+                if key != "column_doublings" {
+                    assert!(amin >= 20.0, "{line}: minimum angle {amin}");
+                }
+            }
             Err(e) => panic!("{line}: {e}"),
         }
     }

@@ -73,8 +73,9 @@ fn shipped_air_meshes_have_the_requested_size_and_shape() {
         if std::env::var("VOXRS_DEBUG").is_ok() {
             continue;
         }
-        assert!(ar_far <= 10.0, "{name}: aspect ratio {ar_far}");
-        assert!(ar <= 30.0, "{name}: aspect ratio {ar}");
-        assert!(amin >= 2.0, "{name}: minimum angle {amin}");
+        assert!(ar_far <= 5.0, "{name}: aspect ratio {ar_far}");
+        assert!(ar <= 10.0, "{name}: aspect ratio {ar}");
+        // The junction chamber (docs/phonation-geometry.md) keeps every angle above 25 deg.
+        assert!(amin >= 25.0, "{name}: minimum angle {amin}");
     }
 }
