@@ -14,10 +14,18 @@
 //!   first `k` edges after the medial wall (exit arc), its left side the rest of
 //!   the superior fold surface, then the tract wall up to the lips.
 //!
-//! Blocks are filled by transfinite interpolation of their boundary nodes. The
-//! nodes on the folds are the fold mesh's surface nodes, so the two meshes share
-//! them exactly. Rows along the axis grow geometrically from the medial edge size
-//! at the glottis to `end_cell_size` at the trachea inlet and at the lips.
+//! The subglottal block is filled by transfinite interpolation of its boundary nodes
+//! (level rows: the axis nodes sit at the heights of the fold and wall nodes); the
+//! supraglottal block by ruled rows from the fold surface and the tract wall to the
+//! axis. Where the junction wall is flatter than 45 deg, the wedge of air between it
+//! and the superior fold surface is a **junction chamber** of vertical columns (fold
+//! node to wall, 1:2 doublings) instead, so no row runs along the wall. The nodes on
+//! the folds are the fold mesh's surface nodes, so the two meshes share them exactly.
+//! **Row sizes** come from a size field: in the tract the row length targets `c W(y)`
+//! (W the local channel width, so cells keep a bounded length-to-width ratio in the
+//! constrictions), in the trachea `end_cell_size`, everywhere at most
+//! `end_cell_size` and growing by at most [`ROW_GRADE`] per unit length from the
+//! glottis; `c` is found by bisection so that the mesh has `target_cells` cells.
 //!
 //! The tract wall is `x = -w(y)/2` with `w` the smooth width profile of the area
 //! function, `y = 0` at the folds' superior surface and `y = L_VT` at the lips.
@@ -220,9 +228,10 @@ pub fn airway_mesh(fold: &FoldMesh, p: &AirwayParams) -> Result<AirwayMesh> {
         })
         .sum();
     let sizing = |c: f64| -> (Vec<f64>, Vec<f64>) {
-        let axis_t = size_field_params(y_low - y_in, h_k0, ROW_GRADE, 2_000, |_| {
-            h_end.min(c * trachea_width)
-        });
+        // The trachea is uniform: its rows grow to `end_cell_size` whatever `c` (cell
+        // aspect ratio at most end_cell_size / (W / glottis_cells), 3.3 by default).
+        let _ = c;
+        let axis_t = size_field_params(y_low - y_in, h_k0, ROW_GRADE, 2_000, |_| h_end);
         let tract_t = size_field_params(wall_len - s_j, h_j, ROW_GRADE, n_sample, |s| {
             h_end.min(c * 2.0 * p.half_width_above(y_of_s(s_j + s), trachea_width))
         });

@@ -56,6 +56,25 @@ fn shipped_air_meshes_have_the_requested_size_and_shape() {
                     && ys.iter().cloned().fold(f64::MIN, f64::max) > y
             })
             .count();
+        // Row lengths at both ends: the wall edges at the trachea inlet and the lips.
+        let (mut inlet, mut lips) = ((f64::MAX, 0.0), (f64::MIN, 0.0));
+        for e in m.edges_with_tag("walls").unwrap() {
+            let (a, b) = (m.node(e.nodes[0]), m.node(e.nodes[1]));
+            let (ym, l) = (0.5 * (a[1] + b[1]), (a[0] - b[0]).hypot(a[1] - b[1]));
+            if ym < inlet.0 {
+                inlet = (ym, l);
+            }
+            if ym > lips.0 {
+                lips = (ym, l);
+            }
+        }
+        println!(
+            "{name}: rows {:.2} mm at the trachea inlet, {:.2} mm at the lips",
+            inlet.1 * 1e3,
+            lips.1 * 1e3
+        );
+        // The uniform trachea's rows grow to end_cell_size (5 mm).
+        assert!((4.5e-3..=5.2e-3).contains(&inlet.1), "{name}: {}", inlet.1);
         println!(
             "{name}: {} air cells, {across} across the glottis, worst aspect ratio {ar_far:.1} \
              in trachea and tract ({ar:.1} overall), minimum angle {amin:.1} deg at \
