@@ -560,6 +560,32 @@ pub fn locate_nodes(mesh: &Mesh, points: &[[f64; 2]], tol: f64) -> Result<Vec<us
 
 #[cfg(test)]
 mod tests {
+
+    /// The size field: edges follow the target up to the rounding factor, neighbours
+    /// differ by about the grade, and a narrow place pulls the sizes down around it.
+    #[test]
+    fn size_field_edges_follow_a_graded_target() {
+        let l = 200.0;
+        // Target 5 everywhere except a narrow place of size 0.1 at s = 60.
+        let target = |s: f64| if (s - 60.0).abs() < 1.0 { 0.1 } else { 5.0 };
+        let t = size_field_params(l, 0.2, 0.1, 20_000, target);
+        assert_eq!(t[0], 0.0);
+        assert_eq!(t[t.len() - 1], 1.0);
+        let h: Vec<f64> = t.windows(2).map(|w| (w[1] - w[0]) * l).collect();
+        assert!(h.iter().all(|&x| x > 0.0));
+        // First edge about h_first, none above the target (5 % rounding slack).
+        assert!((h[0] - 0.2).abs() < 0.03, "{}", h[0]);
+        assert!(h.iter().all(|&x| x <= 5.0 * 1.05), "{h:?}");
+        // Neighbouring edges differ by at most ~ (1 + grade).
+        for w in h.windows(2) {
+            let r = w[1] / w[0];
+            assert!(r < 1.12 && r > 1.0 / 1.12, "ratio {r}");
+        }
+        // Near s = 60 the edges are about 0.1; 50 beyond it they reach 5 again.
+        let mid = t.iter().position(|&v| v * l >= 60.0).unwrap();
+        assert!(h[mid] < 0.15, "{}", h[mid]);
+        assert!(h.iter().cloned().fold(0.0, f64::max) > 4.5);
+    }
     use super::*;
 
     #[test]
