@@ -71,6 +71,8 @@ fn wrong_types_are_named() {
     assert_names(&msg, &["geometry.fold.slp_mm", "\"thick\"", "a number"]);
     let msg = error_of(&replace("glottis_cells", "glottis_cells = 12.5"));
     assert_names(&msg, &["geometry.airway.glottis_cells", "12.5", "integer"]);
+    let msg = error_of(&replace("air_cells", "air_cells = \"many\""));
+    assert_names(&msg, &["geometry.airway.air_cells", "\"many\"", "integer"]);
     let msg = error_of(&replace("energy_equation", "energy_equation = 1"));
     assert_names(&msg, &["flow.energy_equation", "1"]);
 }
@@ -121,6 +123,18 @@ fn out_of_range_values_are_named_with_the_range() {
             "glottis_cells = 7",
             "geometry.airway.glottis_cells",
             "7",
+        ),
+        (
+            "air_cells",
+            "air_cells = -5",
+            "geometry.airway.air_cells",
+            "-5",
+        ),
+        (
+            "air_cells",
+            "air_cells = 500000",
+            "geometry.airway.air_cells",
+            "500000",
         ),
         (
             "width_exponent",
