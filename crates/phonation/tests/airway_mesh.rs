@@ -23,7 +23,8 @@ fn params(gamma: f64, length: f64) -> AirwayParams {
         glottis_cells: 12,
         end_cell_size_m: 5e-3,
         smoothing_sweeps: 200,
-        column_doublings: 3,
+        column_doublings: 0,
+        target_cells: 11_000,
     }
 }
 
@@ -95,9 +96,9 @@ fn air_mesh_shares_fold_nodes_and_is_well_shaped() {
         })
         .count();
     assert_eq!(across, 12);
-    // The sharpest cells fill the wedge between the superior fold surface and the
-    // first row at the clamped lateral corner (see docs/phonation-geometry.md).
-    assert!(amin > 2.0, "{amin}");
-    assert!(ar < 200.0, "{ar}");
+    // The sharpest cells sit at the foot of the junction chamber's last column
+    // (see docs/phonation-geometry.md).
+    assert!(amin > 25.0, "{amin}");
+    assert!(ar < 10.0, "{ar}");
     let _ = SUPRAGLOTTAL;
 }
