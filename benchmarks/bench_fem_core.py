@@ -34,7 +34,6 @@ def main() -> int:
     import scipy
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
-
     import voxrs
     from voxrs import _core
 

@@ -115,14 +115,21 @@ def main():
         for pred in ("constant_rate", "constant_state")
     ]
     configs += [(m, True, 1e-9, 1e-8, "constant_state") for m in ("compressible", "incompressible")]
-    configs += [(m, False, 1e-9, 1e-12, "constant_state") for m in ("compressible", "incompressible")]
+    configs += [
+        (m, False, 1e-9, 1e-12, "constant_state") for m in ("compressible", "incompressible")
+    ]
     for model, reuse, rtol, xtol, pred in configs:
         r = run(mesh, model, reuse, args.warmup, args.steps, 1e-4, rtol, xtol, pred)
+        ms = {k: r[k]["median"] * 1e3 for k in ("step_total_s", "step_assembly_s")}
+        ms["lu"] = r["step_factorization_s"]["median"] * 1e3
+        ms["solve"] = r["step_solve_s"]["median"] * 1e3
         print(
-            f"{model:15s} reuse={reuse!s:5s} rtol={rtol:.0e} xtol={xtol:.0e} {pred:14s}: step {r['step_total_s']['median'] * 1e3:8.1f} ms, "
-            f"{r['newton_iterations_per_step']['mean']:.1f} it, {r['factorizations_per_step']['mean']:.2f} LU/step, "
-            f"assembly {r['step_assembly_s']['median'] * 1e3:.1f} ms, LU {r['step_factorization_s']['median'] * 1e3:.1f} ms, "
-            f"solve {r['step_solve_s']['median'] * 1e3:.1f} ms"
+            f"{model:15s} reuse={reuse!s:5s} rtol={rtol:.0e} xtol={xtol:.0e} {pred:14s}: "
+            f"step {ms['step_total_s']:8.1f} ms, "
+            f"{r['newton_iterations_per_step']['mean']:.1f} it, "
+            f"{r['factorizations_per_step']['mean']:.2f} LU/step, "
+            f"assembly {ms['step_assembly_s']:.1f} ms, LU {ms['lu']:.1f} ms, "
+            f"solve {ms['solve']:.1f} ms"
         )
         results.append(r)
     out = {

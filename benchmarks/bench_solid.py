@@ -26,7 +26,10 @@ ROOT = Path(__file__).resolve().parents[1]
 def rust_breakdown() -> dict:
     out = subprocess.run(
         ["cargo", "run", "--release", "-q", "-p", "voxrs-fem", "--example", "bench_solid"],
-        cwd=ROOT, check=True, capture_output=True, text=True,
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
     )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -61,10 +64,23 @@ def python_timings() -> dict:
     import voxrs
 
     mesh = layered_mesh()
-    mat = lambda e, a, b: {"E": e, "nu": 0.49, "rho": 1040.0, "rayleigh_alpha": a,  # noqa: E731
-                           "rayleigh_beta": b, "model": "svk"}
-    materials = {0: mat(65e3, 116.5279, 4e-4), 1: mat(8e3, 116.5279, 4e-4),
-                 2: mat(2e3, 60.3776, 6e-4), 3: mat(25e3, 116.5279, 4e-4)}
+
+    def mat(e, a, b):
+        return {
+            "E": e,
+            "nu": 0.49,
+            "rho": 1040.0,
+            "rayleigh_alpha": a,
+            "rayleigh_beta": b,
+            "model": "svk",
+        }
+
+    materials = {
+        0: mat(65e3, 116.5279, 4e-4),
+        1: mat(8e3, 116.5279, 4e-4),
+        2: mat(2e3, 60.3776, 6e-4),
+        3: mat(25e3, 116.5279, 4e-4),
+    }
     t = time.perf_counter()
     model = voxrs.SolidModel(mesh, materials)
     model.fix("lateral", "xy")
@@ -95,10 +111,13 @@ def main() -> int:
     result = {
         "benchmark": "bench_solid",
         "problem": "layered block 9 x 11 mm, 100 x 30 quads (F-bar), 4 regions (Table 2 E, "
-                   "nu 0.49, rho 1040, Rayleigh), clamped lateral side, 200 Pa follower "
-                   "pressure medially; HHT alpha = -0.1, dt = 1e-4 s",
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
-                    "python": sys.version.split()[0]},
+        "nu 0.49, rho 1040, Rayleigh), clamped lateral side, 200 Pa follower "
+        "pressure medially; HHT alpha = -0.1, dt = 1e-4 s",
+        "machine": {
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+            "python": sys.version.split()[0],
+        },
         "rust_example": rust_breakdown(),
         "python_bindings": python_timings(),
     }

@@ -6,7 +6,9 @@ import sys
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "voxrs.cli", *args], capture_output=True, text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "voxrs.cli", *args], capture_output=True, text=True
+    )
 
 
 def test_info_json():

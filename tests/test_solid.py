@@ -3,7 +3,6 @@ crates/fem/tests/solid_*.rs)."""
 
 import numpy as np
 import pytest
-
 import voxrs
 
 E, RHO, L, H = 1.0e7, 1000.0, 1.0, 0.02

@@ -6,8 +6,8 @@ expect: plotting, case loading, the command line.
 
 from voxrs import flow  # noqa: F401
 from voxrs._core import (  # noqa: F401
-    ConvergenceError,
     CaseError,
+    ConvergenceError,
     FlowSimulation,
     InputError,
     Mesh,
@@ -20,10 +20,10 @@ from voxrs._core import (  # noqa: F401
     num_threads,
     set_num_threads,
 )
+from voxrs.case import Case, load_case, read_gmsh  # noqa: F401
 from voxrs.flow import plot_flow_field  # noqa: F401
 from voxrs.plotting import plot_mesh  # noqa: F401
 from voxrs.solid import damping_ratio, plot_deformed, plot_modes, rayleigh_coefficients  # noqa: F401
-from voxrs.case import Case, load_case, read_gmsh  # noqa: F401
 
 __all__ = [
     "Mesh",

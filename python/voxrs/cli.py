@@ -45,7 +45,9 @@ def _cmd_figure(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="voxrs", description="Finite-element simulation of voice production.")
+    p = argparse.ArgumentParser(
+        prog="voxrs", description="Finite-element simulation of voice production."
+    )
     sub = p.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="version and thread count")
     info.add_argument("--json", action="store_true", help="print one JSON object")
@@ -63,7 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     modal.set_defaults(func=_cmd_modal)
     figure = sub.add_parser(
-        "figure", help="figure of the whole model and of the glottal region (like the paper's Fig. 1)"
+        "figure",
+        help="figure of the whole model and of the glottal region (like the paper's Fig. 1)",
     )
     figure.add_argument("case", help="case file (TOML)")
     figure.add_argument("--out", default="model.png", help="output image (PNG, PDF, SVG)")

@@ -55,8 +55,12 @@ def plot_mesh(
     regions = np.asarray(mesh.regions)
     ids = np.unique(regions)
     cmap = plt.get_cmap("tab10")
-    colors = [cmap(int(np.searchsorted(ids, r)) % 10) for r in regions] if color_by == "region" else "w"
-    ax.add_collection(PolyCollection(polys, facecolors=colors, edgecolors=edgecolor, linewidths=linewidth))
+    colors = (
+        [cmap(int(np.searchsorted(ids, r)) % 10) for r in regions] if color_by == "region" else "w"
+    )
+    ax.add_collection(
+        PolyCollection(polys, facecolors=colors, edgecolors=edgecolor, linewidths=linewidth)
+    )
     names = mesh.region_names
     for k, r in enumerate(ids):
         ax.plot([], [], "s", color=cmap(k % 10), label=names.get(int(r), f"region {int(r)}"))
@@ -65,7 +69,9 @@ def plot_mesh(
         tcmap = plt.get_cmap("Set1")
         for k, (name, edges) in enumerate(mesh.tags.items()):
             segs = xy[np.asarray(edges)]
-            ax.add_collection(LineCollection(segs, colors=[tcmap(k % 9)], linewidths=1.5, label=name))
+            ax.add_collection(
+                LineCollection(segs, colors=[tcmap(k % 9)], linewidths=1.5, label=name)
+            )
     ax.autoscale_view()
     ax.set_aspect("equal")
     unit = "mm" if scale == 1e3 else "m" if scale == 1 else f"x{scale:g}"

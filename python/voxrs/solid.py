@@ -16,7 +16,9 @@ from voxrs import _core
 from voxrs.plotting import _pyplot, plot_mesh
 
 
-def rayleigh_coefficients(zeta1: float, f1_hz: float, zeta2: float, f2_hz: float) -> Tuple[float, float]:
+def rayleigh_coefficients(
+    zeta1: float, f1_hz: float, zeta2: float, f2_hz: float
+) -> Tuple[float, float]:
     """Rayleigh ``(alpha [1/s], beta [s])`` with damping ratio ``zeta1`` at ``f1_hz`` and
     ``zeta2`` at ``f2_hz``, from ``zeta = alpha / (2 omega) + beta omega / 2``.
 
@@ -47,18 +49,19 @@ def plot_deformed(
     plt = _pyplot()
     u = np.asarray(displacement, dtype=float).reshape(-1, 2)
     if u.shape[0] != mesh.n_nodes:
-        raise _core.InputError(
-            f"displacement has {u.shape[0]} nodes, the mesh {mesh.n_nodes}"
-        )
+        raise _core.InputError(f"displacement has {u.shape[0]} nodes, the mesh {mesh.n_nodes}")
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 5))
     if show_reference:
         from matplotlib.collections import PolyCollection
+
         from voxrs.plotting import cell_polygons
 
         polys = [p * scale for p in cell_polygons(mesh)]
         ax.add_collection(
-            PolyCollection(polys, facecolors="none", edgecolors="0.7", linewidths=0.3, linestyles=":")
+            PolyCollection(
+                polys, facecolors="none", edgecolors="0.7", linewidths=0.3, linestyles=":"
+            )
         )
     plot_mesh(mesh, ax=ax, nodes=mesh.nodes + magnification * u, show_tags=False, scale=scale)
     if title:
@@ -97,8 +100,14 @@ def plot_modes(
         s = shapes[i]
         peak = np.abs(s).max()
         mag = amplitude * size / peak if peak > 0 else 0.0
-        plot_deformed(mesh, s, magnification=mag, ax=ax, scale=scale,
-                      title=f"mode {i + 1}: {freqs_hz[i]:.2f} Hz")
+        plot_deformed(
+            mesh,
+            s,
+            magnification=mag,
+            ax=ax,
+            scale=scale,
+            title=f"mode {i + 1}: {freqs_hz[i]:.2f} Hz",
+        )
         if ax.get_legend() is not None:
             ax.get_legend().remove()
     fig.tight_layout()
