@@ -22,6 +22,7 @@ pub mod eigen;
 pub mod element;
 pub mod error;
 pub mod kernels;
+pub mod krylov;
 pub mod linsolve;
 pub mod mesh;
 pub mod newton;
