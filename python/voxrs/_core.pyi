@@ -77,6 +77,9 @@ class FlowSimulation:
         thermal: str = ...,
         xtol: float = ...,
         predictor: str = ...,
+        linear_solver: Optional[str] = ...,
+        gmres_rtol: float = ...,
+        gmres_refactor_iterations: int = ...,
     ) -> None: ...
     def step(self, n: int = ...) -> Dict[str, Any]: ...
     def last_report(self) -> Dict[str, Any]: ...

@@ -28,6 +28,7 @@ use crate::state::{FlowModel, IdealGas, StateEquation, ThermalModel};
 use crate::time::GeneralizedAlpha;
 use std::sync::Arc;
 use std::time::Instant;
+use voxrs_fem::krylov::{Gmres, GmresOptions};
 use voxrs_fem::{
     Assembler, CellValues, DirichletBc, DofMap, EdgeKind, EdgeValues, FemError, Mesh, SparseLu,
 };
@@ -59,6 +60,40 @@ impl Predictor {
                 field: "predictor",
                 value: other.to_string(),
                 allowed: "\"constant_state\" or \"constant_rate\"".into(),
+            }),
+        }
+    }
+}
+
+/// How each Newton iteration solves `J dy = -r`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LinearSolverMode {
+    /// Full Newton: the Jacobian is assembled and factored at every iteration.
+    /// (With `reuse_factorization = true` this selects `ModifiedNewton`.)
+    #[default]
+    Direct,
+    /// Modified Newton: the last LU factors replace the Jacobian across iterations
+    /// and steps; refactored when the residual contracts by less than
+    /// `reuse_max_ratio` per iteration.
+    ModifiedNewton,
+    /// Inexact Newton: the current Jacobian is assembled at each iteration (values
+    /// only) and `J dy = -r` is solved by GMRES right-preconditioned with the last
+    /// LU factors (of an earlier Jacobian); refactored when GMRES needs more than
+    /// `gmres_refactor_iterations` iterations or fails.
+    GmresStaleLu,
+}
+
+impl LinearSolverMode {
+    /// Parses "direct" / "modified_newton" / "gmres_stale_lu".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "direct" => Ok(LinearSolverMode::Direct),
+            "modified_newton" => Ok(LinearSolverMode::ModifiedNewton),
+            "gmres_stale_lu" => Ok(LinearSolverMode::GmresStaleLu),
+            other => Err(FlowError::InvalidParameter {
+                field: "linear_solver",
+                value: other.to_string(),
+                allowed: "\"direct\", \"modified_newton\" or \"gmres_stale_lu\"".into(),
             }),
         }
     }
@@ -96,8 +131,22 @@ pub struct FlowOptions {
     pub xtol: f64,
     /// Initial guess of each step.
     pub predictor: Predictor,
-    /// Modified Newton: keep LU factors across iterations and steps.
+    /// Modified Newton: keep LU factors across iterations and steps. Kept for
+    /// compatibility: `true` with `linear_solver = Direct` means `ModifiedNewton`.
     pub reuse_factorization: bool,
+    /// How the Newton corrections are computed (see [`LinearSolverMode`]).
+    pub linear_solver: LinearSolverMode,
+    /// GMRES mode: relative tolerance (forcing term) of each linear solve,
+    /// `||J dy + r|| <= gmres_rtol ||r||`; the solve also stops once the linear
+    /// residual is below `rtol / 2` of the step's initial residual (no oversolving
+    /// past the Newton tolerance).
+    pub gmres_rtol: f64,
+    /// GMRES mode: refactor (with the current Jacobian) after a solve that needed
+    /// more than this many iterations.
+    pub gmres_refactor_iterations: usize,
+    /// GMRES mode: largest number of GMRES iterations of one solve (restart length
+    /// 30); beyond it the current Jacobian is factored and the correction solved directly.
+    pub gmres_max_iterations: usize,
     /// With reuse: refactor when the residual contracts by less than this per iteration.
     pub reuse_max_ratio: f64,
     /// Scale of the SUPG/PSPG terms (1 = on; 0 only for studies).
@@ -140,6 +189,10 @@ impl Default for FlowOptions {
             predictor: Predictor::ConstantState,
             reuse_factorization: false,
             reuse_max_ratio: 0.1,
+            linear_solver: LinearSolverMode::Direct,
+            gmres_rtol: 1e-5,
+            gmres_refactor_iterations: 15,
+            gmres_max_iterations: 60,
             supg_pspg: 1.0,
             lsic: 1.0,
             stabilization_dt: 0.0,
@@ -190,6 +243,12 @@ impl FlowOptions {
                 "must lie in (0, 1)",
             ));
         }
+        if !(self.gmres_rtol > 0.0 && self.gmres_rtol < 1.0) {
+            return Err(bad("gmres_rtol", self.gmres_rtol, "must lie in (0, 1)"));
+        }
+        if self.gmres_max_iterations == 0 {
+            return Err(bad("gmres_max_iterations", 0.0, "must be >= 1"));
+        }
         for (f, v) in [
             ("supg_pspg", self.supg_pspg),
             ("lsic", self.lsic),
@@ -201,7 +260,18 @@ impl FlowOptions {
         }
         Ok(())
     }
+
+    /// The mode in effect (`reuse_factorization` promotes `Direct` to `ModifiedNewton`).
+    pub fn effective_linear_solver(&self) -> LinearSolverMode {
+        match (self.linear_solver, self.reuse_factorization) {
+            (LinearSolverMode::Direct, true) => LinearSolverMode::ModifiedNewton,
+            (m, _) => m,
+        }
+    }
 }
+
+/// Restart length of the GMRES of [`LinearSolverMode::GmresStaleLu`].
+pub const GMRES_RESTART: usize = 30;
 
 /// What one time step did, with its timings [s].
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -210,13 +280,15 @@ pub struct StepReport {
     pub iterations: usize,
     /// Numeric LU factorizations.
     pub factorizations: usize,
+    /// GMRES iterations (preconditioner applications) over the step's Newton iterations.
+    pub gmres_iterations: usize,
     /// Residual norm before each iteration and after the last.
     pub residual_history: Vec<f64>,
     /// Time in assembly (residual and Jacobian, strong conditions).
     pub assembly_s: f64,
     /// Time in numeric factorizations.
     pub factorization_s: f64,
-    /// Time in back-substitutions.
+    /// Time in back-substitutions (GMRES mode: the whole GMRES solves).
     pub solve_s: f64,
     /// Wall time of the whole step.
     pub total_s: f64,
@@ -247,6 +319,8 @@ pub struct FlowSolver {
     assembler: Assembler,
     lu: SparseLu,
     factorized: bool,
+    gmres: Gmres,
+    krylov_rhs: Vec<f64>,
     jac: Vec<f64>,
     res: Vec<f64>,
     dy: Vec<f64>,
@@ -339,6 +413,17 @@ impl FlowSolver {
             assembler,
             lu,
             factorized: false,
+            gmres: Gmres::new(
+                nd,
+                GmresOptions {
+                    restart: GMRES_RESTART.min(opts.gmres_max_iterations),
+                    max_iterations: opts.gmres_max_iterations,
+                    rtol: opts.gmres_rtol,
+                    atol: 0.0,
+                },
+            )
+            .map_err(fem)?,
+            krylov_rhs: vec![0.0; nd],
             jac: vec![0.0; pattern.nnz()],
             res: vec![0.0; nd],
             dy: vec![0.0; nd],
@@ -672,6 +757,17 @@ impl FlowSolver {
     /// Assembles the residual (without natural boundary terms if `interior_only`) and,
     /// if `with_jacobian`, the Jacobian into `self.jac`.
     fn assemble(&mut self, with_jacobian: bool, interior_only: bool, t_af: f64) -> Result<()> {
+        self.assemble_parts(with_jacobian, true, interior_only, t_af)
+    }
+
+    /// As [`Self::assemble`]; `with_residual = false` assembles the Jacobian only.
+    fn assemble_parts(
+        &mut self,
+        with_jacobian: bool,
+        with_residual: bool,
+        interior_only: bool,
+        t_af: f64,
+    ) -> Result<()> {
         let params = KernelParams {
             rho0: self.state_eq.rho0,
             bulk_modulus: self.state_eq.bulk_modulus_pa,
@@ -703,10 +799,15 @@ impl FlowSolver {
         } else {
             None
         };
+        let res = if with_residual {
+            Some(self.res.as_mut_slice())
+        } else {
+            None
+        };
         self.assembler
             .assemble(
                 jac,
-                Some(&mut self.res),
+                res,
                 || Scratch {
                     cv: CellValues::new(2),
                     coords: Vec::with_capacity(4),
@@ -765,7 +866,7 @@ impl FlowSolver {
                 },
             )
             .map_err(fem)?;
-        if !interior_only {
+        if with_residual && !interior_only {
             self.add_natural(t_af)?;
         }
         Ok(())
@@ -849,12 +950,17 @@ impl FlowSolver {
         let mut rep = StepReport::default();
         let mut r0 = f64::NAN;
         let mut r_prev = f64::NAN;
-        let mut need_factor = !self.factorized || !self.opts.reuse_factorization;
+        let mode = self.opts.effective_linear_solver();
+        let reuse = mode != LinearSolverMode::Direct;
+        let krylov = mode == LinearSolverMode::GmresStaleLu;
+        let mut need_factor = !self.factorized || !reuse;
         let mut converged = false;
         for it in 0..=self.opts.max_iterations {
             self.update_levels();
             let ta = Instant::now();
-            let with_jac = need_factor;
+            // GMRES mode: the Jacobian is assembled only once the residual says another
+            // iteration is needed.
+            let with_jac = need_factor && !krylov;
             self.assemble(with_jac, false, t_af)?;
             self.dirichlet.zero_constrained(&mut self.res);
             let r = voxrs_fem::sparse::norm2(&self.res);
@@ -880,7 +986,7 @@ impl FlowSolver {
             if it == self.opts.max_iterations {
                 break;
             }
-            if self.opts.reuse_factorization
+            if mode == LinearSolverMode::ModifiedNewton
                 && it > 0
                 && !with_jac
                 && r > self.opts.reuse_max_ratio * r_prev
@@ -892,24 +998,88 @@ impl FlowSolver {
                 rep.assembly_s += ta.elapsed().as_secs_f64();
                 need_factor = true;
             }
-            if need_factor {
+            if krylov {
+                // The current Jacobian (values only) with the strong conditions.
                 let ta = Instant::now();
+                self.assemble_parts(true, false, false, t_af)?;
                 let pattern = self.assembler.pattern().clone();
                 self.dirichlet.apply(&pattern, &mut self.jac, None, None);
                 rep.assembly_s += ta.elapsed().as_secs_f64();
-                let tf = Instant::now();
-                self.lu.factorize(&self.jac).map_err(fem)?;
-                rep.factorization_s += tf.elapsed().as_secs_f64();
-                rep.factorizations += 1;
-                self.factorized = true;
-                need_factor = !self.opts.reuse_factorization;
+                let mut direct = need_factor;
+                if !need_factor {
+                    let ts = Instant::now();
+                    let atol = 0.5 * self.opts.rtol * r0;
+                    self.gmres
+                        .set_tolerances(self.opts.gmres_rtol, atol)
+                        .map_err(fem)?;
+                    for (b, r) in self.krylov_rhs.iter_mut().zip(&self.res) {
+                        *b = -r;
+                    }
+                    self.dy.iter_mut().for_each(|d| *d = 0.0);
+                    let (jac, lu) = (&self.jac, &mut self.lu);
+                    let out = self.gmres.solve(
+                        |x, y| {
+                            voxrs_fem::sparse::mul_vec(&pattern, jac, x, y);
+                            Ok(())
+                        },
+                        |v| lu.solve_in_place(v),
+                        &self.krylov_rhs,
+                        &mut self.dy,
+                    );
+                    rep.solve_s += ts.elapsed().as_secs_f64();
+                    match out {
+                        Ok(g) => {
+                            rep.gmres_iterations += g.iterations;
+                            // Slow: the factors are too stale; refactor with the current
+                            // Jacobian for the next iterations and steps.
+                            need_factor = g.iterations > self.opts.gmres_refactor_iterations;
+                        }
+                        Err(FemError::LinearSolver(_)) => {
+                            rep.gmres_iterations += self.opts.gmres_max_iterations;
+                            direct = true;
+                        }
+                        Err(e) => return Err(fem(e)),
+                    }
+                }
+                if direct || need_factor {
+                    let tf = Instant::now();
+                    self.lu.factorize(&self.jac).map_err(fem)?;
+                    rep.factorization_s += tf.elapsed().as_secs_f64();
+                    rep.factorizations += 1;
+                    self.factorized = true;
+                    need_factor = false;
+                }
+                let ts = Instant::now();
+                if direct {
+                    for (d, r) in self.dy.iter_mut().zip(&self.res) {
+                        *d = -r;
+                    }
+                    self.lu.solve_in_place(&mut self.dy).map_err(fem)?;
+                }
+                self.dirichlet.zero_constrained(&mut self.dy);
+                rep.solve_s += ts.elapsed().as_secs_f64();
+            } else {
+                if need_factor {
+                    let ta = Instant::now();
+                    let pattern = self.assembler.pattern().clone();
+                    self.dirichlet.apply(&pattern, &mut self.jac, None, None);
+                    rep.assembly_s += ta.elapsed().as_secs_f64();
+                    let tf = Instant::now();
+                    self.lu.factorize(&self.jac).map_err(fem)?;
+                    rep.factorization_s += tf.elapsed().as_secs_f64();
+                    rep.factorizations += 1;
+                    self.factorized = true;
+                    need_factor = !reuse;
+                }
+                let ts = Instant::now();
+                for (d, r) in self.dy.iter_mut().zip(&self.res) {
+                    *d = -r;
+                }
+                self.lu.solve_in_place(&mut self.dy).map_err(fem)?;
+                self.dirichlet.zero_constrained(&mut self.dy);
+                rep.solve_s += ts.elapsed().as_secs_f64();
             }
             let ts = Instant::now();
-            for (d, r) in self.dy.iter_mut().zip(&self.res) {
-                *d = -r;
-            }
-            self.lu.solve_in_place(&mut self.dy).map_err(fem)?;
-            self.dirichlet.zero_constrained(&mut self.dy);
             for (y, d) in self.y.iter_mut().zip(&self.dy) {
                 *y += d;
             }

@@ -13,7 +13,7 @@ use voxrs_flow::air::Air;
 use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::error::FlowError;
 use voxrs_flow::outputs;
-use voxrs_flow::solver::{FlowOptions, FlowSolver, Predictor, StepReport};
+use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode, Predictor, StepReport};
 use voxrs_flow::state::{FlowModel, ThermalModel};
 
 /// Converts a flow error into the matching Python exception.
@@ -83,6 +83,7 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
     let d = PyDict::new(py);
     d.set_item("iterations", r.iterations)?;
     d.set_item("factorizations", r.factorizations)?;
+    d.set_item("gmres_iterations", r.gmres_iterations)?;
     d.set_item("residual_history", r.residual_history.clone())?;
     d.set_item("assembly_s", r.assembly_s)?;
     d.set_item("factorization_s", r.factorization_s)?;
@@ -104,7 +105,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state"))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -119,7 +120,16 @@ impl PyFlowSimulation {
         thermal: &str,
         xtol: f64,
         predictor: &str,
+        linear_solver: Option<&str>,
+        gmres_rtol: f64,
+        gmres_refactor_iterations: usize,
     ) -> PyResult<Self> {
+        // `linear_solver` (when given) overrides `reuse_factorization`.
+        let linear_solver = match linear_solver {
+            Some(name) => LinearSolverMode::parse(name).map_err(flow_err)?,
+            None if reuse_factorization => LinearSolverMode::ModifiedNewton,
+            None => LinearSolverMode::Direct,
+        };
         let predictor = Predictor::parse(predictor).map_err(flow_err)?;
         let model = FlowModel::parse(model).map_err(flow_err)?;
         let thermal = ThermalModel::parse(thermal).map_err(flow_err)?;
@@ -152,7 +162,10 @@ impl PyFlowSimulation {
             air: a,
             dt,
             rho_inf,
-            reuse_factorization,
+            reuse_factorization: false,
+            linear_solver,
+            gmres_rtol,
+            gmres_refactor_iterations,
             max_iterations,
             rtol,
             xtol,

@@ -1,0 +1,131 @@
+//! The three ways to compute the Newton corrections (full Newton with a direct
+//! solve, modified Newton with stale LU factors, GMRES preconditioned by stale LU
+//! factors) converge to the same steps to the Newton tolerance.
+
+mod common;
+use common::*;
+use voxrs_fem::CellKind;
+use voxrs_flow::bc::BoundaryCondition;
+use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode};
+use voxrs_flow::state::FlowModel;
+
+struct Run {
+    state: Vec<f64>,
+    iterations: usize,
+    factorizations: usize,
+    gmres_iterations: usize,
+}
+
+fn run(model: FlowModel, mode: LinearSolverMode, steps: usize) -> Run {
+    let mesh = channel(24, 8, 0.02, 0.004, CellKind::Quad4, 0.2);
+    let opts = FlowOptions {
+        model,
+        dt: 1e-4,
+        rho_inf: 0.5,
+        linear_solver: mode,
+        ..Default::default()
+    };
+    let bcs = vec![
+        BoundaryCondition::pressure("left", 10.0),
+        BoundaryCondition::pressure("right", 0.0),
+        BoundaryCondition::no_slip("bottom"),
+        BoundaryCondition::no_slip("top"),
+    ];
+    let mut s = FlowSolver::new(mesh, opts, bcs).unwrap();
+    let mut r = Run {
+        state: Vec::new(),
+        iterations: 0,
+        factorizations: 0,
+        gmres_iterations: 0,
+    };
+    for _ in 0..steps {
+        let rep = s.step().unwrap();
+        r.iterations += rep.iterations;
+        r.factorizations += rep.factorizations;
+        r.gmres_iterations += rep.gmres_iterations;
+    }
+    r.state = s.state().to_vec();
+    r
+}
+
+/// Largest difference relative to the largest value, for velocity and pressure.
+fn rel_diff(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let scale = |f: usize| {
+        a.iter()
+            .skip(f)
+            .step_by(3)
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+    };
+    let diff = |f: usize| {
+        a.iter()
+            .zip(b)
+            .skip(f)
+            .step_by(3)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    };
+    (diff(0).max(diff(1)) / scale(0), diff(2) / scale(2))
+}
+
+#[test]
+fn gmres_with_stale_lu_matches_direct_newton() {
+    let steps = 15;
+    for model in [FlowModel::Compressible, FlowModel::Incompressible] {
+        let direct = run(model, LinearSolverMode::Direct, steps);
+        let gmres = run(model, LinearSolverMode::GmresStaleLu, steps);
+        let modified = run(model, LinearSolverMode::ModifiedNewton, steps);
+        let (dv, dp) = rel_diff(&direct.state, &gmres.state);
+        let (mv, mp) = rel_diff(&direct.state, &modified.state);
+        println!(
+            "{model:?}: direct {} it / {} LU; gmres {} it / {} LU / {} GMRES it; \
+             modified {} it / {} LU; gmres - direct: v {dv:.2e}, p {dp:.2e}; \
+             modified - direct: v {mv:.2e}, p {mp:.2e}",
+            direct.iterations,
+            direct.factorizations,
+            gmres.iterations,
+            gmres.factorizations,
+            gmres.gmres_iterations,
+            modified.iterations,
+            modified.factorizations
+        );
+        // Newton rtol 1e-9 per step, accumulated over the steps.
+        assert!(dv < 1e-7 && dp < 1e-7, "gmres vs direct: {dv:e} {dp:e}");
+        // GMRES did the linear solves (not a fallback to factoring every iteration).
+        assert!(gmres.gmres_iterations > 0);
+        assert!(
+            gmres.factorizations < direct.factorizations / 2,
+            "{} factorizations with GMRES, {} direct",
+            gmres.factorizations,
+            direct.factorizations
+        );
+    }
+}
+
+#[test]
+fn linear_solver_names_parse_and_bad_ones_are_named() {
+    assert_eq!(
+        LinearSolverMode::parse("gmres_stale_lu").unwrap(),
+        LinearSolverMode::GmresStaleLu
+    );
+    assert_eq!(
+        LinearSolverMode::parse("modified_newton").unwrap(),
+        LinearSolverMode::ModifiedNewton
+    );
+    assert_eq!(
+        LinearSolverMode::parse("direct").unwrap(),
+        LinearSolverMode::Direct
+    );
+    let e = LinearSolverMode::parse("cg").unwrap_err().to_string();
+    assert!(
+        e.contains("linear_solver") && e.contains("gmres_stale_lu"),
+        "{e}"
+    );
+    let bad = FlowOptions {
+        gmres_rtol: 1.5,
+        ..Default::default()
+    };
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("gmres_rtol"));
+}
