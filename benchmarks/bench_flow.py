@@ -1,7 +1,9 @@
 """Benchmark of the flow solver on a channel of ~11 000 quads (the paper's fluid mesh size).
 
-For both air models (and, for the compressible one, with and without reuse of the LU
-factors across Newton iterations and steps), times the steps of a pressure-driven
+For both air models and each way of computing the Newton corrections
+(`linear_solver`: "direct" = full Newton, LU factored every iteration;
+"modified_newton" = stale LU factors reused across iterations and steps;
+"gmres_stale_lu" = current Jacobian, GMRES preconditioned by stale LU factors), times the steps of a pressure-driven
 channel flow starting from rest at dt = 1e-4 s: assembly, factorization, solve,
 Newton iterations and factorizations per step, and the whole step. Writes
 benchmarks/results/bench_flow.json. Timings are measured inside Rust (StepReport).
@@ -12,11 +14,10 @@ Statistics (median, mean, max) are over the `--steps` steps after `--warmup` ste
 (the start from rest: first factorization, the initial pressure wave); the JSON also
 gives the total Newton iterations and LU factorizations of the timed steps.
 
-Configurations: Newton rtol = 1e-9 (the library default) and 1e-6 (residual reduced a
-million-fold per step); predictor constant rate (default) or constant state; and a
-"flow-scaled" increment test xtol = 1e-8 (update below 1e-8 of the largest velocity /
-pressure; with LU reuse the contraction is <= 0.1 per iteration, so the remaining error
-is ~1e-9 of the flow's scale, far below the O(dt^2) time error at dt = 1e-4 s).
+All at the library's default Newton tolerance (rtol = 1e-9, xtol = 1e-12) and
+predictor (constant state). The MEAN step time amortises the refactorizations; the
+median hides them. (Earlier studies of rtol = 1e-6, xtol = 1e-8 and the
+constant-rate predictor: docs/flow.md.)
 """
 
 import argparse
@@ -30,7 +31,8 @@ import voxrs
 from voxrs import flow
 
 
-def run(mesh, model, reuse, warmup, steps, dt, rtol, xtol=1e-12, predictor="constant_state"):
+def run(mesh, model, linear_solver, warmup, steps, dt, rtol=1e-9, xtol=1e-12,
+        predictor="constant_state"):
     conds = [
         flow.pressure("left", 10.0),
         flow.pressure("right", 0.0),
@@ -44,7 +46,7 @@ def run(mesh, model, reuse, warmup, steps, dt, rtol, xtol=1e-12, predictor="cons
         model=model,
         dt=dt,
         rho_inf=1.0,
-        reuse_factorization=reuse,
+        linear_solver=linear_solver,
         rtol=rtol,
         xtol=xtol,
         predictor=predictor,
@@ -62,9 +64,10 @@ def run(mesh, model, reuse, warmup, steps, dt, rtol, xtol=1e-12, predictor="cons
     n_fact = sum(r["factorizations"] for r in rest)
     fact_time = sum(r["factorization_s"] for r in rest)
     n_it = sum(r["iterations"] for r in rest)
+    n_gmres = sum(r["gmres_iterations"] for r in rest)
     return {
         "model": model,
-        "reuse_factorization": reuse,
+        "linear_solver": linear_solver,
         "newton_rtol": rtol,
         "newton_xtol": xtol,
         "predictor": predictor,
@@ -89,10 +92,17 @@ def run(mesh, model, reuse, warmup, steps, dt, rtol, xtol=1e-12, predictor="cons
         "step_solve_s": stat("solve_s"),
         "newton_iterations_per_step": stat("iterations"),
         "factorizations_per_step": stat("factorizations"),
+        "gmres_iterations_per_step": stat("gmres_iterations"),
+        "gmres_iterations_total": n_gmres,
         "newton_iterations_total": n_it,
         "factorizations_total": n_fact,
         "time_per_factorization_s": fact_time / n_fact if n_fact else None,
-        "time_per_back_substitution_s": sum(r["solve_s"] for r in rest) / n_it if n_it else None,
+        # Direct and modified Newton: one back-substitution per iteration. GMRES mode:
+        # solve_s holds the whole GMRES solves (one back-substitution and one
+        # product per GMRES iteration).
+        "time_per_back_substitution_s": (
+            sum(r["solve_s"] for r in rest) / (n_gmres if n_gmres else n_it) if n_it else None
+        ),
     }
 
 
@@ -109,27 +119,21 @@ def main():
     mesh = voxrs.Mesh.rectangle(args.nx, args.ny, size=(0.2, 0.02))
     results = []
     configs = [
-        (m, True, rtol, 1e-12, pred)
+        (m, ls)
         for m in ("compressible", "incompressible")
-        for rtol in (1e-9, 1e-6)
-        for pred in ("constant_rate", "constant_state")
+        for ls in ("direct", "modified_newton", "gmres_stale_lu")
     ]
-    configs += [(m, True, 1e-9, 1e-8, "constant_state") for m in ("compressible", "incompressible")]
-    configs += [
-        (m, False, 1e-9, 1e-12, "constant_state") for m in ("compressible", "incompressible")
-    ]
-    for model, reuse, rtol, xtol, pred in configs:
-        r = run(mesh, model, reuse, args.warmup, args.steps, 1e-4, rtol, xtol, pred)
-        ms = {k: r[k]["median"] * 1e3 for k in ("step_total_s", "step_assembly_s")}
-        ms["lu"] = r["step_factorization_s"]["median"] * 1e3
-        ms["solve"] = r["step_solve_s"]["median"] * 1e3
+    for model, ls in configs:
+        r = run(mesh, model, ls, args.warmup, args.steps, 1e-4)
+        ms = lambda k, s="mean": r[k][s] * 1e3  # noqa: E731
         print(
-            f"{model:15s} reuse={reuse!s:5s} rtol={rtol:.0e} xtol={xtol:.0e} {pred:14s}: "
-            f"step {ms['step_total_s']:8.1f} ms, "
-            f"{r['newton_iterations_per_step']['mean']:.1f} it, "
-            f"{r['factorizations_per_step']['mean']:.2f} LU/step, "
-            f"assembly {ms['step_assembly_s']:.1f} ms, LU {ms['lu']:.1f} ms, "
-            f"solve {ms['solve']:.1f} ms"
+            f"{model:15s} {ls:16s}: step mean {ms('step_total_s'):7.1f} ms "
+            f"(median {ms('step_total_s', 'median'):7.1f}, max {ms('step_total_s', 'max'):7.1f}), "
+            f"{r['newton_iterations_per_step']['mean']:.2f} it, "
+            f"{r['gmres_iterations_per_step']['mean']:.2f} GMRES it, "
+            f"{r['factorizations_per_step']['mean']:.2f} LU/step; means: "
+            f"assembly {ms('step_assembly_s'):.1f} ms, LU {ms('step_factorization_s'):.1f} ms, "
+            f"solve {ms('step_solve_s'):.1f} ms"
         )
         results.append(r)
     out = {
@@ -144,7 +148,7 @@ def main():
         "threads": voxrs.num_threads(),
         "cpu_count": os.cpu_count(),
         "machine": platform.platform(),
-        "target_s": "one compressible step at dt = 1e-4 s under 0.150 s on 2 cores",
+        "target_s": "one compressible step at dt = 1e-4 s under 0.150 s on 2 cores (mean)",
         "results": results,
     }
     os.makedirs(os.path.dirname(args.out), exist_ok=True)

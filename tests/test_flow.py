@@ -97,3 +97,30 @@ def test_field_plot_writes_png(tmp_path):
     out = tmp_path / "flow.png"
     flow.plot_flow_field(sim, mesh, str(out), field="speed")
     assert out.exists() and out.stat().st_size > 1000
+
+
+def test_linear_solver_modes_agree_and_report_gmres_iterations():
+    mesh = voxrs.Mesh.rectangle(20, 6, size=(0.02, 0.004))
+    conds = [
+        flow.pressure("left", 10.0),
+        flow.pressure("right", 0.0),
+        flow.no_slip("top"),
+        flow.no_slip("bottom"),
+    ]
+    states, reports = {}, {}
+    for ls in ("direct", "modified_newton", "gmres_stale_lu", None):
+        sim = voxrs.FlowSimulation(mesh, conds, model="compressible", dt=1e-4, linear_solver=ls)
+        gm = 0
+        for _ in range(6):
+            gm += sim.step()["gmres_iterations"]
+        states[ls], reports[ls] = sim.velocity.copy(), gm
+    scale = np.abs(states["direct"]).max()
+    for ls in ("modified_newton", "gmres_stale_lu", None):
+        assert np.abs(states[ls] - states["direct"]).max() < 1e-7 * scale, ls
+    assert reports["direct"] == 0 and reports["modified_newton"] == 0
+    # The default for compressible air (reuse on) is GMRES with stale LU factors.
+    assert reports["gmres_stale_lu"] > 0 and reports[None] == reports["gmres_stale_lu"]
+    with pytest.raises(voxrs.InputError, match="linear_solver"):
+        voxrs.FlowSimulation(mesh, conds, linear_solver="cg")
+    with pytest.raises(voxrs.InputError, match="gmres_rtol"):
+        voxrs.FlowSimulation(mesh, conds, linear_solver="gmres_stale_lu", gmres_rtol=2.0)

@@ -97,6 +97,11 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 /// ``conditions`` is a list of dicts with ``kind`` (pressure, traction, velocity,
 /// no_slip, moving_wall, slip, pressure_dirichlet), ``tag`` and, where needed,
 /// ``value`` (Pa, or a pair in m/s or Pa) or ``component`` (0 = x, 1 = y).
+///
+/// ``linear_solver`` is ``"direct"``, ``"modified_newton"`` or ``"gmres_stale_lu"``;
+/// left out it follows ``reuse_factorization`` (default on: GMRES preconditioned by
+/// stale LU factors for compressible air, modified Newton for incompressible, the
+/// faster by the benchmark's mean step time; off: direct).
 #[pyclass(name = "FlowSimulation", module = "voxrs._core")]
 pub struct PyFlowSimulation {
     inner: FlowSolver,
@@ -124,15 +129,20 @@ impl PyFlowSimulation {
         gmres_rtol: f64,
         gmres_refactor_iterations: usize,
     ) -> PyResult<Self> {
-        // `linear_solver` (when given) overrides `reuse_factorization`.
-        let linear_solver = match linear_solver {
-            Some(name) => LinearSolverMode::parse(name).map_err(flow_err)?,
-            None if reuse_factorization => LinearSolverMode::ModifiedNewton,
-            None => LinearSolverMode::Direct,
-        };
         let predictor = Predictor::parse(predictor).map_err(flow_err)?;
         let model = FlowModel::parse(model).map_err(flow_err)?;
         let thermal = ThermalModel::parse(thermal).map_err(flow_err)?;
+        // `linear_solver` (when given) overrides `reuse_factorization`. Otherwise, with
+        // reuse, the faster mode by the mean step time of benchmarks/bench_flow.py:
+        // GMRES with stale LU for compressible air (198 / 333 ms against 243 / 437 ms
+        // for modified Newton, two runs), modified Newton for incompressible (88 ms
+        // against 122 ms).
+        let linear_solver = match linear_solver {
+            Some(name) => LinearSolverMode::parse(name).map_err(flow_err)?,
+            None if !reuse_factorization => LinearSolverMode::Direct,
+            None if model == FlowModel::Compressible => LinearSolverMode::GmresStaleLu,
+            None => LinearSolverMode::ModifiedNewton,
+        };
         let mut a = Air::default();
         if let Some(d) = air {
             for (k, v) in d.iter() {
