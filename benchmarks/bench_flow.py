@@ -3,9 +3,10 @@
 For both air models and each way of computing the Newton corrections
 (`linear_solver`: "direct" = full Newton, LU factored every iteration;
 "modified_newton" = stale LU factors reused across iterations and steps;
-"gmres_stale_lu" = current Jacobian, GMRES preconditioned by stale LU factors), times the steps of a pressure-driven
-channel flow starting from rest at dt = 1e-4 s: assembly, factorization, solve,
-Newton iterations and factorizations per step, and the whole step. Writes
+"gmres_stale_lu" = current Jacobian, GMRES preconditioned by stale LU factors), times
+the steps of a pressure-driven channel flow starting from rest at dt = 1e-4 s:
+assembly, factorization, solve, Newton iterations and factorizations per step, and the
+whole step. Writes
 benchmarks/results/bench_flow.json. Timings are measured inside Rust (StepReport).
 
     python benchmarks/bench_flow.py [--steps 20] [--warmup 5] [--nx 220 --ny 50]
@@ -31,8 +32,9 @@ import voxrs
 from voxrs import flow
 
 
-def run(mesh, model, linear_solver, warmup, steps, dt, rtol=1e-9, xtol=1e-12,
-        predictor="constant_state"):
+def run(
+    mesh, model, linear_solver, warmup, steps, dt, rtol=1e-9, xtol=1e-12, predictor="constant_state"
+):
     conds = [
         flow.pressure("left", 10.0),
         flow.pressure("right", 0.0),
@@ -125,7 +127,10 @@ def main():
     ]
     for model, ls in configs:
         r = run(mesh, model, ls, args.warmup, args.steps, 1e-4)
-        ms = lambda k, s="mean": r[k][s] * 1e3  # noqa: E731
+
+        def ms(k, s="mean", r=r):
+            return r[k][s] * 1e3
+
         print(
             f"{model:15s} {ls:16s}: step mean {ms('step_total_s'):7.1f} ms "
             f"(median {ms('step_total_s', 'median'):7.1f}, max {ms('step_total_s', 'max'):7.1f}), "

@@ -13,6 +13,12 @@
 //! hardly changes between steps, so most steps then cost residual assemblies and
 //! back-substitutions only.
 //!
+//! GMRES with stale factors (`linear_solver = GmresStaleLu`): each iteration assembles
+//! the current Jacobian (values only) and solves `J dy = -r` by GMRES
+//! ([`voxrs_fem::krylov`]) right-preconditioned with the last LU factors, so Newton
+//! keeps its quadratic convergence while the factors age; refactored only when GMRES
+//! needs more than `gmres_refactor_iterations` iterations or fails.
+//!
 //! Moving meshes: the caller gives the node positions at `t_{n+1}`
 //! ([`FlowSolver::set_next_coordinates`]); the residual is evaluated on the
 //! configuration `x_{n+alpha_f}` with the mesh velocity `w = (x_{n+1} - x_n)/dt`,
