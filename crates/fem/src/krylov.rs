@@ -360,6 +360,17 @@ mod tests {
         (pattern, values)
     }
 
+    /// `y = A x` for the test matrix.
+    fn operator<'a>(
+        p: &'a SparsityPattern,
+        a: &'a [f64],
+    ) -> impl FnMut(&[f64], &mut [f64]) -> Result<()> + 'a {
+        move |x, y| {
+            mul_vec(p, a, x, y);
+            Ok(())
+        }
+    }
+
     fn rhs(n: usize) -> Vec<f64> {
         (0..n)
             .map(|i| ((i * 7919) % 97) as f64 / 97.0 - 0.4)
@@ -387,17 +398,7 @@ mod tests {
         )
         .unwrap();
         let mut x = vec![0.0; n];
-        let rep = g
-            .solve(
-                |x, y| {
-                    mul_vec(&p, &a, x, y);
-                    Ok(())
-                },
-                |_| Ok(()),
-                &b,
-                &mut x,
-            )
-            .unwrap();
+        let rep = g.solve(operator(&p, &a), |_| Ok(()), &b, &mut x).unwrap();
         assert!(
             rep.iterations > 10,
             "restarts exercised: {}",
@@ -439,15 +440,7 @@ mod tests {
         .unwrap();
         let mut x = vec![0.0; n];
         let rep = g
-            .solve(
-                |x, y| {
-                    mul_vec(&p, &a, x, y);
-                    Ok(())
-                },
-                |v| lu.solve_in_place(v),
-                &b,
-                &mut x,
-            )
+            .solve(operator(&p, &a), |v| lu.solve_in_place(v), &b, &mut x)
             .unwrap();
         assert_eq!(rep.iterations, 1);
         assert_eq!(g.residual_history().len(), 2);
@@ -472,28 +465,10 @@ mod tests {
         let mut g = Gmres::new(n, opts).unwrap();
         let mut x = vec![0.0; n];
         let with = g
-            .solve(
-                |x, y| {
-                    mul_vec(&p, &a, x, y);
-                    Ok(())
-                },
-                |v| lu.solve_in_place(v),
-                &b,
-                &mut x,
-            )
+            .solve(operator(&p, &a), |v| lu.solve_in_place(v), &b, &mut x)
             .unwrap();
         let mut x0 = vec![0.0; n];
-        let without = g
-            .solve(
-                |x, y| {
-                    mul_vec(&p, &a, x, y);
-                    Ok(())
-                },
-                |_| Ok(()),
-                &b,
-                &mut x0,
-            )
-            .unwrap();
+        let without = g.solve(operator(&p, &a), |_| Ok(()), &b, &mut x0).unwrap();
         assert!(
             with.iterations <= 12 && with.iterations * 3 < without.iterations,
             "stale LU: {} iterations, none: {}",
@@ -519,15 +494,7 @@ mod tests {
         .unwrap();
         let mut x = vec![0.0; n];
         let err = g
-            .solve(
-                |x, y| {
-                    mul_vec(&p, &a, x, y);
-                    Ok(())
-                },
-                |_| Ok(()),
-                &b,
-                &mut x,
-            )
+            .solve(operator(&p, &a), |_| Ok(()), &b, &mut x)
             .unwrap_err();
         let msg = err.to_string();
         assert!(matches!(err, FemError::LinearSolver(_)));
