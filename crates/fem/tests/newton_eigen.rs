@@ -79,10 +79,7 @@ fn newton_converges_quadratically_on_nonlinear_poisson() {
     let dm = DofMap::new(mesh.n_nodes(), 1).unwrap();
     let (flat, off) = dm.cell_dofs(&mesh);
     let asm = Assembler::new(dm.n_dofs(), &flat, &off, &[]).unwrap();
-    let mut b: Vec<usize> = mesh.exterior_faces().iter().flat_map(|e| e.nodes).collect();
-    b.sort_unstable();
-    b.dedup();
-    let bc = DirichletBc::new(asm.pattern(), &b).unwrap();
+    let bc = DirichletBc::new(asm.pattern(), &mesh.exterior_nodes()).unwrap();
     let pattern = asm.pattern().clone();
     let mut sys = NonlinearPoisson { mesh, asm, bc };
     let mut newton = Newton::new(
@@ -113,6 +110,12 @@ fn newton_converges_quadratically_on_nonlinear_poisson() {
     assert!(seen, "no asymptotic iteration observed");
 }
 
+/// Newton for a one-unknown system.
+fn scalar_newton(options: NewtonOptions) -> Newton {
+    let p = Arc::new(SparsityPattern::from_element_dofs(1, [&[0usize][..]]).unwrap());
+    Newton::new(p, SolverKind::Lu, options).unwrap()
+}
+
 struct NoRoot;
 impl NonlinearSystem for NoRoot {
     fn evaluate(
@@ -132,16 +135,10 @@ impl NonlinearSystem for NoRoot {
 
 #[test]
 fn newton_divergence_is_an_error_with_history() {
-    let p = Arc::new(SparsityPattern::from_element_dofs(1, [&[0usize][..]]).unwrap());
-    let mut newton = Newton::new(
-        p,
-        SolverKind::Lu,
-        NewtonOptions {
-            max_iterations: 12,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut newton = scalar_newton(NewtonOptions {
+        max_iterations: 12,
+        ..Default::default()
+    });
     let mut x = vec![3.0];
     let e = newton.solve(&mut NoRoot, &mut x).unwrap_err();
     match &e {
@@ -190,9 +187,7 @@ fn dirichlet_laplacian_eigenvalues_converge_to_analytic() {
     for n in [8, 16, 32] {
         let mesh = structured_rectangle(n, n, [0.0, 0.0], [1.0, 1.0], CellKind::Quad4).unwrap();
         let (k, m) = laplace_matrices(&mesh);
-        let mut b: Vec<usize> = mesh.exterior_faces().iter().flat_map(|e| e.nodes).collect();
-        b.sort_unstable();
-        b.dedup();
+        let b = mesh.exterior_nodes();
         let free: Vec<usize> = (0..mesh.n_nodes())
             .filter(|i| b.binary_search(i).is_err())
             .collect();
@@ -278,16 +273,10 @@ impl NonlinearSystem for FailsAwayFromZero {
 
 #[test]
 fn newton_reports_evaluation_failures_at_trial_points() {
-    let p = Arc::new(SparsityPattern::from_element_dofs(1, [&[0usize][..]]).unwrap());
-    let mut newton = Newton::new(
-        p,
-        SolverKind::Lu,
-        NewtonOptions {
-            max_backtracks: 2,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut newton = scalar_newton(NewtonOptions {
+        max_backtracks: 2,
+        ..Default::default()
+    });
     let mut x = vec![0.0];
     let e = newton
         .solve(&mut FailsAwayFromZero, &mut x)

@@ -136,13 +136,7 @@ impl MeshMotion {
                 v.dedup();
                 v
             }
-            None => {
-                let mut v: Vec<usize> =
-                    mesh.exterior_faces().iter().flat_map(|e| e.nodes).collect();
-                v.sort_unstable();
-                v.dedup();
-                v
-            }
+            None => mesh.exterior_nodes(),
         };
         if let Some(&b) = nodes.iter().find(|&&n| n >= mesh.n_nodes()) {
             return Err(bad(

@@ -512,6 +512,14 @@ impl Mesh {
         out
     }
 
+    /// Sorted distinct nodes of the exterior faces (the whole boundary, tagged or not).
+    pub fn exterior_nodes(&self) -> Vec<usize> {
+        let mut v: Vec<usize> = self.exterior_faces().iter().flat_map(|e| e.nodes).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
     /// Map from undirected face (min, max) to the cells using it, with the face's
     /// counter-clockwise orientation in each cell.
     fn face_map(&self) -> FaceMap {

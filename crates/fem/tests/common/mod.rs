@@ -34,13 +34,7 @@ where
         },
     )
     .unwrap();
-    let bnodes: Vec<usize> = {
-        let mut v: Vec<usize> = mesh.exterior_faces().iter().flat_map(|e| e.nodes).collect();
-        v.sort_unstable();
-        v.dedup();
-        v
-    };
-    let bc = DirichletBc::new(&pattern, &bnodes).unwrap();
+    let bc = DirichletBc::new(&pattern, &mesh.exterior_nodes()).unwrap();
     let gv: Vec<f64> = bc.dofs().iter().map(|&d| g(mesh.node(d))).collect();
     bc.apply(&pattern, &mut values, Some(&mut rhs), Some(&gv));
     let mut lu = SparseLu::new(pattern).unwrap();
