@@ -165,10 +165,47 @@ fn manufactured_solution_converges_at_second_order_in_space() {
     assert!(rp > 1.4, "pressure rate {rp}");
 }
 
+/// L2 norm of the pressure difference to `other` with the mean difference removed:
+/// the pressure of an enclosed incompressible flow (velocity given on the whole
+/// boundary) is defined only up to a constant. With K = 1e15 Pa that constant is held
+/// by the `(1/K) dp/dt` term alone, i.e. by round-off, and wanders between runs
+/// (measured: the plain L2 differences were 2.5e-3, 2.5e-3, 4.9e-4, fitted rate 1.2,
+/// while the mean-free ones fall by 4.0 per halving).
+fn pressure_l2_modulo_mean(s: &FlowSolver, other: &FlowSolver) -> f64 {
+    let mesh = s.mesh();
+    let mut cv = CellValues::new(4);
+    let mut buf = Vec::new();
+    let (mut sum, mut area, mut e2) = (0.0, 0.0, 0.0);
+    for pass in 0..2 {
+        let mean = if area > 0.0 { sum / area } else { 0.0 };
+        for c in 0..mesh.n_cells() {
+            let nodes = mesh.cell(c);
+            buf.clear();
+            buf.extend(nodes.iter().map(|&i| mesh.node(i)));
+            cv.reinit(mesh.cell_kind(c), &buf).unwrap();
+            for q in 0..cv.n_points() {
+                let nb = cv.basis(q);
+                let mut d = 0.0;
+                for (a, &nd) in nodes.iter().enumerate() {
+                    d += nb[a] * (s.state()[3 * nd + 2] - other.state()[3 * nd + 2]);
+                }
+                if pass == 0 {
+                    sum += d * cv.jxw(q);
+                    area += cv.jxw(q);
+                } else {
+                    e2 += (d - mean).powi(2) * cv.jxw(q);
+                }
+            }
+        }
+    }
+    e2.sqrt()
+}
+
 /// Temporal self-convergence on an 8 x 8 distorted mesh against dt = T/1024, with
 /// tau_M on a fixed time scale (with tau ~ dt/2 the spatial operator itself changes
 /// with dt and a self-convergence study mixes in its spatial error). Returns the
-/// fitted velocity and pressure rates over dt = T/steps.
+/// fitted velocity and pressure rates over dt = T/steps (the pressure modulo its mean
+/// for the incompressible model, see [`pressure_l2_modulo_mean`]).
 fn temporal_rates(k: f64, rho_inf: f64, consistent_start: bool, steps: &[usize]) -> (f64, f64) {
     let n = 8;
     let tau_dt = T_END / 32.0;
@@ -178,11 +215,14 @@ fn temporal_rates(k: f64, rho_inf: f64, consistent_start: bool, steps: &[usize])
     for &steps in steps {
         let s = solve(n, steps, 0.2, tau_dt, k, rho_inf, consistent_start);
         let v = l2_error(&s, Some(&reference), &[0, 1]);
-        let p = l2_error(&s, Some(&reference), &[2]);
+        let p_plain = l2_error(&s, Some(&reference), &[2]);
+        let p_free = pressure_l2_modulo_mean(&s, &reference);
         println!(
             "K = {k:e}, rho_inf = {rho_inf}, consistent start {consistent_start}: dt = T/{steps}: \
-             L2 difference to dt = T/1024: velocity {v:.3e}, pressure {p:.3e}"
+             L2 difference to dt = T/1024: velocity {v:.3e}, pressure {p_plain:.3e}, \
+             pressure modulo its mean {p_free:.3e}"
         );
+        let p = if k >= 1e12 { p_free } else { p_plain };
         dts.push(T_END / steps as f64);
         ev.push(v);
         ep.push(p);
@@ -209,14 +249,19 @@ fn manufactured_solution_second_order_in_time_with_dissipation() {
     assert!((rp - 2.0).abs() < 0.15, "pressure temporal rate {rp}");
 }
 
-/// Incompressible (K = 1e15 Pa), rho_inf = 0.5 and 0.
+/// Incompressible (K = 1e15 Pa), rho_inf = 0.5 and 0: velocity and pressure (modulo
+/// its undetermined mean) second order.
 #[test]
 fn manufactured_solution_incompressible_second_order_in_time_with_dissipation() {
     for rho_inf in [0.5, 0.0] {
-        let (rv, _) = temporal_rates(1e15, rho_inf, true, &[32, 64, 128]);
+        let (rv, rp) = temporal_rates(1e15, rho_inf, true, &[32, 64, 128]);
         assert!(
             (rv - 2.0).abs() < 0.15,
             "rho_inf {rho_inf}: velocity temporal rate {rv}"
+        );
+        assert!(
+            (rp - 2.0).abs() < 0.15,
+            "rho_inf {rho_inf}: pressure temporal rate {rp}"
         );
     }
 }
