@@ -15,10 +15,11 @@ Statistics (median, mean, max) are over the `--steps` steps after `--warmup` ste
 (the start from rest: first factorization, the initial pressure wave); the JSON also
 gives the total Newton iterations and LU factorizations of the timed steps.
 
-All at the library's default Newton tolerance (rtol = 1e-9, xtol = 1e-12) and
-predictor (constant state). The MEAN step time amortises the refactorizations; the
-median hides them. (Earlier studies of rtol = 1e-6, xtol = 1e-8 and the
-constant-rate predictor: docs/flow.md.)
+Each reuse mode runs with its LU factors in single precision (the Python default)
+and in double precision (`factor_precision`). All at the library's default Newton
+tolerance (rtol = 1e-9, xtol = 1e-12) and predictor (constant state). The MEAN step
+time amortises the refactorizations; the median hides them. (Earlier studies of
+rtol = 1e-6, xtol = 1e-8 and the constant-rate predictor: docs/flow.md.)
 """
 
 import argparse
@@ -33,7 +34,16 @@ from voxrs import flow
 
 
 def run(
-    mesh, model, linear_solver, warmup, steps, dt, rtol=1e-9, xtol=1e-12, predictor="constant_state"
+    mesh,
+    model,
+    linear_solver,
+    warmup,
+    steps,
+    dt,
+    rtol=1e-9,
+    xtol=1e-12,
+    predictor="constant_state",
+    factor_precision="single",
 ):
     conds = [
         flow.pressure("left", 10.0),
@@ -52,6 +62,7 @@ def run(
         rtol=rtol,
         xtol=xtol,
         predictor=predictor,
+        factor_precision=factor_precision,
     )
     setup_s = time.perf_counter() - t0
     reports = []
@@ -70,6 +81,8 @@ def run(
     return {
         "model": model,
         "linear_solver": linear_solver,
+        # Precision of the reused LU factors ("direct" always factors in double).
+        "factor_precision": "double" if linear_solver == "direct" else factor_precision,
         "newton_rtol": rtol,
         "newton_xtol": xtol,
         "predictor": predictor,
@@ -120,19 +133,27 @@ def main():
     args = ap.parse_args()
     mesh = voxrs.Mesh.rectangle(args.nx, args.ny, size=(0.2, 0.02))
     results = []
+    # Each mode with the reused factors in single precision (the Python default) and,
+    # for the two reuse modes, in double precision, in the same session.
     configs = [
-        (m, ls)
+        (m, ls, prec)
         for m in ("compressible", "incompressible")
-        for ls in ("direct", "modified_newton", "gmres_stale_lu")
+        for ls, prec in (
+            ("direct", "double"),
+            ("modified_newton", "single"),
+            ("modified_newton", "double"),
+            ("gmres_stale_lu", "single"),
+            ("gmres_stale_lu", "double"),
+        )
     ]
-    for model, ls in configs:
-        r = run(mesh, model, ls, args.warmup, args.steps, 1e-4)
+    for model, ls, prec in configs:
+        r = run(mesh, model, ls, args.warmup, args.steps, 1e-4, factor_precision=prec)
 
         def ms(k, s="mean", r=r):
             return r[k][s] * 1e3
 
         print(
-            f"{model:15s} {ls:16s}: step mean {ms('step_total_s'):7.1f} ms "
+            f"{model:15s} {ls:16s} {prec:6s}: step mean {ms('step_total_s'):7.1f} ms "
             f"(median {ms('step_total_s', 'median'):7.1f}, max {ms('step_total_s', 'max'):7.1f}), "
             f"{r['newton_iterations_per_step']['mean']:.2f} it, "
             f"{r['gmres_iterations_per_step']['mean']:.2f} GMRES it, "

@@ -108,15 +108,20 @@ def test_linear_solver_modes_agree_and_report_gmres_iterations():
         flow.no_slip("bottom"),
     ]
     states, reports = {}, {}
-    for ls in ("direct", "modified_newton", "gmres_stale_lu", None):
-        sim = voxrs.FlowSimulation(mesh, conds, model="compressible", dt=1e-4, linear_solver=ls)
+    runs = [(ls, "single") for ls in ("direct", "modified_newton", "gmres_stale_lu", None)]
+    runs.append(("gmres_stale_lu", "double"))
+    for ls, prec in runs:
+        sim = voxrs.FlowSimulation(
+            mesh, conds, model="compressible", dt=1e-4, linear_solver=ls, factor_precision=prec
+        )
         gm = 0
         for _ in range(6):
             gm += sim.step()["gmres_iterations"]
-        states[ls], reports[ls] = sim.velocity.copy(), gm
+        key = ls if prec == "single" else (ls, prec)
+        states[key], reports[key] = sim.velocity.copy(), gm
     scale = np.abs(states["direct"]).max()
-    for ls in ("modified_newton", "gmres_stale_lu", None):
-        assert np.abs(states[ls] - states["direct"]).max() < 1e-7 * scale, ls
+    for key in states:
+        assert np.abs(states[key] - states["direct"]).max() < 1e-7 * scale, key
     assert reports["direct"] == 0 and reports["modified_newton"] == 0
     # The default for compressible air (reuse on) is GMRES with stale LU factors.
     assert reports["gmres_stale_lu"] > 0 and reports[None] == reports["gmres_stale_lu"]
@@ -124,3 +129,5 @@ def test_linear_solver_modes_agree_and_report_gmres_iterations():
         voxrs.FlowSimulation(mesh, conds, linear_solver="cg")
     with pytest.raises(voxrs.InputError, match="gmres_rtol"):
         voxrs.FlowSimulation(mesh, conds, linear_solver="gmres_stale_lu", gmres_rtol=2.0)
+    with pytest.raises(voxrs.InputError, match="factor_precision"):
+        voxrs.FlowSimulation(mesh, conds, factor_precision="half")

@@ -34,7 +34,7 @@ pub use dirichlet::DirichletBc;
 pub use dofmap::DofMap;
 pub use element::{CellValues, EdgeValues, ReferenceElement};
 pub use error::{FemError, Result};
-pub use linsolve::{LinearSolver, SolverKind, SparseCholesky, SparseLu};
+pub use linsolve::{FactorPrecision, LinearSolver, SolverKind, SparseCholesky, SparseLu};
 pub use mesh::{BoundaryEdge, CellKind, EdgeKind, Mesh};
 pub use newton::{Newton, NewtonOptions, NewtonReport, NonlinearSystem};
 pub use sparse::{CscMatrix, SparsityPattern};

@@ -5,6 +5,17 @@
 //! and keep the numeric factors and all scratch memory between
 //! factorizations: a refactorization with new values on the same pattern
 //! allocates nothing once the first one has sized the buffers.
+//!
+//! [`SparseLu`] can also keep its factors in single precision
+//! ([`FactorPrecision::Single`], [`SparseLu::with_precision`]): the values are
+//! rounded to `f32` before the numeric factorization and each solve rounds the
+//! right-hand side, runs the triangular solves in `f32` and returns `f64`. The
+//! result is the solution of a matrix perturbed by about `1e-7` relative: not a
+//! direct solver any more, but a preconditioner (or the factors of a modified
+//! Newton iteration) whose triangular solves stream half the bytes. Measured on the
+//! 33 813-unknown flow-like benchmark system (`examples/lu_precision_study.rs`):
+//! solve 15 ms against 34 ms, factorization 0.30 s against 0.40 s, relative
+//! residual of the solution 1.8e-7 against 3.6e-16.
 
 use crate::error::{FemError, Result};
 use crate::sparse::SparsityPattern;
@@ -66,24 +77,68 @@ fn check_solve(factorized: bool, n: usize, rhs: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// Floating-point precision in which [`SparseLu`] stores its factors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FactorPrecision {
+    /// `f64` factors: a direct solver.
+    #[default]
+    Double,
+    /// `f32` factors: solves accurate to about `1e-7` relative, for preconditioning
+    /// and modified Newton (see the module documentation).
+    Single,
+}
+
+/// Numeric factors in the chosen precision, with the `f32` copies of the values and
+/// the right-hand side (kept, so nothing is allocated per call).
+enum LuFactors {
+    Double(NumericLu<usize, f64>),
+    Single {
+        numeric: NumericLu<usize, f32>,
+        values: Vec<f32>,
+        rhs: Vec<f32>,
+    },
+}
+
 /// Sparse LU with partial pivoting; symbolic analysis once, numeric refactorization reused.
 pub struct SparseLu {
     pattern: Arc<SparsityPattern>,
     symbolic: SymbolicLu<usize>,
-    numeric: NumericLu<usize, f64>,
+    factors: LuFactors,
     factor_mem: MemBuffer,
     solve_mem: MemBuffer,
     factorized: bool,
 }
 
 impl SparseLu {
-    /// Analyses `pattern` (fill-reducing ordering and symbolic structure).
+    /// Analyses `pattern` (fill-reducing ordering and symbolic structure); `f64` factors.
     pub fn new(pattern: Arc<SparsityPattern>) -> Result<Self> {
+        Self::with_precision(pattern, FactorPrecision::Double)
+    }
+
+    /// As [`SparseLu::new`], with the factors kept in `precision`.
+    pub fn with_precision(
+        pattern: Arc<SparsityPattern>,
+        precision: FactorPrecision,
+    ) -> Result<Self> {
         let symbolic = factorize_symbolic_lu(symbolic_ref(&pattern), LuSymbolicParams::default())
             .map_err(|e| FemError::LinearSolver(format!("symbolic LU failed: {e:?}")))?;
         let p = par();
-        let freq = symbolic.factorize_numeric_lu_scratch::<f64>(p, Default::default());
-        let sreq = symbolic.solve_in_place_scratch::<f64>(1, p);
+        let (freq, sreq, factors) = match precision {
+            FactorPrecision::Double => (
+                symbolic.factorize_numeric_lu_scratch::<f64>(p, Default::default()),
+                symbolic.solve_in_place_scratch::<f64>(1, p),
+                LuFactors::Double(NumericLu::new()),
+            ),
+            FactorPrecision::Single => (
+                symbolic.factorize_numeric_lu_scratch::<f32>(p, Default::default()),
+                symbolic.solve_in_place_scratch::<f32>(1, p),
+                LuFactors::Single {
+                    numeric: NumericLu::new(),
+                    values: vec![0.0; pattern.nnz()],
+                    rhs: vec![0.0; pattern.n()],
+                },
+            ),
+        };
         let alloc = |r: StackReq| {
             MemBuffer::try_new(r).map_err(|_| FemError::LinearSolver("out of memory".into()))
         };
@@ -92,9 +147,17 @@ impl SparseLu {
             solve_mem: alloc(sreq)?,
             pattern,
             symbolic,
-            numeric: NumericLu::new(),
+            factors,
             factorized: false,
         })
+    }
+
+    /// The precision of the factors.
+    pub fn precision(&self) -> FactorPrecision {
+        match self.factors {
+            LuFactors::Double(_) => FactorPrecision::Double,
+            LuFactors::Single { .. } => FactorPrecision::Single,
+        }
     }
 
     /// The pattern this solver was analysed for.
@@ -106,13 +169,38 @@ impl SparseLu {
     pub fn factorize(&mut self, values: &[f64]) -> Result<()> {
         check_values(&self.pattern, values)?;
         self.factorized = false;
-        let a = SparseColMatRef::new(symbolic_ref(&self.pattern), values);
+        let sym = symbolic_ref(&self.pattern);
         let stack = MemStack::new(&mut self.factor_mem);
-        self.symbolic
-            .factorize_numeric_lu(&mut self.numeric, a, par(), stack, Default::default())
-            .map_err(|e| {
-                FemError::LinearSolver(format!("LU factorization failed (singular matrix?): {e:?}"))
-            })?;
+        let failed = |e| {
+            FemError::LinearSolver(format!("LU factorization failed (singular matrix?): {e:?}"))
+        };
+        match &mut self.factors {
+            LuFactors::Double(numeric) => {
+                let a = SparseColMatRef::new(sym, values);
+                self.symbolic
+                    .factorize_numeric_lu(numeric, a, par(), stack, Default::default())
+                    .map_err(failed)?;
+            }
+            LuFactors::Single {
+                numeric,
+                values: v32,
+                ..
+            } => {
+                for (k, (d, &v)) in v32.iter_mut().zip(values).enumerate() {
+                    *d = v as f32;
+                    if !d.is_finite() {
+                        return Err(FemError::LinearSolver(format!(
+                            "matrix entry {k} ({v:e}) is outside the single-precision range \
+                             of the factors; use double precision"
+                        )));
+                    }
+                }
+                let a = SparseColMatRef::new(sym, v32.as_slice());
+                self.symbolic
+                    .factorize_numeric_lu(numeric, a, par(), stack, Default::default())
+                    .map_err(failed)?;
+            }
+        }
         self.factorized = true;
         Ok(())
     }
@@ -130,13 +218,41 @@ impl SparseLu {
     fn solve_impl(&mut self, rhs: &mut [f64], transpose: bool) -> Result<()> {
         let n = self.pattern.n();
         check_solve(self.factorized, n, rhs)?;
-        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
-        let b = MatMut::from_column_major_slice_mut(rhs, n, 1);
         let stack = MemStack::new(&mut self.solve_mem);
-        if transpose {
-            lu.solve_transpose_in_place_with_conj(Conj::No, b, par(), stack);
-        } else {
-            lu.solve_in_place_with_conj(Conj::No, b, par(), stack);
+        match &mut self.factors {
+            LuFactors::Double(numeric) => {
+                let lu = LuRef::new_unchecked(&self.symbolic, numeric);
+                let b = MatMut::from_column_major_slice_mut(rhs, n, 1);
+                if transpose {
+                    lu.solve_transpose_in_place_with_conj(Conj::No, b, par(), stack);
+                } else {
+                    lu.solve_in_place_with_conj(Conj::No, b, par(), stack);
+                }
+            }
+            LuFactors::Single {
+                numeric, rhs: b32, ..
+            } => {
+                for (d, &v) in b32.iter_mut().zip(rhs.iter()) {
+                    *d = v as f32;
+                }
+                if let Some(k) = b32.iter().position(|v| !v.is_finite()) {
+                    return Err(FemError::LinearSolver(format!(
+                        "right-hand side component {k} ({:e}) is outside the single-precision \
+                         range of the factors",
+                        rhs[k]
+                    )));
+                }
+                let lu = LuRef::new_unchecked(&self.symbolic, numeric);
+                let b = MatMut::from_column_major_slice_mut(b32.as_mut_slice(), n, 1);
+                if transpose {
+                    lu.solve_transpose_in_place_with_conj(Conj::No, b, par(), stack);
+                } else {
+                    lu.solve_in_place_with_conj(Conj::No, b, par(), stack);
+                }
+                for (d, &v) in rhs.iter_mut().zip(b32.iter()) {
+                    *d = v as f64;
+                }
+            }
         }
         if let Some(k) = rhs.iter().position(|v| !v.is_finite()) {
             return Err(FemError::LinearSolver(format!(

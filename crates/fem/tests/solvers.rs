@@ -4,8 +4,9 @@
 
 use nalgebra::{DMatrix, DVector};
 use std::sync::Arc;
+use voxrs_fem::krylov::{Gmres, GmresOptions};
 use voxrs_fem::sparse::{mul_vec, SparsityPattern};
-use voxrs_fem::{SparseCholesky, SparseLu};
+use voxrs_fem::{FactorPrecision, SparseCholesky, SparseLu};
 
 struct Lcg(u64);
 impl Lcg {
@@ -86,6 +87,81 @@ fn rel_err(a: &[f64], b: &[f64]) -> f64 {
         .sqrt();
     let den: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt();
     num / den
+}
+
+/// Single-precision factors: the solve is accurate to the f32 rounding (a few 1e-7 on
+/// these well-conditioned systems), also transposed; as the preconditioner of GMRES
+/// the f64 solution is recovered to 1e-13 in a few iterations.
+#[test]
+fn single_precision_lu_solves_to_f32_accuracy_and_preconditions_gmres_to_f64() {
+    let mut rng = Lcg(23);
+    for &n in &[40usize, 300] {
+        let p = random_pattern(n, &mut rng);
+        let v = random_values(&p, &mut rng, false);
+        let b: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+        let xd = dense(&p, &v)
+            .lu()
+            .solve(&DVector::from_vec(b.clone()))
+            .unwrap();
+        let mut lu = SparseLu::with_precision(p.clone(), FactorPrecision::Single).unwrap();
+        assert_eq!(lu.precision(), FactorPrecision::Single);
+        lu.factorize(&v).unwrap();
+        let mut x = b.clone();
+        lu.solve_in_place(&mut x).unwrap();
+        let e = rel_err(&x, xd.as_slice());
+        println!("n = {n}: single-precision LU vs dense rel. error {e:.2e}");
+        assert!(e < 1e-5 && e > 1e-12, "n={n}: rel. error {e:e}");
+        let mut xt = b.clone();
+        lu.solve_transpose_in_place(&mut xt).unwrap();
+        let xdt = dense(&p, &v)
+            .transpose()
+            .lu()
+            .solve(&DVector::from_vec(b.clone()))
+            .unwrap();
+        assert!(rel_err(&xt, xdt.as_slice()) < 1e-5);
+        let mut g = Gmres::new(
+            n,
+            GmresOptions {
+                restart: 20,
+                max_iterations: 20,
+                rtol: 1e-14,
+                atol: 0.0,
+            },
+        )
+        .unwrap();
+        let mut xg = vec![0.0; n];
+        let rep = g
+            .solve(
+                |x, y| {
+                    mul_vec(&p, &v, x, y);
+                    Ok(())
+                },
+                |r| lu.solve_in_place(r),
+                &b,
+                &mut xg,
+            )
+            .unwrap();
+        let eg = rel_err(&xg, xd.as_slice());
+        println!(
+            "  GMRES with the f32 factors: {} iterations, error {eg:.2e}",
+            rep.iterations
+        );
+        assert!(
+            eg < 1e-12 && rep.iterations <= 4,
+            "{} iterations, {eg:e}",
+            rep.iterations
+        );
+    }
+    // An entry beyond the f32 range is an error naming it, not an infinite factor.
+    let p = random_pattern(10, &mut rng);
+    let mut v = random_values(&p, &mut rng, false);
+    v[3] = 1e300;
+    let mut lu = SparseLu::with_precision(p, FactorPrecision::Single).unwrap();
+    let err = lu.factorize(&v).unwrap_err().to_string();
+    assert!(
+        err.contains("entry 3") && err.contains("single-precision"),
+        "{err}"
+    );
 }
 
 #[test]

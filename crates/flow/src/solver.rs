@@ -36,7 +36,8 @@ use std::sync::Arc;
 use std::time::Instant;
 use voxrs_fem::krylov::{Gmres, GmresOptions};
 use voxrs_fem::{
-    Assembler, CellValues, DirichletBc, DofMap, EdgeKind, EdgeValues, FemError, Mesh, SparseLu,
+    Assembler, CellValues, DirichletBc, DofMap, EdgeKind, EdgeValues, FactorPrecision, FemError,
+    Mesh, SparseLu,
 };
 
 /// A body force [N/m^3] and mass source [1/s] as a function of position and time
@@ -102,6 +103,19 @@ impl LinearSolverMode {
                 allowed: "\"direct\", \"modified_newton\" or \"gmres_stale_lu\"".into(),
             }),
         }
+    }
+}
+
+/// Parses a factor precision name: `"single"` or `"double"`.
+pub fn parse_factor_precision(s: &str) -> Result<FactorPrecision> {
+    match s {
+        "single" => Ok(FactorPrecision::Single),
+        "double" => Ok(FactorPrecision::Double),
+        other => Err(FlowError::InvalidParameter {
+            field: "factor_precision",
+            value: other.to_string(),
+            allowed: "\"single\" or \"double\"".into(),
+        }),
     }
 }
 
@@ -171,6 +185,13 @@ pub struct FlowOptions {
     /// `rho_inf = 1`): with the rate of the continuous solution, or zero, as initial
     /// data the run is first order (measured; docs/flow.md).
     pub consistent_start: bool,
+    /// Precision of the LU factors of the `ModifiedNewton` and `GmresStaleLu` modes
+    /// (`Direct` always factors in double precision). Single-precision factors
+    /// halve the bytes each back-substitution streams; their `1e-7` relative
+    /// perturbation is far below the staleness of reused factors, and the Newton
+    /// residual itself is always evaluated in double precision, so the converged
+    /// step is the same to the Newton tolerance (`tests/linear_solvers.rs`).
+    pub factor_precision: FactorPrecision,
     /// Take the pressure in the residual at t_{n+1} instead of t_{n+alpha_f}
     /// (as Bazilevs et al. 2007 do for incompressible flow, where the pressure is a
     /// Lagrange multiplier without a rate). Default off: measured on the
@@ -204,6 +225,7 @@ impl Default for FlowOptions {
             stabilization_dt: 0.0,
             consistent_start: true,
             pressure_at_step_end: false,
+            factor_precision: FactorPrecision::Double,
         }
     }
 }
@@ -379,7 +401,11 @@ impl FlowSolver {
         let (flat, offsets) = dofmap.cell_dofs(&mesh);
         let assembler = Assembler::new(dofmap.n_dofs(), &flat, &offsets, &[]).map_err(fem)?;
         let pattern = assembler.pattern().clone();
-        let lu = SparseLu::new(pattern.clone()).map_err(fem)?;
+        let precision = match opts.effective_linear_solver() {
+            LinearSolverMode::Direct => FactorPrecision::Double,
+            _ => opts.factor_precision,
+        };
+        let lu = SparseLu::with_precision(pattern.clone(), precision).map_err(fem)?;
         let mut natural_edges = Vec::new();
         let mut strong_nodes = Vec::new();
         for (k, bc) in bcs.iter().enumerate() {
@@ -964,9 +990,12 @@ impl FlowSolver {
         for it in 0..=self.opts.max_iterations {
             self.update_levels();
             let ta = Instant::now();
-            // GMRES mode: the Jacobian is assembled only once the residual says another
-            // iteration is needed.
-            let with_jac = need_factor && !krylov;
+            // GMRES mode: the Jacobian is assembled with the first residual of the step
+            // (a step always needs one iteration), later only once the residual says
+            // another iteration is needed. (Reusing the first Jacobian for the whole step
+            // was measured: the lagged Newton then needs a third iteration, no gain.)
+            let joint = krylov && it == 0;
+            let with_jac = (need_factor && !krylov) || joint;
             self.assemble(with_jac, false, t_af)?;
             self.dirichlet.zero_constrained(&mut self.res);
             let r = voxrs_fem::sparse::norm2(&self.res);
@@ -1007,7 +1036,9 @@ impl FlowSolver {
             if krylov {
                 // The current Jacobian (values only) with the strong conditions.
                 let ta = Instant::now();
-                self.assemble_parts(true, false, false, t_af)?;
+                if !joint {
+                    self.assemble_parts(true, false, false, t_af)?;
+                }
                 let pattern = self.assembler.pattern().clone();
                 self.dirichlet.apply(&pattern, &mut self.jac, None, None);
                 rep.assembly_s += ta.elapsed().as_secs_f64();

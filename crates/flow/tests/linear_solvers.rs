@@ -4,7 +4,7 @@
 
 mod common;
 use common::*;
-use voxrs_fem::CellKind;
+use voxrs_fem::{CellKind, FactorPrecision};
 use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode};
 use voxrs_flow::state::FlowModel;
@@ -17,12 +17,22 @@ struct Run {
 }
 
 fn run(model: FlowModel, mode: LinearSolverMode, steps: usize) -> Run {
+    run_with(model, mode, FactorPrecision::Double, steps)
+}
+
+fn run_with(
+    model: FlowModel,
+    mode: LinearSolverMode,
+    factor_precision: FactorPrecision,
+    steps: usize,
+) -> Run {
     let mesh = channel(24, 8, 0.02, 0.004, CellKind::Quad4, 0.2);
     let opts = FlowOptions {
         model,
         dt: 1e-4,
         rho_inf: 0.5,
         linear_solver: mode,
+        factor_precision,
         ..Default::default()
     };
     let bcs = vec![
@@ -97,6 +107,46 @@ fn gmres_with_stale_lu_matches_direct_newton() {
             gmres.factorizations,
             direct.factorizations
         );
+    }
+}
+
+/// Single-precision factors (GMRES and modified Newton): the residual is evaluated in
+/// double precision, so the steps converge to the same solution to the Newton
+/// tolerance, with about as many iterations as with double-precision factors.
+#[test]
+fn single_precision_factors_give_the_same_steps() {
+    let steps = 15;
+    for model in [FlowModel::Compressible, FlowModel::Incompressible] {
+        let direct = run(model, LinearSolverMode::Direct, steps);
+        for mode in [
+            LinearSolverMode::GmresStaleLu,
+            LinearSolverMode::ModifiedNewton,
+        ] {
+            let double = run(model, mode, steps);
+            let single = run_with(model, mode, FactorPrecision::Single, steps);
+            let (dv, dp) = rel_diff(&direct.state, &single.state);
+            println!(
+                "{model:?} {mode:?}: f32 factors {} it / {} LU / {} GMRES it, f64 factors \
+                 {} it / {} LU / {} GMRES it; f32 - direct: v {dv:.2e}, p {dp:.2e}",
+                single.iterations,
+                single.factorizations,
+                single.gmres_iterations,
+                double.iterations,
+                double.factorizations,
+                double.gmres_iterations
+            );
+            assert!(
+                dv < 1e-7 && dp < 1e-7,
+                "{mode:?} f32 vs direct: {dv:e} {dp:e}"
+            );
+            let work = |r: &Run| r.iterations + r.gmres_iterations;
+            assert!(
+                work(&single) <= work(&double) + steps / 3,
+                "{mode:?}: f32 factors need {} iterations, f64 {}",
+                work(&single),
+                work(&double)
+            );
+        }
     }
 }
 

@@ -101,7 +101,10 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 /// ``linear_solver`` is ``"direct"``, ``"modified_newton"`` or ``"gmres_stale_lu"``;
 /// left out it follows ``reuse_factorization`` (default on: GMRES preconditioned by
 /// stale LU factors for compressible air, modified Newton for incompressible, the
-/// faster by the benchmark's mean step time; off: direct).
+/// faster by the benchmark's mean step time; off: direct). ``factor_precision``
+/// (``"single"`` by default, or ``"double"``) is the precision of the reused LU
+/// factors of those two modes; the residual is always evaluated in double precision
+/// and ``"direct"`` always factors in double precision.
 #[pyclass(name = "FlowSimulation", module = "voxrs._core")]
 pub struct PyFlowSimulation {
     inner: FlowSolver,
@@ -110,7 +113,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -128,7 +131,10 @@ impl PyFlowSimulation {
         linear_solver: Option<&str>,
         gmres_rtol: f64,
         gmres_refactor_iterations: usize,
+        factor_precision: &str,
     ) -> PyResult<Self> {
+        let factor_precision =
+            voxrs_flow::solver::parse_factor_precision(factor_precision).map_err(flow_err)?;
         let predictor = Predictor::parse(predictor).map_err(flow_err)?;
         let model = FlowModel::parse(model).map_err(flow_err)?;
         let thermal = ThermalModel::parse(thermal).map_err(flow_err)?;
@@ -176,6 +182,7 @@ impl PyFlowSimulation {
             linear_solver,
             gmres_rtol,
             gmres_refactor_iterations,
+            factor_precision,
             max_iterations,
             rtol,
             xtol,
