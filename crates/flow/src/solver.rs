@@ -990,11 +990,12 @@ impl FlowSolver {
         for it in 0..=self.opts.max_iterations {
             self.update_levels();
             let ta = Instant::now();
-            // GMRES mode: the Jacobian is assembled with the first residual of the step
-            // (a step always needs one iteration), later only once the residual says
-            // another iteration is needed. (Reusing the first Jacobian for the whole step
-            // was measured: the lagged Newton then needs a third iteration, no gain.)
-            let joint = krylov && it == 0;
+            // GMRES mode: the Jacobian is assembled together with the residual (one pass)
+            // while the iteration count of the last step says another iteration will be
+            // needed (always at the first iteration); otherwise only once the residual
+            // says so. (Reusing the first Jacobian for the whole step was measured: the
+            // lagged Newton then needs a third iteration, no gain.)
+            let joint = krylov && it < self.last_report.iterations.max(1);
             let with_jac = (need_factor && !krylov) || joint;
             self.assemble(with_jac, false, t_af)?;
             self.dirichlet.zero_constrained(&mut self.res);
