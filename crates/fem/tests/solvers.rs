@@ -78,6 +78,17 @@ fn dense(p: &SparsityPattern, v: &[f64]) -> DMatrix<f64> {
     m
 }
 
+/// Dense LU solution of `A x = b` (or `A^T x = b`) with nalgebra.
+fn dense_solve(p: &SparsityPattern, v: &[f64], b: &[f64], transpose: bool) -> Vec<f64> {
+    let a = dense(p, v);
+    let a = if transpose { a.transpose() } else { a };
+    a.lu()
+        .solve(&DVector::from_vec(b.to_vec()))
+        .unwrap()
+        .as_slice()
+        .to_vec()
+}
+
 fn rel_err(a: &[f64], b: &[f64]) -> f64 {
     let num: f64 = a
         .iter()
@@ -99,26 +110,18 @@ fn single_precision_lu_solves_to_f32_accuracy_and_preconditions_gmres_to_f64() {
         let p = random_pattern(n, &mut rng);
         let v = random_values(&p, &mut rng, false);
         let b: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-        let xd = dense(&p, &v)
-            .lu()
-            .solve(&DVector::from_vec(b.clone()))
-            .unwrap();
+        let xd = dense_solve(&p, &v, &b, false);
         let mut lu = SparseLu::with_precision(p.clone(), FactorPrecision::Single).unwrap();
         assert_eq!(lu.precision(), FactorPrecision::Single);
         lu.factorize(&v).unwrap();
         let mut x = b.clone();
         lu.solve_in_place(&mut x).unwrap();
-        let e = rel_err(&x, xd.as_slice());
+        let e = rel_err(&x, &xd);
         println!("n = {n}: single-precision LU vs dense rel. error {e:.2e}");
         assert!(e < 1e-5 && e > 1e-12, "n={n}: rel. error {e:e}");
         let mut xt = b.clone();
         lu.solve_transpose_in_place(&mut xt).unwrap();
-        let xdt = dense(&p, &v)
-            .transpose()
-            .lu()
-            .solve(&DVector::from_vec(b.clone()))
-            .unwrap();
-        assert!(rel_err(&xt, xdt.as_slice()) < 1e-5);
+        assert!(rel_err(&xt, &dense_solve(&p, &v, &b, true)) < 1e-5);
         let mut g = Gmres::new(
             n,
             GmresOptions {
@@ -141,7 +144,7 @@ fn single_precision_lu_solves_to_f32_accuracy_and_preconditions_gmres_to_f64() {
                 &mut xg,
             )
             .unwrap();
-        let eg = rel_err(&xg, xd.as_slice());
+        let eg = rel_err(&xg, &xd);
         println!(
             "  GMRES with the f32 factors: {} iterations, error {eg:.2e}",
             rep.iterations
@@ -171,25 +174,17 @@ fn lu_matches_dense_solve_on_random_systems() {
         let p = random_pattern(n, &mut rng);
         let v = random_values(&p, &mut rng, false);
         let b: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-        let xd = dense(&p, &v)
-            .lu()
-            .solve(&DVector::from_vec(b.clone()))
-            .unwrap();
+        let xd = dense_solve(&p, &v, &b, false);
         let mut x = b.clone();
         let mut lu = SparseLu::new(p.clone()).unwrap();
         lu.factorize(&v).unwrap();
         lu.solve_in_place(&mut x).unwrap();
-        let e = rel_err(&x, xd.as_slice());
+        let e = rel_err(&x, &xd);
         assert!(e < 1e-12, "n={n}: LU vs dense rel. error {e:e}");
         // transpose solve
         let mut xt = b.clone();
         lu.solve_transpose_in_place(&mut xt).unwrap();
-        let xdt = dense(&p, &v)
-            .transpose()
-            .lu()
-            .solve(&DVector::from_vec(b))
-            .unwrap();
-        assert!(rel_err(&xt, xdt.as_slice()) < 1e-12);
+        assert!(rel_err(&xt, &dense_solve(&p, &v, &b, true)) < 1e-12);
     }
 }
 

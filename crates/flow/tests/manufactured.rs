@@ -114,12 +114,13 @@ fn solve(
     s
 }
 
-/// L2 norm of (u_h - u) for the velocity (fields 0, 1) or the pressure (field 2),
-/// with `u` either the exact solution or another discrete solution on the same mesh.
-fn l2_error(s: &FlowSolver, other: Option<&FlowSolver>, fields: &[usize]) -> f64 {
+/// `(u_h - u, JxW)` at every quadrature point for field `f` (0, 1: velocity, 2:
+/// pressure), with `u` either the exact solution or another discrete solution on the
+/// same mesh.
+fn point_differences(s: &FlowSolver, other: Option<&FlowSolver>, f: usize) -> Vec<(f64, f64)> {
     let mesh = s.mesh();
     let mut cv = CellValues::new(4);
-    let mut e2 = 0.0;
+    let mut out = Vec::new();
     let mut buf = Vec::new();
     for c in 0..mesh.n_cells() {
         let nodes = mesh.cell(c);
@@ -128,23 +129,46 @@ fn l2_error(s: &FlowSolver, other: Option<&FlowSolver>, fields: &[usize]) -> f64
         cv.reinit(mesh.cell_kind(c), &buf).unwrap();
         for q in 0..cv.n_points() {
             let nb = cv.basis(q);
-            for &f in fields {
-                let mut uh = 0.0;
-                let mut ur = 0.0;
-                for (a, &nd) in nodes.iter().enumerate() {
-                    uh += nb[a] * s.state()[3 * nd + f];
-                    if let Some(o) = other {
-                        ur += nb[a] * o.state()[3 * nd + f];
-                    }
+            let (mut uh, mut ur) = (0.0, 0.0);
+            for (a, &nd) in nodes.iter().enumerate() {
+                uh += nb[a] * s.state()[3 * nd + f];
+                if let Some(o) = other {
+                    ur += nb[a] * o.state()[3 * nd + f];
                 }
-                if other.is_none() {
-                    ur = exact(cv.point(q), s.time()).0[f];
-                }
-                e2 += (uh - ur).powi(2) * cv.jxw(q);
             }
+            if other.is_none() {
+                ur = exact(cv.point(q), s.time()).0[f];
+            }
+            out.push((uh - ur, cv.jxw(q)));
         }
     }
-    e2.sqrt()
+    out
+}
+
+/// L2 norm of (u_h - u) over `fields` (see [`point_differences`]).
+fn l2_error(s: &FlowSolver, other: Option<&FlowSolver>, fields: &[usize]) -> f64 {
+    fields
+        .iter()
+        .flat_map(|&f| point_differences(s, other, f))
+        .map(|(d, w)| d * d * w)
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// L2 norm of the pressure difference to `other` with the mean difference removed:
+/// the pressure of an enclosed incompressible flow (velocity given on the whole
+/// boundary) is defined only up to a constant. With K = 1e15 Pa that constant is held
+/// by the `(1/K) dp/dt` term alone, i.e. by round-off, and wanders between runs
+/// (measured: the plain L2 differences were 2.5e-3, 2.5e-3, 4.9e-4, fitted rate 1.2,
+/// while the mean-free ones fall by 4.0 per halving).
+fn pressure_l2_modulo_mean(s: &FlowSolver, other: &FlowSolver) -> f64 {
+    let d = point_differences(s, Some(other), 2);
+    let area: f64 = d.iter().map(|(_, w)| w).sum();
+    let mean = d.iter().map(|(v, w)| v * w).sum::<f64>() / area;
+    d.iter()
+        .map(|(v, w)| (v - mean).powi(2) * w)
+        .sum::<f64>()
+        .sqrt()
 }
 
 #[test]
@@ -163,42 +187,6 @@ fn manufactured_solution_converges_at_second_order_in_space() {
     println!("fitted spatial rates: velocity {rv:.3}, pressure {rp:.3}");
     assert!((rv - 2.0).abs() < 0.2, "velocity rate {rv}");
     assert!(rp > 1.4, "pressure rate {rp}");
-}
-
-/// L2 norm of the pressure difference to `other` with the mean difference removed:
-/// the pressure of an enclosed incompressible flow (velocity given on the whole
-/// boundary) is defined only up to a constant. With K = 1e15 Pa that constant is held
-/// by the `(1/K) dp/dt` term alone, i.e. by round-off, and wanders between runs
-/// (measured: the plain L2 differences were 2.5e-3, 2.5e-3, 4.9e-4, fitted rate 1.2,
-/// while the mean-free ones fall by 4.0 per halving).
-fn pressure_l2_modulo_mean(s: &FlowSolver, other: &FlowSolver) -> f64 {
-    let mesh = s.mesh();
-    let mut cv = CellValues::new(4);
-    let mut buf = Vec::new();
-    let (mut sum, mut area, mut e2) = (0.0, 0.0, 0.0);
-    for pass in 0..2 {
-        let mean = if area > 0.0 { sum / area } else { 0.0 };
-        for c in 0..mesh.n_cells() {
-            let nodes = mesh.cell(c);
-            buf.clear();
-            buf.extend(nodes.iter().map(|&i| mesh.node(i)));
-            cv.reinit(mesh.cell_kind(c), &buf).unwrap();
-            for q in 0..cv.n_points() {
-                let nb = cv.basis(q);
-                let mut d = 0.0;
-                for (a, &nd) in nodes.iter().enumerate() {
-                    d += nb[a] * (s.state()[3 * nd + 2] - other.state()[3 * nd + 2]);
-                }
-                if pass == 0 {
-                    sum += d * cv.jxw(q);
-                    area += cv.jxw(q);
-                } else {
-                    e2 += (d - mean).powi(2) * cv.jxw(q);
-                }
-            }
-        }
-    }
-    e2.sqrt()
 }
 
 /// Temporal self-convergence on an 8 x 8 distorted mesh against dt = T/1024, with
