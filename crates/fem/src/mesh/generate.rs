@@ -8,7 +8,8 @@ use crate::error::{FemError, Result};
 /// A structured `nx` x `ny` mesh of the rectangle `[x0, x0+lx] x [y0, y0+ly]`.
 ///
 /// With `CellKind::Tri3` each quad is split along alternating diagonals. The sides are
-/// tagged `left`, `right`, `bottom`, `top`; all cells are in region 0.
+/// tagged `left`, `right`, `bottom`, `top`; all cells are in region 0. Quadratic kinds
+/// (`Tri6`, `Quad9`) give the linear mesh through [`Mesh::to_quadratic`].
 pub fn structured_rectangle(
     nx: usize,
     ny: usize,
@@ -27,6 +28,9 @@ pub fn structured_rectangle(
             size[0], size[1]
         )));
     }
+    if kind.is_quadratic() {
+        return structured_rectangle(nx, ny, origin, size, kind.linear())?.to_quadratic();
+    }
     let id = |i: usize, j: usize| j * (nx + 1) + i;
     let mut nodes = Vec::with_capacity((nx + 1) * (ny + 1));
     for j in 0..=ny {
@@ -41,17 +45,14 @@ pub fn structured_rectangle(
     for j in 0..ny {
         for i in 0..nx {
             let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-            match kind {
-                CellKind::Quad4 => cells.push((CellKind::Quad4, vec![a, b, c, d])),
-                CellKind::Tri3 => {
-                    if (i + j) % 2 == 0 {
-                        cells.push((CellKind::Tri3, vec![a, b, c]));
-                        cells.push((CellKind::Tri3, vec![a, c, d]));
-                    } else {
-                        cells.push((CellKind::Tri3, vec![a, b, d]));
-                        cells.push((CellKind::Tri3, vec![b, c, d]));
-                    }
-                }
+            if !kind.is_triangle() {
+                cells.push((CellKind::Quad4, vec![a, b, c, d]));
+            } else if (i + j) % 2 == 0 {
+                cells.push((CellKind::Tri3, vec![a, b, c]));
+                cells.push((CellKind::Tri3, vec![a, c, d]));
+            } else {
+                cells.push((CellKind::Tri3, vec![a, b, d]));
+                cells.push((CellKind::Tri3, vec![b, c, d]));
             }
         }
     }
@@ -70,12 +71,13 @@ pub fn structured_rectangle(
 }
 
 /// Moves every node not on the boundary by a reproducible pseudo-random offset of at
-/// most `fraction` times the local cell size `h` in each direction.
+/// most `fraction` times the local cell size `h` in each direction. On a quadratic
+/// mesh the mid and centre nodes move independently (curved cells); to distort a
+/// straight-sided quadratic mesh, distort the linear one, then [`Mesh::to_quadratic`].
 pub fn distort_interior(mesh: &mut Mesh, fraction: f64, h: f64, seed: u64) -> Result<()> {
     let mut on_boundary = vec![false; mesh.n_nodes()];
-    for e in mesh.exterior_faces() {
-        on_boundary[e.nodes[0]] = true;
-        on_boundary[e.nodes[1]] = true;
+    for n in mesh.exterior_nodes() {
+        on_boundary[n] = true;
     }
     let mut state = seed
         .wrapping_mul(6364136223846793005)

@@ -1,4 +1,4 @@
-//! Unstructured 2D meshes of mixed cells (tri3, quad4; room for tri6/quad9).
+//! Unstructured 2D meshes of mixed cells (tri3, quad4, tri6, quad9).
 //!
 //! A [`Mesh`] holds node coordinates, cells in a flat connectivity array with a
 //! region id each, boundary edges grouped by named tags, and named node sets.
@@ -6,6 +6,11 @@
 //! exists is usable: cells are counter-clockwise with a positive Jacobian at
 //! every corner, every node is used, every tagged edge is a face of a cell.
 //! Errors name the offending cell, edge or node by index.
+//!
+//! Quadratic cells (tri6, quad9) list their corners first, then one node per edge
+//! in the order of [`CellKind::local_edges`], then (quad9) the centre. A boundary
+//! edge is still stored by its two corners; [`Mesh::edge_nodes`] adds the mid node.
+//! [`Mesh::to_quadratic`] turns a linear mesh into a straight-sided quadratic one.
 
 mod generate;
 
@@ -14,13 +19,19 @@ pub use generate::{distort_interior, structured_rectangle};
 use crate::error::{FemError, Result};
 use std::collections::{BTreeMap, HashMap};
 
-/// The kind of a 2D cell. Node ordering is counter-clockwise, corners first.
+/// The kind of a 2D cell. Node ordering is counter-clockwise, corners first; quadratic
+/// cells then list the mid-edge nodes in the order of [`CellKind::local_edges`]
+/// (edge k from corner k to corner k+1), then (quad9) the centre node.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum CellKind {
     /// Linear triangle, 3 nodes.
     Tri3,
     /// Bilinear quadrilateral, 4 nodes.
     Quad4,
+    /// Quadratic triangle, 6 nodes (3 corners, 3 mid-edge).
+    Tri6,
+    /// Biquadratic quadrilateral, 9 nodes (4 corners, 4 mid-edge, centre).
+    Quad9,
 }
 
 impl CellKind {
@@ -29,24 +40,86 @@ impl CellKind {
         match self {
             CellKind::Tri3 => 3,
             CellKind::Quad4 => 4,
+            CellKind::Tri6 => 6,
+            CellKind::Quad9 => 9,
         }
     }
     /// Number of corner nodes (the first `n_corners` nodes of the cell).
     pub fn n_corners(self) -> usize {
-        self.n_nodes()
-    }
-    /// Local node indices of each edge, counter-clockwise.
-    pub fn local_edges(self) -> &'static [[usize; 2]] {
         match self {
-            CellKind::Tri3 => &[[0, 1], [1, 2], [2, 0]],
-            CellKind::Quad4 => &[[0, 1], [1, 2], [2, 3], [3, 0]],
+            CellKind::Tri3 | CellKind::Tri6 => 3,
+            CellKind::Quad4 | CellKind::Quad9 => 4,
         }
     }
-    /// Integer code used across the Python boundary (VTK cell type numbers).
+    /// Local corner indices of each edge, counter-clockwise.
+    pub fn local_edges(self) -> &'static [[usize; 2]] {
+        match self {
+            CellKind::Tri3 | CellKind::Tri6 => &[[0, 1], [1, 2], [2, 0]],
+            CellKind::Quad4 | CellKind::Quad9 => &[[0, 1], [1, 2], [2, 3], [3, 0]],
+        }
+    }
+    /// Local index of the mid node of edge `k` (quadratic cells), `None` for linear
+    /// cells or an edge index out of range.
+    pub fn edge_mid_node(self, k: usize) -> Option<usize> {
+        let nc = self.n_corners();
+        (self.is_quadratic() && k < nc).then_some(nc + k)
+    }
+    /// Polynomial degree of the cell's basis (1 or 2).
+    pub fn order(self) -> usize {
+        if self.is_quadratic() {
+            2
+        } else {
+            1
+        }
+    }
+    /// Whether the cell is quadratic (tri6, quad9).
+    pub fn is_quadratic(self) -> bool {
+        matches!(self, CellKind::Tri6 | CellKind::Quad9)
+    }
+    /// Whether the cell is a triangle (tri3, tri6).
+    pub fn is_triangle(self) -> bool {
+        matches!(self, CellKind::Tri3 | CellKind::Tri6)
+    }
+    /// The linear kind with the same corners (tri3 for tri6, quad4 for quad9).
+    pub fn linear(self) -> CellKind {
+        match self {
+            CellKind::Tri3 | CellKind::Tri6 => CellKind::Tri3,
+            CellKind::Quad4 | CellKind::Quad9 => CellKind::Quad4,
+        }
+    }
+    /// The quadratic kind with the same corners (tri6 for tri3, quad9 for quad4).
+    pub fn quadratic(self) -> CellKind {
+        match self {
+            CellKind::Tri3 | CellKind::Tri6 => CellKind::Tri6,
+            CellKind::Quad4 | CellKind::Quad9 => CellKind::Quad9,
+        }
+    }
+    /// The kind of the cell's edges (line2, or line3 for quadratic cells).
+    pub fn edge_kind(self) -> EdgeKind {
+        if self.is_quadratic() {
+            EdgeKind::Line3
+        } else {
+            EdgeKind::Line2
+        }
+    }
+    /// Integer code used across the Python boundary (VTK cell type numbers: 5
+    /// triangle, 9 quad, 22 quadratic triangle, 28 biquadratic quad).
     pub fn vtk_id(self) -> u8 {
         match self {
             CellKind::Tri3 => 5,
             CellKind::Quad4 => 9,
+            CellKind::Tri6 => 22,
+            CellKind::Quad9 => 28,
+        }
+    }
+    /// The kind of a VTK cell type number (see [`CellKind::vtk_id`]).
+    pub fn from_vtk_id(id: u8) -> Option<CellKind> {
+        match id {
+            5 => Some(CellKind::Tri3),
+            9 => Some(CellKind::Quad4),
+            22 => Some(CellKind::Tri6),
+            28 => Some(CellKind::Quad9),
+            _ => None,
         }
     }
 }
@@ -56,6 +129,8 @@ impl CellKind {
 pub enum EdgeKind {
     /// Two-node line.
     Line2,
+    /// Three-node line: the two ends, then the middle node.
+    Line3,
 }
 
 impl EdgeKind {
@@ -63,6 +138,7 @@ impl EdgeKind {
     pub fn n_nodes(self) -> usize {
         match self {
             EdgeKind::Line2 => 2,
+            EdgeKind::Line3 => 3,
         }
     }
 }
@@ -253,6 +329,57 @@ impl Mesh {
                 });
             }
         }
+        if self.cell_kinds[c].is_quadratic() {
+            self.check_quadratic_jacobian(c, h2)?;
+        }
+        Ok(())
+    }
+
+    /// A quadratic cell with valid corners may still fold when its edge or centre
+    /// nodes are far from their straight-sided places: its isoparametric Jacobian
+    /// must be positive at every node (where it is most often negative first) and at
+    /// the cell's centre.
+    fn check_quadratic_jacobian(&self, c: usize, h2: f64) -> Result<()> {
+        let kind = self.cell_kinds[c];
+        let el = crate::element::reference_cell(kind);
+        let conn = self.cell(c);
+        let nn = conn.len();
+        let mut g = [[0.0; 2]; crate::element::MAX_CELL_NODES];
+        let centre = if kind.is_triangle() {
+            [1.0 / 3.0, 1.0 / 3.0]
+        } else {
+            [0.0, 0.0]
+        };
+        let pts = el.node_points();
+        // det J of a straight cell is 2A (reference triangle of area 1/2) or A/4
+        // (reference square of area 4), against the corner cross products (2A, about
+        // A) of the linear test: the same relative threshold in those units.
+        let scale = if kind.is_triangle() { 1.0 } else { 0.25 };
+        for (k, xi) in pts.iter().chain(std::iter::once(&centre)).enumerate() {
+            el.populate_basis_gradients(*xi, &mut g[..nn]);
+            let mut j = [[0.0; 2]; 2];
+            for (i, &n) in conn.iter().enumerate() {
+                for a in 0..2 {
+                    for b in 0..2 {
+                        j[a][b] += self.nodes[n][a] * g[i][b];
+                    }
+                }
+            }
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            if det <= DEGENERATE_RTOL * scale * h2 {
+                let what = if k < nn {
+                    "folded (non-positive isoparametric Jacobian at a node; corner = local node index)"
+                } else {
+                    "folded (non-positive isoparametric Jacobian at its centre; corner = node count)"
+                };
+                return Err(FemError::BadCell {
+                    cell: c,
+                    what,
+                    corner: k,
+                    det,
+                });
+            }
+        }
         Ok(())
     }
 
@@ -384,12 +511,42 @@ impl Mesh {
         let id = self.tag_id(name)?;
         Ok(self.edges.iter().filter(|e| e.tag == id).copied().collect())
     }
-    /// Sorted distinct nodes on the edges tagged `name`.
+    /// All nodes of a boundary edge: its two corners (domain on the left) and, on a
+    /// quadratic cell, the mid node last (the node order of [`EdgeKind::Line3`]).
+    pub fn edge_nodes(&self, edge: &BoundaryEdge) -> Vec<usize> {
+        let mut v = edge.nodes.to_vec();
+        if let Some(m) = self.edge_mid(edge.cell, edge.nodes) {
+            v.push(m);
+        }
+        v
+    }
+
+    /// The kind of a boundary edge (that of its cell's edges).
+    pub fn edge_kind(&self, edge: &BoundaryEdge) -> EdgeKind {
+        self.cell_kinds[edge.cell].edge_kind()
+    }
+
+    /// Mid node of the face `(a, b)` of cell `c` (quadratic cells), in either orientation.
+    fn edge_mid(&self, c: usize, nodes: [usize; 2]) -> Option<usize> {
+        let kind = self.cell_kinds[c];
+        if !kind.is_quadratic() {
+            return None;
+        }
+        let conn = self.cell(c);
+        kind.local_edges().iter().enumerate().find_map(|(k, le)| {
+            let (a, b) = (conn[le[0]], conn[le[1]]);
+            ((a == nodes[0] && b == nodes[1]) || (a == nodes[1] && b == nodes[0]))
+                .then(|| conn[kind.edge_mid_node(k).unwrap_or(0)])
+        })
+    }
+
+    /// Sorted distinct nodes on the edges tagged `name` (mid nodes of quadratic edges
+    /// included).
     pub fn tag_nodes(&self, name: &str) -> Result<Vec<usize>> {
         let mut n: Vec<usize> = self
             .edges_with_tag(name)?
             .iter()
-            .flat_map(|e| e.nodes)
+            .flat_map(|e| self.edge_nodes(e))
             .collect();
         n.sort_unstable();
         n.dedup();
@@ -512,9 +669,14 @@ impl Mesh {
         out
     }
 
-    /// Sorted distinct nodes of the exterior faces (the whole boundary, tagged or not).
+    /// Sorted distinct nodes of the exterior faces (the whole boundary, tagged or not;
+    /// mid nodes of quadratic edges included).
     pub fn exterior_nodes(&self) -> Vec<usize> {
-        let mut v: Vec<usize> = self.exterior_faces().iter().flat_map(|e| e.nodes).collect();
+        let mut v: Vec<usize> = self
+            .exterior_faces()
+            .iter()
+            .flat_map(|e| self.edge_nodes(e))
+            .collect();
         v.sort_unstable();
         v.dedup();
         v
@@ -558,8 +720,33 @@ impl Mesh {
         (0..self.n_cells()).map(|c| self.cell_area(c)).sum()
     }
 
-    /// Area of cell `c` (shoelace formula on its corners).
+    /// Area of cell `c`: shoelace formula on the corners of a linear cell; the
+    /// integral of the isoparametric `det J` on a quadratic one (exact: `det J` is a
+    /// polynomial of degree 2 on tri6 and 3 in each variable on quad9), which equals
+    /// the shoelace area when the cell is straight-sided.
     pub fn cell_area(&self, c: usize) -> f64 {
+        let kind = self.cell_kinds[c];
+        if kind.is_quadratic() {
+            let el = crate::element::reference_cell(kind);
+            let rule = el.quadrature(4);
+            let conn = self.cell(c);
+            let nn = conn.len();
+            let mut g = [[0.0; 2]; crate::element::MAX_CELL_NODES];
+            let mut a = 0.0;
+            for (xi, w) in rule.points.iter().zip(&rule.weights) {
+                el.populate_basis_gradients(*xi, &mut g[..nn]);
+                let mut j = [[0.0; 2]; 2];
+                for (i, &n) in conn.iter().enumerate() {
+                    for d in 0..2 {
+                        for b in 0..2 {
+                            j[d][b] += self.nodes[n][d] * g[i][b];
+                        }
+                    }
+                }
+                a += w * (j[0][0] * j[1][1] - j[0][1] * j[1][0]);
+            }
+            return a;
+        }
         let conn = self.cell(c);
         let nc = self.cell_kinds[c].n_corners();
         let mut a = 0.0;
@@ -585,6 +772,7 @@ impl Mesh {
     }
 
     /// Shape quality of each cell: (max edge / min edge aspect ratio, minimum interior angle in degrees).
+    /// Quadratic cells: of the straight polygon through their corners.
     pub fn cell_quality(&self, c: usize) -> (f64, f64) {
         let conn = self.cell(c);
         let nc = self.cell_kinds[c].n_corners();
@@ -676,14 +864,101 @@ impl Mesh {
         for p in &mut m.nodes {
             p[0] = 2.0 * x0 - p[0];
         }
-        // Reverse each cell's orientation: keep node 0, reverse the rest.
+        // Reverse each cell's orientation: keep corner 0, reverse the other corners;
+        // quadratic cells: the mid nodes follow their edges (edge k of the mirrored
+        // cell is the old edge nc-1-k), the centre stays last.
         for c in 0..m.n_cells() {
             let (a, b) = (m.cell_offsets[c], m.cell_offsets[c + 1]);
-            m.cell_nodes[a + 1..b].reverse();
+            let nc = m.cell_kinds[c].n_corners();
+            m.cell_nodes[a + 1..a + nc].reverse();
+            if m.cell_kinds[c].is_quadratic() {
+                m.cell_nodes[a + nc..a + 2 * nc].reverse();
+            }
+            debug_assert!(b >= a + nc);
         }
         for e in &mut m.edges {
             e.nodes.swap(0, 1);
         }
         m
+    }
+
+    /// The straight-sided quadratic mesh on the same corners: tri3 -> tri6, quad4 ->
+    /// quad9, one new node at the midpoint of each edge (shared by the cells on both
+    /// sides), a quad9 centre at the mean of its four corners (the centre of the
+    /// bilinear map, so the quadratic map equals the bilinear one and the cell keeps
+    /// its shape). Corner nodes keep their indices; new nodes follow them, edge nodes
+    /// first (in order of first use by the cells), then the centres. Cells keep their
+    /// order and regions, tagged edges their corners and cells (so their tags now
+    /// cover the mid nodes too), region names stay. A node set gets the mid node of
+    /// every edge whose two ends are both in it (a set of boundary nodes then holds
+    /// the whole quadratic boundary); centres join no set. Fails if a cell is already
+    /// quadratic.
+    pub fn to_quadratic(&self) -> Result<Mesh> {
+        if let Some(c) = self.cell_kinds.iter().position(|k| k.is_quadratic()) {
+            return Err(FemError::InvalidMesh(format!(
+                "to_quadratic: cell {c} is already quadratic ({:?}); the mesh must be linear",
+                self.cell_kinds[c]
+            )));
+        }
+        let mut nodes = self.nodes.clone();
+        let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut edge_list: Vec<(usize, usize)> = Vec::new();
+        let mut conn_new: Vec<Vec<usize>> = Vec::with_capacity(self.n_cells());
+        for c in 0..self.n_cells() {
+            let kind = self.cell_kinds[c];
+            let conn = self.cell(c);
+            let mut v = conn.to_vec();
+            for le in kind.local_edges() {
+                let (a, b) = (conn[le[0]], conn[le[1]]);
+                let key = (a.min(b), a.max(b));
+                let id = *mid.entry(key).or_insert_with(|| {
+                    let (p, q) = (self.nodes[a], self.nodes[b]);
+                    nodes.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])]);
+                    edge_list.push(key);
+                    nodes.len() - 1
+                });
+                v.push(id);
+            }
+            conn_new.push(v);
+        }
+        for c in 0..self.n_cells() {
+            if self.cell_kinds[c] == CellKind::Quad4 {
+                let mut x = [0.0; 2];
+                for &n in &self.cell(c)[..4] {
+                    x[0] += 0.25 * self.nodes[n][0];
+                    x[1] += 0.25 * self.nodes[n][1];
+                }
+                nodes.push(x);
+                conn_new[c].push(nodes.len() - 1);
+            }
+        }
+        let kinds: Vec<CellKind> = self.cell_kinds.iter().map(|k| k.quadratic()).collect();
+        let mut offsets = Vec::with_capacity(self.n_cells() + 1);
+        offsets.push(0);
+        let mut flat = Vec::new();
+        for v in &conn_new {
+            flat.extend_from_slice(v);
+            offsets.push(flat.len());
+        }
+        let mut m = Mesh::from_flat(nodes, kinds, offsets, flat, self.regions.clone())?;
+        m.region_names = self.region_names.clone();
+        m.tag_names = self.tag_names.clone();
+        m.edges = self.edges.clone();
+        for (name, set) in &self.node_sets {
+            let mut inset = vec![false; self.n_nodes()];
+            for &n in set {
+                inset[n] = true;
+            }
+            let mut v = set.clone();
+            for &(a, b) in &edge_list {
+                if inset[a] && inset[b] {
+                    v.push(mid[&(a, b)]);
+                }
+            }
+            v.sort_unstable();
+            m.node_sets.insert(name.clone(), v);
+        }
+        m.validate()?;
+        Ok(m)
     }
 }

@@ -95,6 +95,9 @@ impl CellGeometry {
         let rule = match kind {
             CellKind::Quad4 => quad_rule(2),
             CellKind::Tri3 => triangle_rule(2),
+            CellKind::Tri6 | CellKind::Quad9 => {
+                return Err(crate::solid::model::quadratic_refused(c, kind))
+            }
         };
         let nn = el.n_nodes();
         let coords: Vec<[f64; 2]> = mesh.cell(c).iter().map(|&n| mesh.node(n)).collect();
@@ -121,9 +124,10 @@ impl CellGeometry {
                 })?;
             g.jxw[q] = det * rule.weights[q];
         }
-        let centre = match kind {
-            CellKind::Quad4 => [0.0, 0.0],
-            CellKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
+        let centre = if kind.is_triangle() {
+            [1.0 / 3.0, 1.0 / 3.0]
+        } else {
+            [0.0, 0.0]
         };
         el.populate_basis_gradients(centre, &mut dref);
         physical_gradients(&dref, &coords, &mut g.centre_grads).map_err(|det| {

@@ -67,6 +67,9 @@ impl SolidModel {
         formulation: QuadFormulation,
     ) -> Result<Self> {
         let mesh: Arc<Mesh> = mesh.into();
+        if let Some(c) = mesh.cell_kinds().iter().position(|k| k.is_quadratic()) {
+            return Err(quadratic_refused(c, mesh.cell_kind(c)));
+        }
         let mut by_region = BTreeMap::new();
         for (k, (r, m)) in materials.iter().enumerate() {
             m.validate()
@@ -683,4 +686,13 @@ impl SolidModel {
         }
         Ok(out)
     }
+}
+
+/// The error of a quadratic cell given to the solid solver: its kernels (F-bar,
+/// stack buffers of [`crate::solid::element::MAX_DOFS`] dofs) are for tri3/quad4.
+pub(crate) fn quadratic_refused(c: usize, kind: crate::mesh::CellKind) -> FemError {
+    FemError::InvalidMesh(format!(
+        "cell {c} is {kind:?}: quadratic cells are not supported by the solid solver \
+         (tri3/quad4 only; its F-bar formulation is for quad4)"
+    ))
 }
