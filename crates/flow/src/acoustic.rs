@@ -67,7 +67,14 @@ pub fn helmholtz_modes(
             Ok(())
         }
     };
-    let init = || (CellValues::new(2), Vec::with_capacity(4));
+    // Degree 2 (exact Q1/P1 mass on affine cells, as verified); 4 when the mesh has
+    // quadratic cells (exact P2/Q2 mass on straight cells).
+    let degree = if mesh.cell_kinds().iter().any(|k| k.is_quadratic()) {
+        4
+    } else {
+        2
+    };
+    let init = || (CellValues::new(degree), Vec::with_capacity(4));
     asm.assemble(Some(&mut k.values), None, init, kernel(false))?;
     asm.assemble(Some(&mut m.values), None, init, kernel(true))?;
     let mut fixed = vec![false; mesh.n_nodes()];

@@ -12,8 +12,12 @@
 //! is therefore chi = 0, and
 //! chi > 0 is for shear-dominated motions next to small cells.
 //!
-//! The nodes of the constrained set (by default every node on the mesh boundary)
-//! get prescribed displacements; the interior follows from `K u = 0`.
+//! The nodes of the constrained set (by default every node on the mesh boundary,
+//! mid nodes of quadratic edges included) get prescribed displacements; the
+//! interior follows from `K u = 0`. Quadratic cells (tri6, quad9) are supported:
+//! the pseudo-solid is then discretized with the same quadratic elements, so the
+//! mid and centre nodes move with it (cells may curve); the quality check reads
+//! their corners.
 //!
 //! Assembled on the reference mesh, `K` is constant: it is reduced by the strong
 //! conditions and factored once (sparse Cholesky); each motion costs one lifting
@@ -63,13 +67,16 @@ fn signed_area(corners: &[[f64; 2]]) -> f64 {
 }
 
 /// Quality of a cell with `corners` whose reference area is `reference_area` (see the
-/// module documentation).
+/// module documentation). Quadratic cells: the quality of their corner polygon
+/// (`corners` may hold all the cell's nodes; only the corners are read); a folded
+/// quadratic map is caught by the Jacobian checks of the flow solver.
 pub fn cell_quality(kind: CellKind, corners: &[[f64; 2]], reference_area: f64) -> f64 {
+    let corners = &corners[..kind.n_corners().min(corners.len())];
     let area = signed_area(corners);
     let ratio = area / reference_area;
-    match kind {
-        CellKind::Tri3 => ratio,
-        CellKind::Quad4 => {
+    match kind.linear() {
+        CellKind::Tri3 | CellKind::Tri6 => ratio,
+        CellKind::Quad4 | CellKind::Quad9 => {
             let mut cmin = f64::INFINITY;
             for i in 0..4 {
                 let p = corners[i];
@@ -153,10 +160,17 @@ impl MeshMotion {
         let (chi, nu) = (opts.stiffening_exponent, opts.poisson_ratio);
         let m = &mesh;
         let mut values = vec![0.0; pattern.nnz()];
+        // Degree 2 as verified on linear meshes; degree 4 (exact stiffness of straight
+        // quadratic cells, no spurious modes) when the mesh has quadratic cells.
+        let degree = if mesh.cell_kinds().iter().any(|k| k.is_quadratic()) {
+            4
+        } else {
+            2
+        };
         asm.assemble(
             Some(&mut values),
             None,
-            || (CellValues::new(2), Vec::with_capacity(4)),
+            || (CellValues::new(degree), Vec::with_capacity(4)),
             |(cv, buf): &mut (CellValues, Vec<[f64; 2]>), local| {
                 let e = local.element;
                 buf.clear();

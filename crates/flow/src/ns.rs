@@ -1,4 +1,5 @@
-//! Stabilized ALE Navier–Stokes element kernel (equal-order Q1/Q1 and P1/P1).
+//! Stabilized ALE Navier–Stokes element kernel (equal-order Q1/Q1 and P1/P1, and
+//! Q2/Q2 and P2/P2 on quad9 and tri6 cells).
 //!
 //! Unknowns per node: `(v_x, v_y, p)` (m/s, m/s, Pa gauge). On the configuration
 //! `x_{n+alpha_f}` of the moving mesh, with mesh velocity `w` and advective velocity
@@ -9,9 +10,16 @@
 //! r_C = (1/K) (dp/dt|_chi + a·grad p) + div v - s              (continuity, 1/s)
 //! ```
 //!
-//! (`rho(p) = rho_0 (1 + p/K)`; the viscous term `mu lap v` of `r_M` is dropped, it
-//! vanishes on affine cells for linear elements). The weak form, for test functions
-//! `(q_v, q_p)`:
+//! (`rho(p) = rho_0 (1 + p/K)`). On linear cells the viscous term `- mu lap v` of
+//! `r_M` is dropped: it vanishes on affine cells for linear elements, and keeping
+//! the verified Q1/P1 results unchanged matters more than the small
+//! non-parallelogram term. On quadratic cells it is kept, `r_M = ... - mu lap v`,
+//! with `lap v` from the physical second derivatives of the basis
+//! ([`CellValues::with_hessians`], map curvature included): then the strong
+//! residual vanishes for every solution of the PDE in the discrete space, and the
+//! stabilized method is consistent for it (a plane Poiseuille flow, parabolic
+//! velocity and linear pressure, is then the exact discrete solution). The weak
+//! form, for test functions `(q_v, q_p)`:
 //!
 //! ```text
 //! (q_v, rho(dv/dt + a·grad v) - f) + (mu grad q_v, grad v) - (div q_v, p) - <q_v, t>_N
@@ -31,7 +39,13 @@
 //! ```
 //!
 //! with `h_UGN = 2|a~| / sum_a |a~·grad N_a|` (length in the flow direction) and
-//! `h` the cell size (sqrt of the area for quads, sqrt(2 area) for triangles). The
+//! `h` the cell size (sqrt of the area for quads, sqrt(2 area) for triangles),
+//! divided by the element order p on quadratic cells (`h/p`, the node spacing, as
+//! in Codina, CMAME 156 (1998) 185, and Tezduyar & Osawa's element-length
+//! scaling): used in the viscous limit, in `tau_C` and as `h_UGN` at rest. `h_UGN`
+//! itself comes from the basis gradients, so it already carries the order (1D
+//! quadratic element: `h` at the centre, `h/4` at the ends) and is not divided
+//! again. The `2/dt` limit is unchanged. The
 //! parameters (and the SUPG weight) use the advective velocity `a~ = v~ - w` with
 //! `v~ = v_n + alpha_f dt v̇_n`, extrapolated to `t_{n+alpha_f}` from known data: it
 //! is constant during the Newton iterations, so the Jacobian below is exactly the
@@ -39,7 +53,29 @@
 //! and it lags the solution only at second order in dt.
 
 use crate::state::IdealGas;
-use voxrs_fem::CellValues;
+use voxrs_fem::{CellKind, CellValues};
+
+/// Quadrature degree of the flow kernels on cells of `kind`: 2 on linear cells (the
+/// verified Q1/P1 setting), 5 on quadratic ones (the Galerkin terms of P2/Q2 with a
+/// linear map are polynomials of degree up to 5 in each variable on quads:
+/// `N (a·grad) N` is 2 + 2 + 1 there; exact for the Poiseuille solution).
+pub fn volume_degree(kind: CellKind) -> usize {
+    if kind.is_quadratic() {
+        5
+    } else {
+        2
+    }
+}
+
+/// The cell values the kernel needs on cells of `kind` (with second derivatives on
+/// quadratic cells, for `mu lap v` in the strong residual).
+pub fn cell_values_for(kind: CellKind) -> CellValues {
+    if kind.is_quadratic() {
+        CellValues::with_hessians(volume_degree(kind))
+    } else {
+        CellValues::new(volume_degree(kind))
+    }
+}
 
 /// Parameters of one residual/Jacobian evaluation (constant over the mesh).
 #[derive(Debug, Clone, Copy)]
@@ -116,7 +152,8 @@ pub fn stabilization(a: [f64; 2], grads: &[[f64; 2]], h: f64, nu: f64, dt: f64) 
     (tau_m, 0.5 * h * speed * z)
 }
 
-/// Cell size h [m] from the area: sqrt(A) (quad) or sqrt(2A) (triangle).
+/// Cell size h [m] from the area: sqrt(A) (quad) or sqrt(2A) (triangle), for linear
+/// cells given by their node count (3: triangle, otherwise quad).
 pub fn cell_size(area: f64, n_nodes: usize) -> f64 {
     if n_nodes == 3 {
         (2.0 * area).sqrt()
@@ -125,9 +162,24 @@ pub fn cell_size(area: f64, n_nodes: usize) -> f64 {
     }
 }
 
+/// Length scale of the stabilization parameters on a cell of `kind` [m]: the cell
+/// size of its corner cell divided by the element order (`h/p`).
+pub fn stabilization_length(area: f64, kind: CellKind) -> f64 {
+    let h = if kind.is_triangle() {
+        (2.0 * area).sqrt()
+    } else {
+        area.sqrt()
+    };
+    h / kind.order() as f64
+}
+
 /// Adds the cell residual to `res` (length 3 n) and, if given, the Jacobian
 /// `d res / d y_{n+1}` to `jac` (row-major 3n x 3n). `cv` must be reinitialised on
-/// `input.coords`.
+/// `input.coords`; on a quadratic cell it must compute second derivatives
+/// ([`cell_values_for`]).
+///
+/// # Panics
+/// On a quadratic cell with `cv` lacking second derivatives (a programming error).
 pub fn cell_residual(
     cv: &CellValues,
     p: &KernelParams,
@@ -144,11 +196,30 @@ pub fn cell_residual(
     for q in 0..cv.n_points() {
         area += cv.jxw(q);
     }
-    let h = cell_size(area, nn);
+    let quadratic = cv.kind().is_some_and(|k| k.is_quadratic());
+    let h = match cv.kind() {
+        Some(k) if quadratic => stabilization_length(area, k),
+        _ => cell_size(area, nn),
+    };
+    assert!(
+        !quadratic || cv.computes_hessians(),
+        "ns::cell_residual on a quadratic cell needs CellValues::with_hessians (see ns::cell_values_for)"
+    );
+    let mut lap_n = [0.0; voxrs_fem::element::MAX_CELL_NODES];
     for q in 0..cv.n_points() {
         let nb = cv.basis(q);
         let g = cv.gradients(q);
         let dx = cv.jxw(q);
+        // mu lap v of the strong residual: quadratic cells only (see the module docs).
+        let mut mu_lap_v = [0.0; 2];
+        if quadratic {
+            let hs = cv.hessians(q);
+            for a in 0..nn {
+                lap_n[a] = p.mu * (hs[a][0][0] + hs[a][1][1]);
+                mu_lap_v[0] += lap_n[a] * input.state[3 * a];
+                mu_lap_v[1] += lap_n[a] * input.state[3 * a + 1];
+            }
+        }
         // Interpolate.
         let (mut v, mut pr, mut gv, mut gp) = ([0.0; 2], 0.0, [[0.0; 2]; 2], [0.0; 2]);
         let (mut vd, mut pd, mut w, mut at) = ([0.0; 2], 0.0, [0.0; 2], [0.0; 2]);
@@ -194,7 +265,10 @@ pub fn cell_residual(
         ];
         let acc = [vd[0] + conv[0], vd[1] + conv[1]];
         let inertia = [rho * acc[0] - f[0], rho * acc[1] - f[1]];
-        let r_m = [inertia[0] + gp[0], inertia[1] + gp[1]];
+        let r_m = [
+            inertia[0] + gp[0] - mu_lap_v[0],
+            inertia[1] + gp[1] - mu_lap_v[1],
+        ];
         let div = gv[0][0] + gv[1][1];
         let r_c = inv_k * (pd + adv[0] * gp[0] + adv[1] * gp[1]) + div - src;
         // Residual.
@@ -216,13 +290,17 @@ pub fn cell_residual(
         // Linearisation of the strong residuals with respect to node b's unknowns.
         for b in 0..nn {
             let adv_gb = adv[0] * g[b][0] + adv[1] * g[b][1];
-            // d r_M,i / d v_{b,j}  (= d inertia_i / d v_{b,j})
+            // d inertia_i / d v_{b,j} (Galerkin), and d r_M,i / d v_{b,j} with the
+            // viscous part of quadratic cells (SUPG, PSPG).
+            let mut din_dv = [[0.0; 2]; 2];
             let mut drm_dv = [[0.0; 2]; 2];
+            let dlap = if quadratic { cf * lap_n[b] } else { 0.0 };
             for i in 0..2 {
                 for j in 0..2 {
                     let delta = if i == j { 1.0 } else { 0.0 };
-                    drm_dv[i][j] =
+                    din_dv[i][j] =
                         rho * (cm * delta * nb[b] + cf * (nb[b] * gv[i][j] + delta * adv_gb));
+                    drm_dv[i][j] = din_dv[i][j] - delta * dlap;
                 }
             }
             // d inertia_i / d p_b and d r_M,i / d p_b
@@ -242,7 +320,7 @@ pub fn cell_residual(
                     for j in 0..2 {
                         let delta = if i == j { 1.0 } else { 0.0 };
                         jac[row + 3 * b + j] += dx
-                            * (nb[a] * drm_dv[i][j]
+                            * (nb[a] * din_dv[i][j]
                                 + cf * p.mu * delta * gab(a)
                                 + tau_m * adg * drm_dv[i][j]
                                 + p.rho0 * tau_c * g[a][i] * drc_dv[j]);

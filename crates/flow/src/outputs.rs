@@ -3,9 +3,14 @@
 //!
 //! * Fields: velocity, pressure, density `rho(p)` of the state equation, and the
 //!   vorticity `omega = dv_y/dx - dv_x/dy` by a lumped L2 projection of the
-//!   cellwise gradient (`omega_a = sum_e int N_a omega_h / sum_e int N_a`).
+//!   cellwise gradient (`omega_a = sum_e int N_a omega_h / sum_e int N_a`) on linear
+//!   cells. On quadratic cells row-sum lumping fails (the P2 corner functions
+//!   integrate to zero), so there each cell gives the vorticity of its own field at
+//!   each of its nodes, weighted by the cell area (`omega_a = sum_e A_e
+//!   omega_e(x_a) / sum_e A_e`): exact wherever the velocity is quadratic.
 //! * Probes: the cell containing the point is found (bounding box, then the inverse
-//!   isoparametric map by Newton's method) and the FE field is interpolated there.
+//!   isoparametric map by Newton's method, for all cell kinds) and the FE field is
+//!   interpolated there.
 //! * Flow rate [m^2/s per unit depth]: `int v·n ds` over a tagged edge set (exact
 //!   quadrature of the FE field) or over a straight line through the mesh (Gauss
 //!   points on sub-segments, each one a probe).
@@ -15,8 +20,17 @@
 
 use crate::error::{FlowError, Result};
 use crate::solver::FlowSolver;
-use voxrs_fem::element::reference_cell;
-use voxrs_fem::{CellKind, CellValues, EdgeKind, EdgeValues, FemError, Mesh};
+use voxrs_fem::element::{reference_cell, MAX_CELL_NODES};
+use voxrs_fem::{CellValues, EdgeKind, EdgeValues, FemError, Mesh};
+
+/// Edge values for the flow-rate and traction integrals of a boundary edge of `kind`
+/// (degree 3 on line2 as before, 4 on line3).
+fn edge_values(kind: EdgeKind) -> EdgeValues {
+    match kind {
+        EdgeKind::Line2 => EdgeValues::new(EdgeKind::Line2, 3),
+        EdgeKind::Line3 => EdgeValues::new(EdgeKind::Line3, 4),
+    }
+}
 
 /// Nodal velocity [m/s].
 pub fn velocity(s: &FlowSolver) -> Vec<[f64; 2]> {
@@ -68,13 +82,37 @@ pub fn vorticity(s: &FlowSolver) -> Result<Vec<f64>> {
     let mut num = vec![0.0; n];
     let mut den = vec![0.0; n];
     let mut cv = CellValues::new(2);
+    let mut cv_area = CellValues::new(4);
     let mut buf = Vec::new();
+    let mut g = [[0.0; 2]; MAX_CELL_NODES];
     for c in 0..mesh.n_cells() {
         let nodes = mesh.cell(c);
         buf.clear();
         buf.extend(nodes.iter().map(|&i| x[i]));
-        cv.reinit(mesh.cell_kind(c), &buf)
-            .map_err(|e| FlowError::Fem(FemError::InvalidMesh(format!("cell {c}: {e}"))))?;
+        let kind = mesh.cell_kind(c);
+        let bad = |e: FemError| FlowError::Fem(FemError::InvalidMesh(format!("cell {c}: {e}")));
+        if kind.is_quadratic() {
+            cv_area.reinit(kind, &buf).map_err(bad)?;
+            let area: f64 = (0..cv_area.n_points()).map(|q| cv_area.jxw(q)).sum();
+            let el = reference_cell(kind);
+            let nn = nodes.len();
+            for (a, xi) in el.node_points().iter().enumerate() {
+                el.populate_basis_gradients(*xi, &mut g[..nn]);
+                let inv = inverse_jacobian(&g[..nn], &buf).ok_or_else(|| {
+                    bad(FemError::InvalidInput(format!("singular map at node {a}")))
+                })?;
+                let mut w = 0.0;
+                for (b, &nd) in nodes.iter().enumerate() {
+                    let gx = g[b][0] * inv[0][0] + g[b][1] * inv[1][0];
+                    let gy = g[b][0] * inv[0][1] + g[b][1] * inv[1][1];
+                    w += y[3 * nd + 1] * gx - y[3 * nd] * gy;
+                }
+                num[nodes[a]] += area * w;
+                den[nodes[a]] += area;
+            }
+            continue;
+        }
+        cv.reinit(kind, &buf).map_err(bad)?;
         for q in 0..cv.n_points() {
             let g = cv.gradients(q);
             let mut w = 0.0;
@@ -90,8 +128,29 @@ pub fn vorticity(s: &FlowSolver) -> Result<Vec<f64>> {
     Ok(num.iter().zip(&den).map(|(a, b)| a / b).collect())
 }
 
+/// `inv[b][a] = dxi_b / dx_a` of the map with reference gradients `g` on nodes
+/// `coords`, or `None` where it is singular.
+fn inverse_jacobian(g: &[[f64; 2]], coords: &[[f64; 2]]) -> Option<[[f64; 2]; 2]> {
+    let mut j = [[0.0; 2]; 2];
+    for (gi, xi) in g.iter().zip(coords) {
+        for d in 0..2 {
+            for b in 0..2 {
+                j[d][b] += xi[d] * gi[b];
+            }
+        }
+    }
+    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    (det.abs() > 1e-300 && det.is_finite()).then(|| {
+        [
+            [j[1][1] / det, -j[0][1] / det],
+            [-j[1][0] / det, j[0][0] / det],
+        ]
+    })
+}
+
 /// Reference coordinates of `point` in cell `c` (coordinates `x`), if it lies inside
-/// (with a relative tolerance `1e-10`).
+/// (with a relative tolerance `1e-10`). Quadratic cells may bulge past the bounding
+/// box of their nodes; their box is widened by a quarter of its size.
 pub fn locate_in_cell(mesh: &Mesh, x: &[[f64; 2]], c: usize, point: [f64; 2]) -> Option<[f64; 2]> {
     let kind = mesh.cell_kind(c);
     let el = reference_cell(kind);
@@ -104,7 +163,10 @@ pub fn locate_in_cell(mesh: &Mesh, x: &[[f64; 2]], c: usize, point: [f64; 2]) ->
             hi[d] = hi[d].max(x[i][d]);
         }
     }
-    let tol = 1e-10 * ((hi[0] - lo[0]) + (hi[1] - lo[1]));
+    let mut tol = 1e-10 * ((hi[0] - lo[0]) + (hi[1] - lo[1]));
+    if kind.is_quadratic() {
+        tol += 0.25 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    }
     if point[0] < lo[0] - tol
         || point[0] > hi[0] + tol
         || point[1] < lo[1] - tol
@@ -112,12 +174,13 @@ pub fn locate_in_cell(mesh: &Mesh, x: &[[f64; 2]], c: usize, point: [f64; 2]) ->
     {
         return None;
     }
-    let mut xi = match kind {
-        CellKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
-        CellKind::Quad4 => [0.0, 0.0],
+    let mut xi = if kind.is_triangle() {
+        [1.0 / 3.0, 1.0 / 3.0]
+    } else {
+        [0.0, 0.0]
     };
-    let mut nb = [0.0; 4];
-    let mut gb = [[0.0; 2]; 4];
+    let mut nb = [0.0; MAX_CELL_NODES];
+    let mut gb = [[0.0; 2]; MAX_CELL_NODES];
     for _ in 0..30 {
         el.populate_basis(xi, &mut nb[..nn]);
         el.populate_basis_gradients(xi, &mut gb[..nn]);
@@ -143,11 +206,12 @@ pub fn locate_in_cell(mesh: &Mesh, x: &[[f64; 2]], c: usize, point: [f64; 2]) ->
         }
     }
     let t = 1e-9;
-    let inside = match kind {
-        CellKind::Tri3 => xi[0] >= -t && xi[1] >= -t && xi[0] + xi[1] <= 1.0 + t,
-        CellKind::Quad4 => xi[0].abs() <= 1.0 + t && xi[1].abs() <= 1.0 + t,
+    let inside = if kind.is_triangle() {
+        xi[0] >= -t && xi[1] >= -t && xi[0] + xi[1] <= 1.0 + t
+    } else {
+        xi[0].abs() <= 1.0 + t && xi[1].abs() <= 1.0 + t
     };
-    inside.then_some(xi)
+    (inside && xi[0].is_finite() && xi[1].is_finite()).then_some(xi)
 }
 
 /// The cell containing `point` and its reference coordinates there.
@@ -171,7 +235,7 @@ pub fn probe(s: &FlowSolver, point: [f64; 2]) -> Result<[f64; 3]> {
 pub fn interpolate(s: &FlowSolver, c: usize, xi: [f64; 2]) -> [f64; 3] {
     let mesh = s.mesh();
     let nodes = mesh.cell(c);
-    let mut nb = [0.0; 4];
+    let mut nb = [0.0; MAX_CELL_NODES];
     reference_cell(mesh.cell_kind(c)).populate_basis(xi, &mut nb[..nodes.len()]);
     let y = s.state();
     let mut out = [0.0; 3];
@@ -215,16 +279,20 @@ pub fn flow_rate_tag(s: &FlowSolver, tag: &str) -> Result<f64> {
     let edges = mesh.edges_with_tag(tag).map_err(FlowError::Fem)?;
     let x = s.coordinates();
     let y = s.state();
-    let mut ev = EdgeValues::new(EdgeKind::Line2, 3);
+    let mut evs = [edge_values(EdgeKind::Line2), edge_values(EdgeKind::Line3)];
     let mut q_total = 0.0;
+    let mut xy = Vec::with_capacity(3);
     for e in edges {
-        ev.reinit(&[x[e.nodes[0]], x[e.nodes[1]]])
-            .map_err(FlowError::Fem)?;
+        let en = mesh.edge_nodes(&e);
+        let ev = &mut evs[usize::from(en.len() == 3)];
+        xy.clear();
+        xy.extend(en.iter().map(|&n| x[n]));
+        ev.reinit(&xy).map_err(FlowError::Fem)?;
         for q in 0..ev.n_points() {
             let nb = ev.basis(q);
             let nrm = ev.normal(q);
             let mut vn = 0.0;
-            for (&n, &na) in e.nodes.iter().zip(nb) {
+            for (&n, &na) in en.iter().zip(nb) {
                 vn += na * (y[3 * n] * nrm[0] + y[3 * n + 1] * nrm[1]);
             }
             q_total += vn * ev.jxw(q);
@@ -269,12 +337,16 @@ pub fn traction_integral(s: &FlowSolver, tag: &str) -> Result<[f64; 2]> {
     let x = s.coordinates();
     let y = s.state();
     let mu = s.options().air.viscosity_pa_s;
-    let mut ev = EdgeValues::new(EdgeKind::Line2, 3);
+    let mut evs = [edge_values(EdgeKind::Line2), edge_values(EdgeKind::Line3)];
     let mut f = [0.0; 2];
     let mut buf = Vec::new();
+    let mut xy = Vec::with_capacity(3);
     for e in edges {
-        ev.reinit(&[x[e.nodes[0]], x[e.nodes[1]]])
-            .map_err(FlowError::Fem)?;
+        let en = mesh.edge_nodes(&e);
+        let ev = &mut evs[usize::from(en.len() == 3)];
+        xy.clear();
+        xy.extend(en.iter().map(|&n| x[n]));
+        ev.reinit(&xy).map_err(FlowError::Fem)?;
         let nodes = mesh.cell(e.cell);
         buf.clear();
         buf.extend(nodes.iter().map(|&i| x[i]));
@@ -285,8 +357,8 @@ pub fn traction_integral(s: &FlowSolver, tag: &str) -> Result<[f64; 2]> {
             // Gradients at xi: J from the reference gradients.
             let el = reference_cell(mesh.cell_kind(e.cell));
             let nn = nodes.len();
-            let mut nb = [0.0; 4];
-            let mut gb = [[0.0; 2]; 4];
+            let mut nb = [0.0; MAX_CELL_NODES];
+            let mut gb = [[0.0; 2]; MAX_CELL_NODES];
             el.populate_basis(xi, &mut nb[..nn]);
             el.populate_basis_gradients(xi, &mut gb[..nn]);
             let mut j = [[0.0; 2]; 2];

@@ -29,7 +29,7 @@
 use crate::air::Air;
 use crate::bc::BoundaryCondition;
 use crate::error::{FlowError, Result};
-use crate::ns::{cell_residual, CellInput, KernelParams};
+use crate::ns::{cell_residual, cell_values_for, CellInput, KernelParams};
 use crate::state::{FlowModel, IdealGas, StateEquation, ThermalModel};
 use crate::time::GeneralizedAlpha;
 use std::sync::Arc;
@@ -301,7 +301,10 @@ pub struct StepReport {
 }
 
 struct Scratch {
+    /// Cell values of linear cells (degree 2) ...
     cv: CellValues,
+    /// ... and of quadratic cells (degree 5, with second derivatives).
+    cv_quadratic: CellValues,
     coords: Vec<[f64; 2]>,
     state: Vec<f64>,
     rate: Vec<f64>,
@@ -342,8 +345,9 @@ pub struct FlowSolver {
     yd_am: Vec<f64>,
     v_tau: Vec<[f64; 2]>,
     bcs: Vec<BoundaryCondition>,
-    /// Edges (nodes) of each natural condition, by index into `bcs`.
-    natural_edges: Vec<(usize, Vec<[usize; 2]>)>,
+    /// Edges (all their nodes: two ends, then the mid node of a quadratic edge) of
+    /// each natural condition, by index into `bcs`.
+    natural_edges: Vec<(usize, Vec<Vec<usize>>)>,
     /// Nodes of each strong condition.
     strong_nodes: Vec<(usize, Vec<usize>)>,
     closed_nodes: Vec<usize>,
@@ -356,8 +360,11 @@ pub struct FlowSolver {
     dir_values: Vec<f64>,
     /// Scratch of length n_dofs for the prescribed values (no allocation per step).
     dir_scratch: Vec<f64>,
-    /// Edge values of the natural boundary integrals (reused).
+    /// Edge values of the natural boundary integrals (reused): line2 edges ...
     edge_values: EdgeValues,
+    /// ... and line3 edges of quadratic cells (degree 4: the Line3 basis times a
+    /// linear pressure is cubic).
+    edge_values_quadratic: EdgeValues,
     source: Option<SourceFn>,
     time: f64,
     steps: usize,
@@ -403,7 +410,7 @@ impl FlowSolver {
                 let nodes = mesh.tag_nodes(bc.tag()).map_err(fem)?;
                 strong_nodes.push((k, nodes));
             } else {
-                natural_edges.push((k, edges.iter().map(|e| e.nodes).collect()));
+                natural_edges.push((k, edges.iter().map(|e| mesh.edge_nodes(e)).collect()));
             }
         }
         let x = mesh.nodes().to_vec();
@@ -454,6 +461,7 @@ impl FlowSolver {
             dir_values: Vec::new(),
             dir_scratch: vec![0.0; nd],
             edge_values: EdgeValues::new(EdgeKind::Line2, 2),
+            edge_values_quadratic: EdgeValues::new(EdgeKind::Line3, 4),
             source: None,
             time: 0.0,
             steps: 0,
@@ -816,6 +824,7 @@ impl FlowSolver {
                 res,
                 || Scratch {
                     cv: CellValues::new(2),
+                    cv_quadratic: cell_values_for(voxrs_fem::CellKind::Quad9),
                     coords: Vec::with_capacity(4),
                     state: Vec::with_capacity(12),
                     rate: Vec::with_capacity(12),
@@ -842,13 +851,19 @@ impl FlowSolver {
                         s.w.push(w[n]);
                         s.vt.push(v_tau[n]);
                     }
-                    s.cv.reinit(mesh.cell_kind(e), &s.coords).map_err(|err| {
+                    let kind = mesh.cell_kind(e);
+                    let cv = if kind.is_quadratic() {
+                        &mut s.cv_quadratic
+                    } else {
+                        &mut s.cv
+                    };
+                    cv.reinit(kind, &s.coords).map_err(|err| {
                         FemError::InvalidMesh(format!("cell {e} at t_(n+alpha_f): {err}"))
                     })?;
                     let sources = if let Some(f) = &source {
                         s.src.clear();
-                        for q in 0..s.cv.n_points() {
-                            s.src.push(f(s.cv.point(q), t_af));
+                        for q in 0..cv.n_points() {
+                            s.src.push(f(cv.point(q), t_af));
                         }
                         Some(s.src.as_slice())
                     } else {
@@ -867,7 +882,7 @@ impl FlowSolver {
                     } else {
                         None
                     };
-                    cell_residual(&s.cv, &params, &input, local.vector, jac);
+                    cell_residual(cv, &params, &input, local.vector, jac);
                     Ok(())
                 },
             )
@@ -880,11 +895,17 @@ impl FlowSolver {
 
     /// Subtracts the natural boundary loads `<q_v, t>` at t_{n+alpha_f}.
     fn add_natural(&mut self, t_af: f64) -> Result<()> {
-        let ev = &mut self.edge_values;
+        let mut xy = Vec::with_capacity(3);
         for (k, edges) in &self.natural_edges {
             let bc = &self.bcs[*k];
             for e in edges {
-                let xy = [self.x_af[e[0]], self.x_af[e[1]]];
+                let ev = if e.len() == 3 {
+                    &mut self.edge_values_quadratic
+                } else {
+                    &mut self.edge_values
+                };
+                xy.clear();
+                xy.extend(e.iter().map(|&n| self.x_af[n]));
                 ev.reinit(&xy).map_err(fem)?;
                 for q in 0..ev.n_points() {
                     let x = ev.point(q);

@@ -1,9 +1,10 @@
 //! The element Jacobian is the derivative of the element residual (finite differences),
-//! for quads and triangles, with convection, mesh velocity, compressibility and sources.
+//! for quads and triangles (linear and quadratic), with convection, mesh velocity,
+//! compressibility and sources.
 
 use voxrs_fem::{CellKind, CellValues};
 use voxrs_flow::air::Air;
-use voxrs_flow::ns::{cell_residual, CellInput, KernelParams};
+use voxrs_flow::ns::{cell_residual, cell_values_for, CellInput, KernelParams};
 use voxrs_flow::state::IdealGas;
 
 fn lcg(seed: &mut u64) -> f64 {
@@ -45,7 +46,7 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool) {
         ideal_gas: ideal.then(|| IdealGas::of(&Air::default())),
         pspg: 0.3,
     };
-    let mut cv = CellValues::new(2);
+    let mut cv: CellValues = cell_values_for(kind);
     cv.reinit(kind, coords).unwrap();
     let src = vec![[3.0, -2.0, 0.5]; cv.n_points()];
     let eval = |s: &[f64], r: &[f64], jac: Option<&mut [f64]>| {
@@ -107,4 +108,48 @@ fn jacobian_matches_finite_differences_on_a_triangle() {
     let c = [[0.0, 0.0], [1.0e-3, 0.2e-3], [0.3e-3, 0.8e-3]];
     check(CellKind::Tri3, &c, 1.205 * 353.0 * 353.0, false);
     check(CellKind::Tri3, &c, 1.205 * 353.0 * 353.0, true);
+}
+
+fn mid(p: [f64; 2], q: [f64; 2]) -> [f64; 2] {
+    [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])]
+}
+
+/// Quad9 on the distorted quad above (straight-sided) and a curved one (mid node and
+/// centre moved): the Jacobian includes the `- mu lap v` part of the strong residual.
+#[test]
+fn jacobian_matches_finite_differences_on_quad9() {
+    let c = [
+        [0.0, 0.0],
+        [1.1e-3, 0.1e-3],
+        [1.3e-3, 0.9e-3],
+        [-0.1e-3, 1.2e-3],
+    ];
+    let mut q: Vec<[f64; 2]> = c.to_vec();
+    for k in 0..4 {
+        q.push(mid(c[k], c[(k + 1) % 4]));
+    }
+    q.push([
+        0.25 * (c[0][0] + c[1][0] + c[2][0] + c[3][0]),
+        0.25 * (c[0][1] + c[1][1] + c[2][1] + c[3][1]),
+    ]);
+    check(CellKind::Quad9, &q, 1.205 * 353.0 * 353.0, false);
+    check(CellKind::Quad9, &q, 1.205 * 353.0 * 353.0, true);
+    check(CellKind::Quad9, &q, 1e15, false);
+    q[5][0] += 0.1e-3;
+    q[8][1] += 0.05e-3;
+    check(CellKind::Quad9, &q, 1.205 * 353.0 * 353.0, false);
+}
+
+#[test]
+fn jacobian_matches_finite_differences_on_tri6() {
+    let c = [[0.0, 0.0], [1.0e-3, 0.2e-3], [0.3e-3, 0.8e-3]];
+    let mut t: Vec<[f64; 2]> = c.to_vec();
+    for k in 0..3 {
+        t.push(mid(c[k], c[(k + 1) % 3]));
+    }
+    check(CellKind::Tri6, &t, 1.205 * 353.0 * 353.0, false);
+    check(CellKind::Tri6, &t, 1.205 * 353.0 * 353.0, true);
+    check(CellKind::Tri6, &t, 1e15, false);
+    t[4][1] += 0.08e-3;
+    check(CellKind::Tri6, &t, 1.205 * 353.0 * 353.0, false);
 }
