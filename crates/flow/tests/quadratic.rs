@@ -308,3 +308,68 @@ fn manufactured_solution_quadratic_finer_sequence() {
         assert!(rp > 1.8, "pressure rate {rp}");
     }
 }
+
+/// Moving quadratic meshes: the pseudo-elastic motion (quadratic elements) moves
+/// every node rigidly for a rigid boundary motion, and uniform flow stays uniform
+/// while the interior nodes (mid and centre nodes included, so cells curve) follow a
+/// large smooth motion, as in tests/free_stream.rs.
+#[test]
+fn quadratic_meshes_move_and_preserve_uniform_flow() {
+    use voxrs_flow::mesh_motion::{MeshMotion, MeshMotionOptions};
+    let (l, h) = (0.02, 0.01);
+    for kind in [CellKind::Quad4, CellKind::Tri3] {
+        let mesh = Arc::new(channel(8, 4, l, h, kind, 0.2).to_quadratic().unwrap());
+        let mut mm = MeshMotion::new(mesh.clone(), MeshMotionOptions::default(), None).unwrap();
+        assert_eq!(mm.constrained_nodes(), mesh.exterior_nodes().as_slice());
+        let shift = [1e-3, -0.5e-3];
+        let pos = mm.positions(&vec![shift; mesh.n_nodes()]).unwrap();
+        let rigid = pos
+            .iter()
+            .zip(mesh.nodes())
+            .map(|(p, x)| (p[0] - x[0] - shift[0]).abs() + (p[1] - x[1] - shift[1]).abs())
+            .fold(0.0, f64::max);
+        assert!(rigid < 1e-15, "rigid motion error {rigid:.3e}");
+
+        let u = [3.0, -1.0];
+        let opts = FlowOptions {
+            dt: 1e-4,
+            rho_inf: 0.5,
+            ..Default::default()
+        };
+        let mut bcs: Vec<BoundaryCondition> = ["left", "bottom", "top"]
+            .iter()
+            .map(|t| BoundaryCondition::velocity(t, move |_, _| u))
+            .collect();
+        bcs.push(BoundaryCondition::pressure("right", 0.0));
+        let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
+        let n = mesh.n_nodes();
+        let y: Vec<f64> = (0..n).flat_map(|_| [u[0], u[1], 0.0]).collect();
+        s.set_state(&y).unwrap();
+        let x0 = mesh.nodes().to_vec();
+        let mut worst: f64 = 0.0;
+        for k in 1..=10 {
+            let t = k as f64 * opts.dt;
+            let a = 1.5e-3 * (2.0 * PI * 500.0 * t).sin();
+            let next: Vec<[f64; 2]> = x0
+                .iter()
+                .map(|p| {
+                    let b = (PI * p[0] / l).sin() * (PI * p[1] / h).sin();
+                    [p[0] + a * b, p[1] + 0.5 * a * b * (PI * p[0] / l).cos()]
+                })
+                .collect();
+            s.set_next_coordinates(&next).unwrap();
+            s.step().unwrap();
+            for c in s.state().chunks(3) {
+                worst = worst
+                    .max((c[0] - u[0]).abs())
+                    .max((c[1] - u[1]).abs())
+                    .max(c[2].abs());
+            }
+        }
+        println!(
+            "{:?}: max deviation from uniform flow {worst:.3e}",
+            kind.quadratic()
+        );
+        assert!(worst < 1e-10, "{worst}");
+    }
+}
