@@ -936,6 +936,9 @@ mod tests {
         check_hessians_fd(CellKind::Quad9, &q);
     }
 
+    /// A function with its exact gradient and Hessian.
+    type Exact = fn([f64; 2]) -> (f64, [f64; 2], [[f64; 2]; 2]);
+
     /// f = c0 + c1 x + c2 y + c3 x^2 + c4 x y + c5 y^2 and its exact derivatives.
     fn quadratic_poly(x: [f64; 2]) -> (f64, [f64; 2], [[f64; 2]; 2]) {
         let c = [0.3, -1.2, 0.7, 2.1, -0.9, 1.4];
@@ -955,11 +958,7 @@ mod tests {
 
     /// Interpolates `f` at the nodes and compares value, gradient and Hessian at the
     /// quadrature points; returns the largest error.
-    fn interpolation_error(
-        kind: CellKind,
-        coords: &[[f64; 2]],
-        f: fn([f64; 2]) -> (f64, [f64; 2], [[f64; 2]; 2]),
-    ) -> f64 {
+    fn interpolation_error(kind: CellKind, coords: &[[f64; 2]], f: Exact) -> f64 {
         let mut cv = CellValues::with_hessians(5);
         cv.reinit(kind, coords).unwrap();
         let fv: Vec<f64> = coords.iter().map(|p| f(*p).0).collect();
