@@ -83,8 +83,10 @@ def plot_flow_field(
         raise ValueError(f"field {field!r}; allowed: {sorted(values)}")
     c = values[field]()
     tris: list[Sequence[int]] = []
-    for cell in np.asarray(mesh.cells):
-        nodes = [int(n) for n in cell if n >= 0]
+    for cell, kind in zip(np.asarray(mesh.cells), np.asarray(mesh.cell_types)):
+        # Corners only (quadratic cells: tri6 = 22, quad9 = 28, drawn straight-sided).
+        n_corners = 3 if int(kind) in (5, 22) else 4
+        nodes = [int(n) for n in cell[:n_corners]]
         if len(nodes) == 3:
             tris.append(nodes)
         else:

@@ -23,10 +23,18 @@ def _has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+# VTK cell type -> number of corners (tri3, quad4, tri6, quad9).
+_CORNERS = {5: 3, 9: 4, 22: 3, 28: 4}
+
+
 def cell_polygons(mesh, nodes: Optional[np.ndarray] = None) -> list:
-    """Corner coordinates of every cell (list of (k, 2) arrays), optionally at moved nodes."""
+    """Corner coordinates of every cell (list of (k, 2) arrays), optionally at moved nodes.
+
+    Quadratic cells are drawn by their corners (straight sides).
+    """
     xy = mesh.nodes if nodes is None else np.asarray(nodes)
-    return [xy[c[c >= 0]] for c in mesh.cells]
+    types = np.asarray(mesh.cell_types)
+    return [xy[c[: _CORNERS[int(t)]]] for c, t in zip(mesh.cells, types)]
 
 
 def plot_mesh(

@@ -102,6 +102,10 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 /// left out it follows ``reuse_factorization`` (default on: GMRES preconditioned by
 /// stale LU factors for compressible air, modified Newton for incompressible, the
 /// faster by the benchmark's mean step time; off: direct).
+///
+/// ``atol`` is the absolute Newton tolerance on the residual norm (default 1e-14);
+/// flows with very small loads (a Poiseuille channel at dp = 0.01 Pa has residuals of
+/// order 1e-5 N/m) need ``atol=0`` to converge to round-off.
 #[pyclass(name = "FlowSimulation", module = "voxrs._core")]
 pub struct PyFlowSimulation {
     inner: FlowSolver,
@@ -110,7 +114,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, atol=1e-14))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -128,6 +132,7 @@ impl PyFlowSimulation {
         linear_solver: Option<&str>,
         gmres_rtol: f64,
         gmres_refactor_iterations: usize,
+        atol: f64,
     ) -> PyResult<Self> {
         let predictor = Predictor::parse(predictor).map_err(flow_err)?;
         let model = FlowModel::parse(model).map_err(flow_err)?;
@@ -178,6 +183,7 @@ impl PyFlowSimulation {
             gmres_refactor_iterations,
             max_iterations,
             rtol,
+            atol,
             xtol,
             predictor,
             ..Default::default()

@@ -7,7 +7,8 @@ use pyo3::types::{PyDict, PyList};
 use std::sync::Arc;
 use voxrs_fem::mesh::{structured_rectangle, CellKind, Mesh};
 
-/// A 2D mesh of tri3/quad4 cells with regions, tagged boundary edges and node sets.
+/// A 2D mesh of tri3/quad4 (or tri6/quad9) cells with regions, tagged boundary edges
+/// and node sets.
 ///
 /// Arrays (``nodes``, ``cells``, ...) are read-only views held by the Mesh object.
 #[pyclass(name = "Mesh", module = "voxrs._core", frozen)]
@@ -34,13 +35,21 @@ impl PyMesh {
         let flat: Vec<f64> = mesh.nodes().iter().flat_map(|p| [p[0], p[1]]).collect();
         let nodes = readonly(PyArray1::from_vec(py, flat).reshape([n, 2])?)?;
         let nc = mesh.n_cells();
-        let mut cells = vec![-1i64; nc * 4];
+        // 4 columns for linear meshes (as before); 6 or 9 when quadratic cells exist.
+        let width = mesh
+            .cell_kinds()
+            .iter()
+            .map(|k| k.n_nodes())
+            .max()
+            .unwrap_or(4)
+            .max(4);
+        let mut cells = vec![-1i64; nc * width];
         for c in 0..nc {
             for (k, &v) in mesh.cell(c).iter().enumerate() {
-                cells[c * 4 + k] = v as i64;
+                cells[c * width + k] = v as i64;
             }
         }
-        let cells = readonly(PyArray1::from_vec(py, cells).reshape([nc, 4])?)?;
+        let cells = readonly(PyArray1::from_vec(py, cells).reshape([nc, width])?)?;
         let types: Vec<u8> = mesh.cell_kinds().iter().map(|k| k.vtk_id()).collect();
         let cell_types = readonly(PyArray1::from_vec(py, types))?;
         let regions = readonly(PyArray1::from_vec(py, mesh.regions().to_vec()))?;
@@ -57,7 +66,9 @@ impl PyMesh {
 #[pymethods]
 impl PyMesh {
     /// Builds a mesh from ``nodes`` (n x 2, metres), ``cells`` (m x 3 or m x 4, or
-    /// m x 4 with -1 padding for triangles) and ``regions`` (m ids, default 0).
+    /// m x 4 with -1 padding for triangles; quadratic cells: 6 (tri6) or 9 (quad9)
+    /// nodes, corners first, then mid-edge nodes, then the quad9 centre, -1 padded) and
+    /// ``regions`` (m ids, default 0).
     #[new]
     #[pyo3(signature = (nodes, cells, regions=None))]
     fn new(
@@ -75,9 +86,9 @@ impl PyMesh {
         }
         let pts: Vec<[f64; 2]> = na.rows().into_iter().map(|r| [r[0], r[1]]).collect();
         let ca = cells.as_array();
-        if ca.ncols() != 3 && ca.ncols() != 4 {
+        if ![3, 4, 6, 9].contains(&ca.ncols()) {
             return Err(InputError::new_err(format!(
-                "cells must have 3 or 4 columns, got {}",
+                "cells must have 3, 4, 6 or 9 columns, got {}",
                 ca.ncols()
             )));
         }
@@ -92,9 +103,11 @@ impl PyMesh {
             let kind = match v.len() {
                 3 => CellKind::Tri3,
                 4 => CellKind::Quad4,
+                6 => CellKind::Tri6,
+                9 => CellKind::Quad9,
                 k => {
                     return Err(InputError::new_err(format!(
-                        "cell {i} has {k} nodes (3 or 4 allowed)"
+                        "cell {i} has {k} nodes (3, 4, 6 or 9 allowed)"
                     )))
                 }
             };
@@ -121,7 +134,8 @@ impl PyMesh {
     }
 
     /// A structured ``nx`` x ``ny`` mesh of a rectangle with sides tagged
-    /// ``left``, ``right``, ``bottom``, ``top``; ``kind`` is ``"quad"`` or ``"tri"``.
+    /// ``left``, ``right``, ``bottom``, ``top``; ``kind`` is ``"quad"``, ``"tri"``,
+    /// ``"quad9"`` or ``"tri6"``.
     #[staticmethod]
     #[pyo3(signature = (nx, ny, origin=(0.0, 0.0), size=(1.0, 1.0), kind="quad"))]
     fn rectangle(
@@ -135,9 +149,11 @@ impl PyMesh {
         let k = match kind {
             "quad" => CellKind::Quad4,
             "tri" => CellKind::Tri3,
+            "quad9" => CellKind::Quad9,
+            "tri6" => CellKind::Tri6,
             other => {
                 return Err(InputError::new_err(format!(
-                    "kind must be 'quad' or 'tri', got '{other}'"
+                    "kind must be 'quad', 'tri', 'quad9' or 'tri6', got '{other}'"
                 )))
             }
         };
@@ -151,12 +167,13 @@ impl PyMesh {
     fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         self.nodes.bind(py).clone()
     }
-    /// Cell connectivity, shape (n_cells, 4); triangles are padded with -1.
+    /// Cell connectivity, shape (n_cells, 4) (linear meshes; triangles are padded
+    /// with -1), or (n_cells, 6 or 9) when the mesh has quadratic cells.
     #[getter]
     fn cells<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<i64>> {
         self.cells.bind(py).clone()
     }
-    /// VTK cell type of each cell (5 = triangle, 9 = quad).
+    /// VTK cell type of each cell (5 = triangle, 9 = quad, 22 = tri6, 28 = quad9).
     #[getter]
     fn cell_types<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
         self.cell_types.bind(py).clone()
@@ -229,6 +246,13 @@ impl PyMesh {
     /// Total area (m^2).
     fn area(&self) -> f64 {
         self.inner.area()
+    }
+    /// The straight-sided quadratic mesh (tri3 -> tri6, quad4 -> quad9) on the same
+    /// corners: mid nodes at edge midpoints, quad9 centres at the corner mean; corner
+    /// indices, regions, tags and node sets kept (see the core's ``Mesh::to_quadratic``).
+    fn to_quadratic(&self, py: Python<'_>) -> PyResult<Self> {
+        let m = self.inner.to_quadratic().map_err(fem_err)?;
+        PyMesh::from_mesh(py, m)
     }
     /// Per-cell quality: array (n_cells, 2) of (edge aspect ratio, minimum angle in degrees).
     fn quality<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
