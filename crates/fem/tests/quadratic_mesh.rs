@@ -202,3 +202,38 @@ fn mirrored_and_merged_quadratic_meshes_stay_valid() {
         assert!(ar >= 1.0 && amin > 0.0);
     }
 }
+
+#[test]
+fn neighbours_must_share_mid_nodes_and_be_of_the_same_order() {
+    // Two tri6 on the unit square sharing the diagonal 0-2.
+    let mut nodes = vec![
+        [0.0, 0.0],
+        [1.0, 0.0],
+        [1.0, 1.0],
+        [0.0, 1.0],
+        [0.5, 0.0],
+        [1.0, 0.5],
+        [0.5, 0.5], // mid of the diagonal
+        [0.5, 1.0],
+        [0.0, 0.5],
+    ];
+    let a = (CellKind::Tri6, vec![0, 1, 2, 4, 5, 6]);
+    let b = (CellKind::Tri6, vec![0, 2, 3, 6, 7, 8]);
+    Mesh::new(nodes.clone(), &[a.clone(), b], vec![0, 0]).unwrap();
+    // A second node on the diagonal for the other cell: a crack.
+    nodes.push([0.5, 0.5]);
+    let cracked = (CellKind::Tri6, vec![0, 2, 3, 9, 7, 8]);
+    let e = Mesh::new(nodes.clone(), &[a.clone(), cracked], vec![0, 0])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("different mid nodes") && e.contains("cells 0 and 1"),
+        "{e}"
+    );
+    // A linear neighbour of a quadratic cell: non-conforming.
+    let lin = (CellKind::Tri3, vec![0, 2, 3]);
+    let e = Mesh::new(nodes[..7].to_vec(), &[a, lin], vec![0, 0])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("non-conforming"), "{e}");
+}

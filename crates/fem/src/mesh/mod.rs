@@ -280,6 +280,9 @@ impl Mesh {
             }
             self.check_cell_shape(c)?;
         }
+        if self.cell_kinds.iter().any(|k| k.is_quadratic()) {
+            self.check_quadratic_conformity()?;
+        }
         if let Some(unused) = used.iter().position(|u| !u) {
             let count = used.iter().filter(|u| !**u).count();
             return Err(FemError::InvalidMesh(format!(
@@ -331,6 +334,41 @@ impl Mesh {
         }
         if self.cell_kinds[c].is_quadratic() {
             self.check_quadratic_jacobian(c, h2)?;
+        }
+        Ok(())
+    }
+
+    /// Neighbours must agree on a shared edge: both quadratic with the same mid node (a
+    /// different one would leave a crack), or both linear (a linear cell next to a
+    /// quadratic one is non-conforming).
+    fn check_quadratic_conformity(&self) -> Result<()> {
+        let mut seen: HashMap<(usize, usize), (usize, Option<usize>)> = HashMap::new();
+        for c in 0..self.n_cells() {
+            let kind = self.cell_kinds[c];
+            let conn = self.cell(c);
+            for (k, le) in kind.local_edges().iter().enumerate() {
+                let (a, b) = (conn[le[0]], conn[le[1]]);
+                let mid = kind.edge_mid_node(k).map(|m| conn[m]);
+                match seen.entry((a.min(b), a.max(b))) {
+                    std::collections::hash_map::Entry::Vacant(v) => {
+                        v.insert((c, mid));
+                    }
+                    std::collections::hash_map::Entry::Occupied(o) => {
+                        let (c0, m0) = *o.get();
+                        if m0 != mid {
+                            let what = match (m0, mid) {
+                                (Some(x), Some(y)) => {
+                                    format!("with different mid nodes ({x} and {y})")
+                                }
+                                _ => "but only one of them is quadratic (non-conforming)".into(),
+                            };
+                            return Err(FemError::InvalidMesh(format!(
+                                "cells {c0} and {c} share the edge ({a}, {b}) {what}"
+                            )));
+                        }
+                    }
+                }
+            }
         }
         Ok(())
     }
