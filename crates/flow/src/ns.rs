@@ -56,9 +56,12 @@ use crate::state::IdealGas;
 use voxrs_fem::{CellKind, CellValues};
 
 /// Quadrature degree of the flow kernels on cells of `kind`: 2 on linear cells (the
-/// verified Q1/P1 setting), 5 on quadratic ones (the Galerkin terms of P2/Q2 with a
-/// linear map are polynomials of degree up to 5 in each variable on quads:
-/// `N (a·grad) N` is 2 + 2 + 1 there; exact for the Poiseuille solution).
+/// verified Q1/P1 setting), 5 on quadratic ones (7-point triangle rule, 3 x 3 Gauss):
+/// exact for the mass, viscous and pressure terms of straight-sided P2 cells and
+/// parallelogram Q2 cells (degree <= 4), and for every term of a Poiseuille flow on
+/// any straight-sided cell (its convective term vanishes pointwise); the cubic
+/// convective term and the rational integrands of non-parallelogram quads are
+/// integrated approximately, as usual.
 pub fn volume_degree(kind: CellKind) -> usize {
     if kind.is_quadratic() {
         5
