@@ -105,6 +105,10 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 /// (``"single"`` by default, or ``"double"``) is the precision of the reused LU
 /// factors of those two modes; the residual is always evaluated in double precision
 /// and ``"direct"`` always factors in double precision.
+///
+/// ``atol`` is the absolute Newton tolerance on the residual norm (default 1e-14);
+/// flows with very small loads (a Poiseuille channel at dp = 0.01 Pa has residuals of
+/// order 1e-5 N/m) need ``atol=0`` to converge to round-off.
 #[pyclass(name = "FlowSimulation", module = "voxrs._core")]
 pub struct PyFlowSimulation {
     inner: FlowSolver,
@@ -113,7 +117,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single"))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -132,6 +136,7 @@ impl PyFlowSimulation {
         gmres_rtol: f64,
         gmres_refactor_iterations: usize,
         factor_precision: &str,
+        atol: f64,
     ) -> PyResult<Self> {
         let factor_precision =
             voxrs_flow::solver::parse_factor_precision(factor_precision).map_err(flow_err)?;
@@ -185,6 +190,7 @@ impl PyFlowSimulation {
             factor_precision,
             max_iterations,
             rtol,
+            atol,
             xtol,
             predictor,
             ..Default::default()
