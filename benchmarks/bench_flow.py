@@ -16,10 +16,12 @@ Statistics (median, mean, max) are over the `--steps` steps after `--warmup` ste
 gives the total Newton iterations and LU factorizations of the timed steps.
 
 Each reuse mode runs with its LU factors in single precision (the Python default)
-and in double precision (`factor_precision`). All at the library's default Newton
-tolerance (rtol = 1e-9, xtol = 1e-12) and predictor (constant state). The MEAN step
-time amortises the refactorizations; the median hides them. (Earlier studies of
-rtol = 1e-6, xtol = 1e-8 and the constant-rate predictor: docs/flow.md.)
+and in double precision (`factor_precision`); GMRES also without its initial guess
+from the last two step increments (`gmres_guess_steps` 2, the default, or 0). All at
+the library's default Newton tolerance (rtol = 1e-9, xtol = 1e-12) and predictor
+(constant state). The MEAN step time amortises the refactorizations; the median hides
+them. (Earlier studies of rtol = 1e-6, xtol = 1e-8 and the constant-rate predictor:
+docs/flow.md.)
 """
 
 import argparse
@@ -44,6 +46,7 @@ def run(
     xtol=1e-12,
     predictor="constant_state",
     factor_precision="single",
+    gmres_guess_steps=2,
 ):
     conds = [
         flow.pressure("left", 10.0),
@@ -63,6 +66,7 @@ def run(
         xtol=xtol,
         predictor=predictor,
         factor_precision=factor_precision,
+        gmres_guess_steps=gmres_guess_steps,
     )
     setup_s = time.perf_counter() - t0
     reports = []
@@ -83,6 +87,7 @@ def run(
         "linear_solver": linear_solver,
         # Precision of the reused LU factors ("direct" always factors in double).
         "factor_precision": "double" if linear_solver == "direct" else factor_precision,
+        "gmres_guess_steps": gmres_guess_steps if linear_solver == "gmres_stale_lu" else None,
         "newton_rtol": rtol,
         "newton_xtol": xtol,
         "predictor": predictor,
@@ -135,25 +140,36 @@ def main():
     results = []
     # Each mode with the reused factors in single precision (the Python default) and,
     # for the two reuse modes, in double precision, in the same session.
+    # GMRES also without the initial guess from past increments (gmres_guess_steps = 0).
     configs = [
-        (m, ls, prec)
+        (m, ls, prec, guess)
         for m in ("compressible", "incompressible")
-        for ls, prec in (
-            ("direct", "double"),
-            ("modified_newton", "single"),
-            ("modified_newton", "double"),
-            ("gmres_stale_lu", "single"),
-            ("gmres_stale_lu", "double"),
+        for ls, prec, guess in (
+            ("direct", "double", 0),
+            ("modified_newton", "single", 0),
+            ("modified_newton", "double", 0),
+            ("gmres_stale_lu", "single", 2),
+            ("gmres_stale_lu", "single", 0),
+            ("gmres_stale_lu", "double", 2),
         )
     ]
-    for model, ls, prec in configs:
-        r = run(mesh, model, ls, args.warmup, args.steps, 1e-4, factor_precision=prec)
+    for model, ls, prec, guess in configs:
+        r = run(
+            mesh,
+            model,
+            ls,
+            args.warmup,
+            args.steps,
+            1e-4,
+            factor_precision=prec,
+            gmres_guess_steps=guess,
+        )
 
         def ms(k, s="mean", r=r):
             return r[k][s] * 1e3
 
         print(
-            f"{model:15s} {ls:16s} {prec:6s}: step mean {ms('step_total_s'):7.1f} ms "
+            f"{model:15s} {ls:16s} {prec:6s} guess {guess}: step mean {ms('step_total_s'):7.1f} ms "
             f"(median {ms('step_total_s', 'median'):7.1f}, max {ms('step_total_s', 'max'):7.1f}), "
             f"{r['newton_iterations_per_step']['mean']:.2f} it, "
             f"{r['gmres_iterations_per_step']['mean']:.2f} GMRES it, "

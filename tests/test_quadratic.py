@@ -72,9 +72,7 @@ def test_poiseuille_on_a_distorted_quadratic_channel_is_exact(kind):
     ]
     # atol = 0: the residual of this flow is of order dp H = 1e-5 N/m, and the default
     # absolute tolerance 1e-14 stops Newton at 1.7e-9 of u_max (measured).
-    sim = voxrs.FlowSimulation(
-        mesh, conds, model="incompressible", dt=1.0, rho_inf=0.0, atol=0.0
-    )
+    sim = voxrs.FlowSimulation(mesh, conds, model="incompressible", dt=1.0, rho_inf=0.0, atol=0.0)
     sim.step(12)
     g = DP / L
     umax = g * H * H / (8 * MU)

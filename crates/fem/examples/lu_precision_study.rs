@@ -12,6 +12,12 @@ fn main() {
     let sym =
         unsafe { SymbolicSparseColMatRef::new_unchecked(n, n, p.col_ptr(), None, p.row_idx()) };
     let par = Par::rayon(2);
+    // SEQ=1: sequential triangular solves.
+    let solve_par = if std::env::var("SEQ").is_ok() {
+        Par::Seq
+    } else {
+        par
+    };
     let t = Instant::now();
     let symbolic = factorize_symbolic_lu(sym, LuSymbolicParams::default()).unwrap();
     println!("symbolic {:.3}s", t.elapsed().as_secs_f64());
@@ -47,7 +53,7 @@ fn main() {
                 lu.solve_in_place_with_conj(
                     Conj::No,
                     MatMut::from_column_major_slice_mut(&mut x, n, 1),
-                    par,
+                    solve_par,
                     MemStack::new(&mut sm),
                 );
                 best_s = best_s.min(t.elapsed().as_secs_f64());

@@ -302,6 +302,83 @@ impl Gmres {
     }
 }
 
+/// Initial guess from a subspace: `x = U a` with `a` minimizing `||b - A U a||_2`
+/// over the span of the columns `u_i` of `basis` (e.g. the last few solutions of a
+/// sequence of similar systems). `A U` is formed with one product per column and
+/// orthonormalized by modified Gram–Schmidt (`work` keeps the `k` vectors between
+/// calls); a column whose image is numerically dependent on the previous ones
+/// (remaining norm below `1e-10` of its own) is left out. Costs `k` products and no
+/// preconditioner application; the residual of the guess is never larger than `||b||`
+/// (`a = 0` is in the set). Returns that residual norm, `sqrt(||b||^2 - sum g_i^2)`.
+pub fn subspace_guess<A>(
+    mut apply: A,
+    basis: &[Vec<f64>],
+    b: &[f64],
+    x: &mut [f64],
+    work: &mut Vec<Vec<f64>>,
+) -> Result<f64>
+where
+    A: FnMut(&[f64], &mut [f64]) -> Result<()>,
+{
+    let n = b.len();
+    if x.len() != n || basis.iter().any(|u| u.len() != n) {
+        return Err(FemError::InvalidInput(format!(
+            "subspace_guess: b has length {n}, x {}, basis vectors {:?}",
+            x.len(),
+            basis.iter().map(Vec::len).collect::<Vec<_>>()
+        )));
+    }
+    let k = basis.len();
+    work.resize_with(k, Vec::new);
+    // kept[j] = (column index, R column) for the orthonormal columns q_j = work[idx].
+    let mut kept: Vec<(usize, Vec<f64>)> = Vec::with_capacity(k);
+    for (i, u) in basis.iter().enumerate() {
+        // The kept columns all precede column i.
+        let (head, tail) = work.split_at_mut(i);
+        let c = &mut tail[0];
+        c.resize(n, 0.0);
+        apply(u, c)?;
+        let c_norm = norm(c);
+        let mut r = vec![0.0; kept.len() + 1];
+        for (j, (idx, _)) in kept.iter().enumerate() {
+            let q = &head[*idx];
+            let h: f64 = q.iter().zip(c.iter()).map(|(a, b)| a * b).sum();
+            c.iter_mut().zip(q).for_each(|(ci, qi)| *ci -= h * qi);
+            r[j] = h;
+        }
+        let rem = norm(c);
+        if !(rem > 1e-10 * c_norm && rem.is_finite()) {
+            continue;
+        }
+        c.iter_mut().for_each(|v| *v /= rem);
+        r[kept.len()] = rem;
+        kept.push((i, r));
+    }
+    // g = Q^T b, then R a = g (upper triangular), x = U a.
+    let g: Vec<f64> = kept
+        .iter()
+        .map(|(idx, _)| work[*idx].iter().zip(b).map(|(q, bi)| q * bi).sum())
+        .collect();
+    let m = kept.len();
+    let mut a = vec![0.0; m];
+    for j in (0..m).rev() {
+        let mut s = g[j];
+        for (l, al) in a.iter().enumerate().skip(j + 1) {
+            s -= kept[l].1[j] * al;
+        }
+        a[j] = s / kept[j].1[j];
+    }
+    x.iter_mut().for_each(|v| *v = 0.0);
+    for (j, (idx, _)) in kept.iter().enumerate() {
+        for (xi, ui) in x.iter_mut().zip(&basis[*idx]) {
+            *xi += a[j] * ui;
+        }
+    }
+    let b2: f64 = b.iter().map(|v| v * v).sum();
+    let g2: f64 = g.iter().map(|v| v * v).sum();
+    Ok((b2 - g2).max(0.0).sqrt())
+}
+
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -375,6 +452,46 @@ mod tests {
         (0..n)
             .map(|i| ((i * 7919) % 97) as f64 / 97.0 - 0.4)
             .collect()
+    }
+
+    /// The least-squares guess recovers a solution that lies in the span, drops a
+    /// dependent column, and otherwise reports its true residual, never above ||b||.
+    #[test]
+    fn subspace_guess_is_the_least_squares_solution_on_the_span() {
+        let (p, a) = convection_diffusion(10, 1.0);
+        let n = p.n();
+        let u1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let u2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
+        let u_dep: Vec<f64> = u1.iter().map(|v| -2.0 * v).collect();
+        // b = A (0.5 u1 - 3 u2): in the span.
+        let xs: Vec<f64> = u1.iter().zip(&u2).map(|(a, b)| 0.5 * a - 3.0 * b).collect();
+        let mut b = vec![0.0; n];
+        mul_vec(&p, &a, &xs, &mut b);
+        let mut x = vec![0.0; n];
+        let mut work = Vec::new();
+        let basis = vec![u1.clone(), u_dep, u2.clone()];
+        let r = subspace_guess(operator(&p, &a), &basis, &b, &mut x, &mut work).unwrap();
+        let e = x
+            .iter()
+            .zip(&xs)
+            .map(|(u, v)| (u - v).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            e < 1e-12 && r < 1e-10 * norm(&b),
+            "error {e:e}, residual {r:e}"
+        );
+        // A right-hand side outside the span: the reported residual is the true one.
+        let b2 = rhs(n);
+        let r2 = subspace_guess(operator(&p, &a), &basis, &b2, &mut x, &mut work).unwrap();
+        let mut ax = vec![0.0; n];
+        mul_vec(&p, &a, &x, &mut ax);
+        let true_r = norm(&ax.iter().zip(&b2).map(|(u, v)| v - u).collect::<Vec<_>>());
+        assert!((r2 - true_r).abs() < 1e-10 * norm(&b2) && r2 <= norm(&b2));
+        // An empty basis leaves the zero guess; a wrong length is named.
+        let r0 = subspace_guess(operator(&p, &a), &[], &b2, &mut x, &mut work).unwrap();
+        assert!(x.iter().all(|&v| v == 0.0) && (r0 - norm(&b2)).abs() < 1e-12);
+        let err = subspace_guess(operator(&p, &a), &[vec![0.0; 3]], &b2, &mut x, &mut work);
+        assert!(err.unwrap_err().to_string().contains("subspace_guess"));
     }
 
     #[test]

@@ -28,6 +28,10 @@ fn main() {
         } else {
             FactorPrecision::Double
         },
+        gmres_guess_steps: std::env::var("GUESS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0),
         predictor: if std::env::var("RATE").is_ok() {
             voxrs_flow::solver::Predictor::ConstantRate
         } else {
@@ -71,10 +75,11 @@ fn main() {
         }
     }
     println!(
-        "{model:?} {mode:?} F32={} REFAC={:?}: mean over steps 5..: {:.1} ms; \
+        "{model:?} {mode:?} F32={} REFAC={:?} GUESS={:?}: mean over steps 5..: {:.1} ms; \
          per step: Newton {:.2}, GMRES {:.2}, LU {:.3}",
         std::env::var("F32").is_ok(),
         std::env::var("REFAC").ok(),
+        std::env::var("GUESS").ok(),
         1e3 * tot / (steps - 5) as f64,
         counts[0] as f64 / (steps - 5) as f64,
         counts[1] as f64 / (steps - 5) as f64,

@@ -192,6 +192,12 @@ pub struct FlowOptions {
     /// residual itself is always evaluated in double precision, so the converged
     /// step is the same to the Newton tolerance (`tests/linear_solvers.rs`).
     pub factor_precision: FactorPrecision,
+    /// GMRES mode: start each linear solve from the least-squares combination of the
+    /// increments `y_{n+1} - y_n` of the last `gmres_guess_steps` steps (and of the
+    /// step's earlier Newton corrections), `min ||J U a + r||` ([`voxrs_fem::krylov::
+    /// subspace_guess`]): one sparse product per vector and no back-substitution. 0:
+    /// zero initial guess.
+    pub gmres_guess_steps: usize,
     /// Take the pressure in the residual at t_{n+1} instead of t_{n+alpha_f}
     /// (as Bazilevs et al. 2007 do for incompressible flow, where the pressure is a
     /// Lagrange multiplier without a rate). Default off: measured on the
@@ -226,6 +232,7 @@ impl Default for FlowOptions {
             consistent_start: true,
             pressure_at_step_end: false,
             factor_precision: FactorPrecision::Double,
+            gmres_guess_steps: 0,
         }
     }
 }
@@ -352,6 +359,11 @@ pub struct FlowSolver {
     factorized: bool,
     gmres: Gmres,
     krylov_rhs: Vec<f64>,
+    /// Increments of the last steps, most recent first (GMRES initial guesses).
+    increments: Vec<Vec<f64>>,
+    /// Basis of the guess space of the current solve, and its scratch.
+    guess_basis: Vec<Vec<f64>>,
+    guess_work: Vec<Vec<f64>>,
     jac: Vec<f64>,
     res: Vec<f64>,
     dy: Vec<f64>,
@@ -463,6 +475,9 @@ impl FlowSolver {
             )
             .map_err(fem)?,
             krylov_rhs: vec![0.0; nd],
+            increments: Vec::new(),
+            guess_basis: Vec::new(),
+            guess_work: Vec::new(),
             jac: vec![0.0; pattern.nnz()],
             res: vec![0.0; nd],
             dy: vec![0.0; nd],
@@ -645,6 +660,7 @@ impl FlowSolver {
         self.y.copy_from_slice(y);
         self.yd_n.iter_mut().for_each(|v| *v = 0.0);
         self.start_pending = true;
+        self.increments.clear();
         Ok(())
     }
 
@@ -1000,6 +1016,17 @@ impl FlowSolver {
         for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.y[d] = self.dir_values[k];
         }
+        let krylov_mode = self.opts.effective_linear_solver() == LinearSolverMode::GmresStaleLu;
+        // GMRES guess space: the increments of the last steps (constrained dofs zeroed:
+        // the corrections vanish there).
+        self.guess_basis.clear();
+        if krylov_mode && self.opts.gmres_guess_steps > 0 {
+            for inc in self.increments.iter().take(self.opts.gmres_guess_steps) {
+                let mut u = inc.clone();
+                self.dirichlet.zero_constrained(&mut u);
+                self.guess_basis.push(u);
+            }
+        }
         let mut rep = StepReport::default();
         let mut r0 = f64::NAN;
         let mut r_prev = f64::NAN;
@@ -1075,6 +1102,20 @@ impl FlowSolver {
                         *b = -r;
                     }
                     self.dy.iter_mut().for_each(|d| *d = 0.0);
+                    if !self.guess_basis.is_empty() {
+                        let jac = &self.jac;
+                        voxrs_fem::krylov::subspace_guess(
+                            |x, y| {
+                                voxrs_fem::sparse::mul_vec(&pattern, jac, x, y);
+                                Ok(())
+                            },
+                            &self.guess_basis,
+                            &self.krylov_rhs,
+                            &mut self.dy,
+                            &mut self.guess_work,
+                        )
+                        .map_err(fem)?;
+                    }
                     let (jac, lu) = (&self.jac, &mut self.lu);
                     let out = self.gmres.solve(
                         |x, y| {
@@ -1116,6 +1157,10 @@ impl FlowSolver {
                     self.lu.solve_in_place(&mut self.dy).map_err(fem)?;
                 }
                 self.dirichlet.zero_constrained(&mut self.dy);
+                if self.opts.gmres_guess_steps > 0 {
+                    // This correction joins the guess space of the step's next solve.
+                    self.guess_basis.push(self.dy.clone());
+                }
                 rep.solve_s += ts.elapsed().as_secs_f64();
             } else {
                 if need_factor {
@@ -1164,6 +1209,16 @@ impl FlowSolver {
             }));
         }
         // Accept.
+        if krylov_mode && self.opts.gmres_guess_steps > 0 {
+            let mut inc = if self.increments.len() >= self.opts.gmres_guess_steps {
+                self.increments.pop().unwrap_or_default()
+            } else {
+                Vec::new()
+            };
+            inc.clear();
+            inc.extend(self.y.iter().zip(&self.y_n).map(|(a, b)| a - b));
+            self.increments.insert(0, inc);
+        }
         self.y_n.copy_from_slice(&self.y);
         self.yd_n.copy_from_slice(&self.yd);
         self.x_n.copy_from_slice(&self.x_next);

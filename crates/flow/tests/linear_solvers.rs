@@ -17,13 +17,14 @@ struct Run {
 }
 
 fn run(model: FlowModel, mode: LinearSolverMode, steps: usize) -> Run {
-    run_with(model, mode, FactorPrecision::Double, steps)
+    run_with(model, mode, FactorPrecision::Double, 0, steps)
 }
 
 fn run_with(
     model: FlowModel,
     mode: LinearSolverMode,
     factor_precision: FactorPrecision,
+    gmres_guess_steps: usize,
     steps: usize,
 ) -> Run {
     let mesh = channel(24, 8, 0.02, 0.004, CellKind::Quad4, 0.2);
@@ -33,6 +34,7 @@ fn run_with(
         rho_inf: 0.5,
         linear_solver: mode,
         factor_precision,
+        gmres_guess_steps,
         ..Default::default()
     };
     let bcs = vec![
@@ -123,7 +125,7 @@ fn single_precision_factors_give_the_same_steps() {
             LinearSolverMode::ModifiedNewton,
         ] {
             let double = run(model, mode, steps);
-            let single = run_with(model, mode, FactorPrecision::Single, steps);
+            let single = run_with(model, mode, FactorPrecision::Single, 0, steps);
             let (dv, dp) = rel_diff(&direct.state, &single.state);
             println!(
                 "{model:?} {mode:?}: f32 factors {} it / {} LU / {} GMRES it, f64 factors \
@@ -147,6 +149,32 @@ fn single_precision_factors_give_the_same_steps() {
                 work(&double)
             );
         }
+    }
+}
+
+/// GMRES started from the least-squares guess on the last step increments: the same
+/// steps, fewer GMRES iterations.
+#[test]
+fn gmres_guess_from_past_increments_gives_the_same_steps_in_fewer_iterations() {
+    let steps = 15;
+    for model in [FlowModel::Compressible, FlowModel::Incompressible] {
+        let direct = run(model, LinearSolverMode::Direct, steps);
+        let plain = run(model, LinearSolverMode::GmresStaleLu, steps);
+        let guess = run_with(
+            model,
+            LinearSolverMode::GmresStaleLu,
+            FactorPrecision::Double,
+            2,
+            steps,
+        );
+        let (dv, dp) = rel_diff(&direct.state, &guess.state);
+        println!(
+            "{model:?}: GMRES iterations {} with the guess, {} without; guess - direct: \
+             v {dv:.2e}, p {dp:.2e}",
+            guess.gmres_iterations, plain.gmres_iterations
+        );
+        assert!(dv < 1e-7 && dp < 1e-7, "guess vs direct: {dv:e} {dp:e}");
+        assert!(guess.gmres_iterations < plain.gmres_iterations);
     }
 }
 

@@ -104,7 +104,9 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 /// faster by the benchmark's mean step time; off: direct). ``factor_precision``
 /// (``"single"`` by default, or ``"double"``) is the precision of the reused LU
 /// factors of those two modes; the residual is always evaluated in double precision
-/// and ``"direct"`` always factors in double precision.
+/// and ``"direct"`` always factors in double precision. ``gmres_guess_steps`` (GMRES
+/// mode): each linear solve starts from the least-squares combination of the last
+/// that many step increments (0: from zero).
 ///
 /// ``atol`` is the absolute Newton tolerance on the residual norm (default 1e-14);
 /// flows with very small loads (a Poiseuille channel at dp = 0.01 Pa has residuals of
@@ -117,7 +119,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14, gmres_guess_steps=2))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -137,6 +139,7 @@ impl PyFlowSimulation {
         gmres_refactor_iterations: usize,
         factor_precision: &str,
         atol: f64,
+        gmres_guess_steps: usize,
     ) -> PyResult<Self> {
         let factor_precision =
             voxrs_flow::solver::parse_factor_precision(factor_precision).map_err(flow_err)?;
@@ -188,6 +191,7 @@ impl PyFlowSimulation {
             gmres_rtol,
             gmres_refactor_iterations,
             factor_precision,
+            gmres_guess_steps,
             max_iterations,
             rtol,
             atol,
