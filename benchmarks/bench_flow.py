@@ -35,8 +35,18 @@ import voxrs
 from voxrs import flow
 
 
+def channel_conditions():
+    return [
+        flow.pressure("left", 10.0),
+        flow.pressure("right", 0.0),
+        flow.no_slip("top"),
+        flow.no_slip("bottom"),
+    ]
+
+
 def run(
     mesh,
+    conds,
     model,
     linear_solver,
     warmup,
@@ -48,12 +58,6 @@ def run(
     factor_precision="single",
     gmres_guess_steps=2,
 ):
-    conds = [
-        flow.pressure("left", 10.0),
-        flow.pressure("right", 0.0),
-        flow.no_slip("top"),
-        flow.no_slip("bottom"),
-    ]
     t0 = time.perf_counter()
     sim = voxrs.FlowSimulation(
         mesh,
@@ -133,10 +137,49 @@ def main():
     ap.add_argument("--nx", type=int, default=220)
     ap.add_argument("--ny", type=int, default=50)
     ap.add_argument(
-        "--out", default=os.path.join(os.path.dirname(__file__), "results", "bench_flow.json")
+        "--case",
+        default=None,
+        help="instead of the channel: the air mesh of this case file, driven from rest by "
+        "its lung pressure at the inlet (p = 0 at the lips, no-slip walls and folds)",
     )
+    ap.add_argument(
+        "--defaults-only",
+        action="store_true",
+        help="only the Python default mode of each model (GMRES / modified Newton, single "
+        "factors) and full Newton (direct)",
+    )
+    ap.add_argument("--out", default=None)
     args = ap.parse_args()
-    mesh = voxrs.Mesh.rectangle(args.nx, args.ny, size=(0.2, 0.02))
+    results_dir = os.path.join(os.path.dirname(__file__), "results")
+    if args.case:
+        case = voxrs.load_case(args.case)
+        mesh = case.air_mesh()
+        lung = case.config["boundary"]["lung_pressure_pa"]
+        lips = case.config["boundary"].get("lips_pressure_pa", 0.0)
+        conds = [
+            flow.pressure("inlet", lung),
+            flow.pressure("outlet", lips),
+            flow.no_slip("walls"),
+            flow.no_slip("fold_interface"),
+        ]
+        mesh_info = {
+            "case": args.case,
+            "cells": mesh.n_cells,
+            "nodes": mesh.n_nodes,
+            "kind": "quad4",
+            "lung_pressure_pa": lung,
+        }
+        out_path = args.out or os.path.join(results_dir, "bench_flow_airway.json")
+    else:
+        mesh = voxrs.Mesh.rectangle(args.nx, args.ny, size=(0.2, 0.02))
+        conds = channel_conditions()
+        mesh_info = {
+            "cells": mesh.n_cells,
+            "nodes": mesh.n_nodes,
+            "kind": "quad4",
+            "size_m": [0.2, 0.02],
+        }
+        out_path = args.out or os.path.join(results_dir, "bench_flow.json")
     results = []
     # Each mode with the reused factors in single precision (the Python default) and,
     # for the two reuse modes, in double precision, in the same session.
@@ -153,9 +196,17 @@ def main():
             ("gmres_stale_lu", "double", 2),
         )
     ]
+    if args.defaults_only:
+        configs = [
+            ("compressible", "direct", "double", 0),
+            ("compressible", "gmres_stale_lu", "single", 2),
+            ("incompressible", "direct", "double", 0),
+            ("incompressible", "modified_newton", "single", 0),
+        ]
     for model, ls, prec, guess in configs:
         r = run(
             mesh,
+            conds,
             model,
             ls,
             args.warmup,
@@ -180,12 +231,7 @@ def main():
         results.append(r)
     out = {
         "benchmark": "bench_flow",
-        "mesh": {
-            "cells": mesh.n_cells,
-            "nodes": mesh.n_nodes,
-            "kind": "quad4",
-            "size_m": [0.2, 0.02],
-        },
+        "mesh": mesh_info,
         "unknowns": 3 * mesh.n_nodes,
         "threads": voxrs.num_threads(),
         "cpu_count": os.cpu_count(),
@@ -193,10 +239,10 @@ def main():
         "target_s": "one compressible step at dt = 1e-4 s under 0.150 s on 2 cores (mean)",
         "results": results,
     }
-    os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out, "w") as f:
+    os.makedirs(os.path.dirname(out_path), exist_ok=True)
+    with open(out_path, "w") as f:
         json.dump(out, f, indent=2)
-    print("wrote", args.out)
+    print("wrote", out_path)
 
 
 if __name__ == "__main__":

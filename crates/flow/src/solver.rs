@@ -317,6 +317,9 @@ pub struct StepReport {
     pub factorizations: usize,
     /// GMRES iterations (preconditioner applications) over the step's Newton iterations.
     pub gmres_iterations: usize,
+    /// Modified Newton: a correction made the residual grow, so the step was restarted
+    /// from its predictor as full Newton.
+    pub restarted_as_full_newton: bool,
     /// Residual norm before each iteration and after the last.
     pub residual_history: Vec<f64>,
     /// Time in assembly (residual and Jacobian, strong conditions).
@@ -376,6 +379,8 @@ pub struct FlowSolver {
     y: Vec<f64>,
     yd: Vec<f64>,
     y_af: Vec<f64>,
+    /// The predictor of the step (with its prescribed values).
+    y_start: Vec<f64>,
     yd_am: Vec<f64>,
     v_tau: Vec<[f64; 2]>,
     bcs: Vec<BoundaryCondition>,
@@ -490,6 +495,7 @@ impl FlowSolver {
             y: vec![0.0; nd],
             yd: vec![0.0; nd],
             y_af: vec![0.0; nd],
+            y_start: vec![0.0; nd],
             yd_am: vec![0.0; nd],
             v_tau: vec![[0.0; 2]; n],
             bcs,
@@ -1016,6 +1022,7 @@ impl FlowSolver {
         for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.y[d] = self.dir_values[k];
         }
+        self.y_start.copy_from_slice(&self.y);
         let krylov_mode = self.opts.effective_linear_solver() == LinearSolverMode::GmresStaleLu;
         // GMRES guess space: the increments of the last steps (constrained dofs zeroed:
         // the corrections vanish there).
@@ -1034,6 +1041,8 @@ impl FlowSolver {
         let reuse = mode != LinearSolverMode::Direct;
         let krylov = mode == LinearSolverMode::GmresStaleLu;
         let mut need_factor = !self.factorized || !reuse;
+        // Set once a modified-Newton step has been restarted as full Newton.
+        let mut full_newton = false;
         let mut converged = false;
         for it in 0..=self.opts.max_iterations {
             self.update_levels();
@@ -1047,7 +1056,7 @@ impl FlowSolver {
             let with_jac = (need_factor && !krylov) || joint;
             self.assemble(with_jac, false, t_af)?;
             self.dirichlet.zero_constrained(&mut self.res);
-            let r = voxrs_fem::sparse::norm2(&self.res);
+            let mut r = voxrs_fem::sparse::norm2(&self.res);
             rep.assembly_s += ta.elapsed().as_secs_f64();
             rep.residual_history.push(r);
             if !r.is_finite() {
@@ -1070,17 +1079,34 @@ impl FlowSolver {
             if it == self.opts.max_iterations {
                 break;
             }
-            if mode == LinearSolverMode::ModifiedNewton
-                && it > 0
-                && !with_jac
-                && r > self.opts.reuse_max_ratio * r_prev
-            {
-                // The stale factors contract too slowly: refactor now with a fresh Jacobian.
-                let ta = Instant::now();
-                self.assemble(true, false, t_af)?;
-                self.dirichlet.zero_constrained(&mut self.res);
-                rep.assembly_s += ta.elapsed().as_secs_f64();
-                need_factor = true;
+            if mode == LinearSolverMode::ModifiedNewton && it > 0 && !with_jac {
+                if r > r_prev && !full_newton {
+                    // A correction made the residual grow: restart the step from its
+                    // predictor as full Newton (Jacobian factored at every iterate). Taking
+                    // back only the last stale correction was not enough: measured on the
+                    // incompressible jet of the [i:] airway started from rest, modified
+                    // Newton diverged at step 22 (and, with that fix alone, at step 24),
+                    // while full Newton from the predictor converges in 3-4 iterations.
+                    self.y.copy_from_slice(&self.y_start);
+                    self.update_levels();
+                    let ta = Instant::now();
+                    self.assemble(true, false, t_af)?;
+                    self.dirichlet.zero_constrained(&mut self.res);
+                    r = voxrs_fem::sparse::norm2(&self.res);
+                    rep.assembly_s += ta.elapsed().as_secs_f64();
+                    rep.residual_history.push(r);
+                    rep.restarted_as_full_newton = true;
+                    full_newton = true;
+                    need_factor = true;
+                } else if r > self.opts.reuse_max_ratio * r_prev {
+                    // The stale factors contract too slowly: refactor now with a fresh
+                    // Jacobian.
+                    let ta = Instant::now();
+                    self.assemble(true, false, t_af)?;
+                    self.dirichlet.zero_constrained(&mut self.res);
+                    rep.assembly_s += ta.elapsed().as_secs_f64();
+                    need_factor = true;
+                }
             }
             if krylov {
                 // The current Jacobian (values only) with the strong conditions.
@@ -1173,7 +1199,7 @@ impl FlowSolver {
                     rep.factorization_s += tf.elapsed().as_secs_f64();
                     rep.factorizations += 1;
                     self.factorized = true;
-                    need_factor = !reuse;
+                    need_factor = !reuse || full_newton;
                 }
                 let ts = Instant::now();
                 for (d, r) in self.dy.iter_mut().zip(&self.res) {

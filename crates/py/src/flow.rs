@@ -84,6 +84,7 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
     d.set_item("iterations", r.iterations)?;
     d.set_item("factorizations", r.factorizations)?;
     d.set_item("gmres_iterations", r.gmres_iterations)?;
+    d.set_item("restarted_as_full_newton", r.restarted_as_full_newton)?;
     d.set_item("residual_history", r.residual_history.clone())?;
     d.set_item("assembly_s", r.assembly_s)?;
     d.set_item("factorization_s", r.factorization_s)?;
