@@ -203,7 +203,8 @@ pub struct FlowOptions {
     /// Lagrange multiplier without a rate). Default off: measured on the
     /// manufactured solution (incompressible, rho_inf = 0.5) the velocity is the
     /// same and second order either way, but `p_{n+1}` then approximates the
-    /// pressure at t_{n+alpha_f} and its temporal rate drops (0.3 against 1.2).
+    /// pressure at t_{n+alpha_f} and its temporal rate (modulo its undetermined mean)
+    /// drops to 1.1, against 1.99 with the default.
     pub pressure_at_step_end: bool,
 }
 
