@@ -20,12 +20,12 @@ fn f(p: [f64; 2]) -> f64 {
     (PI * PI - 2.25) * (PI * p[0]).sin() * (1.5 * p[1]).exp()
 }
 
-fn study(kind: CellKind) -> (f64, f64) {
-    let ns = [8, 16, 32, 64];
+/// Fitted (L2, H1) rates on smoothly distorted squares of `ns` cells a side.
+fn study_on(kind: CellKind, ns: &[usize]) -> (f64, f64) {
     let mut h = vec![];
     let mut e0 = vec![];
     let mut e1 = vec![];
-    for &n in &ns {
+    for &n in ns {
         let m = distorted_square(n, kind, 0.03);
         let uh = solve_poisson(&m, f, u);
         let (a, b) = errors(&m, &uh, u, grad);
@@ -35,6 +35,10 @@ fn study(kind: CellKind) -> (f64, f64) {
         e1.push(b);
     }
     (fitted_rate(&h, &e0), fitted_rate(&h, &e1))
+}
+
+fn study(kind: CellKind) -> (f64, f64) {
+    study_on(kind, &[8, 16, 32, 64])
 }
 
 #[test]
@@ -57,19 +61,7 @@ fn poisson_rates_triangles() {
 /// mid and centre nodes too, so the cells are curved (isoparametric). Expected L2
 /// rate 3, H1 rate 2.
 fn study_quadratic(kind: CellKind) -> (f64, f64) {
-    let mut h = vec![];
-    let mut e0 = vec![];
-    let mut e1 = vec![];
-    for n in [4usize, 8, 16, 32] {
-        let m = distorted_square(n, kind, 0.03);
-        let uh = solve_poisson(&m, f, u);
-        let (a, b) = errors(&m, &uh, u, grad);
-        println!("{kind:?} n={n:3}: L2 {a:.4e}  H1 {b:.4e}");
-        h.push(1.0 / n as f64);
-        e0.push(a);
-        e1.push(b);
-    }
-    (fitted_rate(&h, &e0), fitted_rate(&h, &e1))
+    study_on(kind, &[4, 8, 16, 32])
 }
 
 #[test]

@@ -3,66 +3,12 @@
 //! convergence rates, fitted by least squares.
 
 mod common;
+use common::mms::{self, K_SLOW, T_END};
 use common::*;
-use std::f64::consts::PI;
-use std::sync::Arc;
-use voxrs_fem::{CellKind, CellValues};
-use voxrs_flow::air::Air;
-use voxrs_flow::bc::BoundaryCondition;
-use voxrs_flow::solver::{FlowOptions, FlowSolver, SourceFn};
-use voxrs_flow::state::FlowModel;
+use voxrs_fem::CellKind;
+use voxrs_flow::solver::FlowSolver;
 
-const MU: f64 = 0.01;
-const RHO: f64 = 1.0;
-const K_SLOW: f64 = 100.0;
-const T_END: f64 = 0.25;
-
-fn g(t: f64) -> f64 {
-    (2.0 * t).cos()
-}
-fn dg(t: f64) -> f64 {
-    -2.0 * (2.0 * t).sin()
-}
-fn h(t: f64) -> f64 {
-    (2.0 * t).cos()
-}
-fn dh(t: f64) -> f64 {
-    -2.0 * (2.0 * t).sin()
-}
-
-/// Exact (v_x, v_y, p) and their time derivatives.
-fn exact(x: [f64; 2], t: f64) -> ([f64; 3], [f64; 3]) {
-    let (sa, ca, sb, cb) = (
-        (PI * x[0]).sin(),
-        (PI * x[0]).cos(),
-        (PI * x[1]).sin(),
-        (PI * x[1]).cos(),
-    );
-    let v = [sa * cb * g(t), -ca * sb * g(t), sa * sb * h(t)];
-    let vt = [sa * cb * dg(t), -ca * sb * dg(t), sa * sb * dh(t)];
-    (v, vt)
-}
-
-fn source(k: f64) -> SourceFn {
-    Arc::new(move |x: [f64; 2], t: f64| {
-        let (sa, ca, sb, cb) = (
-            (PI * x[0]).sin(),
-            (PI * x[0]).cos(),
-            (PI * x[1]).sin(),
-            (PI * x[1]).cos(),
-        );
-        let (v, vt) = exact(x, t);
-        let conv = [PI * g(t) * g(t) * sa * ca, PI * g(t) * g(t) * sb * cb];
-        let gp = [PI * ca * sb * h(t), PI * sa * cb * h(t)];
-        let rho = RHO * (1.0 + v[2] / k);
-        let f0 = rho * (vt[0] + conv[0]) + gp[0] + 2.0 * PI * PI * MU * v[0];
-        let f1 = rho * (vt[1] + conv[1]) + gp[1] + 2.0 * PI * PI * MU * v[1];
-        let s = (vt[2] + v[0] * gp[0] + v[1] * gp[1]) / k;
-        [f0, f1, s]
-    })
-}
-
-/// Runs to T_END; returns the solver.
+/// The manufactured solution on an `n` x `n` (distorted) quad mesh of the unit square.
 fn solve(
     n: usize,
     steps: usize,
@@ -73,86 +19,12 @@ fn solve(
     consistent_start: bool,
 ) -> FlowSolver {
     let mesh = channel(n, n, 1.0, 1.0, CellKind::Quad4, distortion);
-    let air = Air {
-        density_kg_m3: RHO,
-        viscosity_pa_s: MU,
-        sound_speed_m_s: (k / RHO).sqrt(),
-        ..Air::default()
-    };
-    let opts = FlowOptions {
-        model: FlowModel::Compressible,
-        air,
-        dt: T_END / steps as f64,
-        rho_inf,
-        rtol: 1e-11,
-        stabilization_dt,
-        consistent_start,
-        ..Default::default()
-    };
-    let bcs = ["left", "right", "bottom", "top"]
-        .iter()
-        .map(|t| {
-            BoundaryCondition::velocity(t, |x, t| {
-                let (v, _) = exact(x, t);
-                [v[0], v[1]]
-            })
-        })
-        .collect();
-    let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
-    s.set_source(Some(source(k)));
-    let nn = mesh.n_nodes();
-    let (mut y, mut yd) = (vec![0.0; 3 * nn], vec![0.0; 3 * nn]);
-    for (k, x) in mesh.nodes().iter().enumerate() {
-        let (v, vt) = exact(*x, 0.0);
-        y[3 * k..3 * k + 3].copy_from_slice(&v);
-        yd[3 * k..3 * k + 3].copy_from_slice(&vt);
-    }
-    s.set_state_and_rate(&y, &yd).unwrap();
-    for _ in 0..steps {
-        s.step().unwrap();
-    }
-    s
+    mms::solve(mesh, steps, stabilization_dt, k, rho_inf, consistent_start)
 }
 
-/// `(u_h - u, JxW)` at every quadrature point for field `f` (0, 1: velocity, 2:
-/// pressure), with `u` either the exact solution or another discrete solution on the
-/// same mesh.
-fn point_differences(s: &FlowSolver, other: Option<&FlowSolver>, f: usize) -> Vec<(f64, f64)> {
-    let mesh = s.mesh();
-    let mut cv = CellValues::new(4);
-    let mut out = Vec::new();
-    let mut buf = Vec::new();
-    for c in 0..mesh.n_cells() {
-        let nodes = mesh.cell(c);
-        buf.clear();
-        buf.extend(nodes.iter().map(|&i| mesh.node(i)));
-        cv.reinit(mesh.cell_kind(c), &buf).unwrap();
-        for q in 0..cv.n_points() {
-            let nb = cv.basis(q);
-            let (mut uh, mut ur) = (0.0, 0.0);
-            for (a, &nd) in nodes.iter().enumerate() {
-                uh += nb[a] * s.state()[3 * nd + f];
-                if let Some(o) = other {
-                    ur += nb[a] * o.state()[3 * nd + f];
-                }
-            }
-            if other.is_none() {
-                ur = exact(cv.point(q), s.time()).0[f];
-            }
-            out.push((uh - ur, cv.jxw(q)));
-        }
-    }
-    out
-}
-
-/// L2 norm of (u_h - u) over `fields` (see [`point_differences`]).
+/// L2 norm of (u_h - u) over `fields`, degree-4 rule.
 fn l2_error(s: &FlowSolver, other: Option<&FlowSolver>, fields: &[usize]) -> f64 {
-    fields
-        .iter()
-        .flat_map(|&f| point_differences(s, other, f))
-        .map(|(d, w)| d * d * w)
-        .sum::<f64>()
-        .sqrt()
+    mms::l2_error(s, other, fields, 4)
 }
 
 /// L2 norm of the pressure difference to `other` with the mean difference removed:
@@ -162,7 +34,7 @@ fn l2_error(s: &FlowSolver, other: Option<&FlowSolver>, fields: &[usize]) -> f64
 /// (measured: the plain L2 differences were 2.5e-3, 2.5e-3, 4.9e-4, fitted rate 1.2,
 /// while the mean-free ones fall by 4.0 per halving).
 fn pressure_l2_modulo_mean(s: &FlowSolver, other: &FlowSolver) -> f64 {
-    let d = point_differences(s, Some(other), 2);
+    let d = mms::point_differences(s, Some(other), 2, 4);
     let area: f64 = d.iter().map(|(_, w)| w).sum();
     let mean = d.iter().map(|(v, w)| v * w).sum::<f64>() / area;
     d.iter()

@@ -3,7 +3,6 @@
 mod common;
 use common::*;
 use voxrs_fem::CellKind;
-use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::outputs;
 use voxrs_flow::solver::{FlowOptions, FlowSolver};
 use voxrs_flow::state::FlowModel;
@@ -40,27 +39,7 @@ fn run_with(
         lsic: stab,
         ..Default::default()
     };
-    let bcs = vec![
-        BoundaryCondition::pressure("left", DP),
-        BoundaryCondition::pressure("right", 0.0),
-        BoundaryCondition::no_slip("bottom"),
-        BoundaryCondition::no_slip("top"),
-    ];
-    let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
-    for _ in 0..12 {
-        s.step().unwrap();
-    }
-    let mu = opts.air.viscosity_pa_s;
-    let g = DP / L;
-    let umax = g * H * H / (8.0 * mu);
-    let (mut ev, mut ep) = (0.0f64, 0.0f64);
-    for (i, x) in mesh.nodes().iter().enumerate() {
-        let y = s.state();
-        let u = g / (2.0 * mu) * x[1] * (H - x[1]);
-        ev = ev.max((y[3 * i] - u).abs()).max(y[3 * i + 1].abs());
-        ep = ep.max((y[3 * i + 2] - DP * (1.0 - x[0] / L)).abs());
-    }
-    (ev / umax, ep / DP, s)
+    poiseuille_run(mesh, opts, (L, H, DP))
 }
 
 #[test]

@@ -8,14 +8,12 @@
 //! spatial rate of the velocity (3 expected).
 
 mod common;
+use common::mms;
 use common::*;
-use std::f64::consts::PI;
 use std::sync::Arc;
-use voxrs_fem::{CellKind, CellValues, Mesh};
-use voxrs_flow::air::Air;
-use voxrs_flow::bc::BoundaryCondition;
+use voxrs_fem::{CellKind, Mesh};
 use voxrs_flow::outputs;
-use voxrs_flow::solver::{FlowOptions, FlowSolver, SourceFn};
+use voxrs_flow::solver::{FlowOptions, FlowSolver};
 use voxrs_flow::state::FlowModel;
 
 const L: f64 = 4e-3;
@@ -42,27 +40,7 @@ fn poiseuille(mesh: Arc<Mesh>, model: FlowModel) -> (f64, f64, FlowSolver) {
         atol: 0.0,
         ..Default::default()
     };
-    let bcs = vec![
-        BoundaryCondition::pressure("left", DP),
-        BoundaryCondition::pressure("right", 0.0),
-        BoundaryCondition::no_slip("bottom"),
-        BoundaryCondition::no_slip("top"),
-    ];
-    let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
-    for _ in 0..12 {
-        s.step().unwrap();
-    }
-    let mu = opts.air.viscosity_pa_s;
-    let g = DP / L;
-    let umax = g * H * H / (8.0 * mu);
-    let (mut ev, mut ep) = (0.0f64, 0.0f64);
-    let y = s.state();
-    for (i, x) in mesh.nodes().iter().enumerate() {
-        let u = g / (2.0 * mu) * x[1] * (H - x[1]);
-        ev = ev.max((y[3 * i] - u).abs()).max(y[3 * i + 1].abs());
-        ep = ep.max((y[3 * i + 2] - DP * (1.0 - x[0] / L)).abs());
-    }
-    (ev / umax, ep / DP, s)
+    poiseuille_run(mesh, opts, (L, H, DP))
 }
 
 #[test]
@@ -145,120 +123,18 @@ fn compressible_poiseuille_on_quadratic_meshes_is_within_1e_3() {
     }
 }
 
-// ----- manufactured solution (the setup of tests/manufactured.rs) -----
-
-const MU: f64 = 0.01;
-const RHO: f64 = 1.0;
-const K_SLOW: f64 = 100.0;
-const T_END: f64 = 0.25;
-
-fn g(t: f64) -> f64 {
-    (2.0 * t).cos()
-}
-fn dg(t: f64) -> f64 {
-    -2.0 * (2.0 * t).sin()
-}
-
-/// Exact (v_x, v_y, p) and their time derivatives (g = h of tests/manufactured.rs).
-fn exact(x: [f64; 2], t: f64) -> ([f64; 3], [f64; 3]) {
-    let (sa, ca, sb, cb) = (
-        (PI * x[0]).sin(),
-        (PI * x[0]).cos(),
-        (PI * x[1]).sin(),
-        (PI * x[1]).cos(),
-    );
-    let v = [sa * cb * g(t), -ca * sb * g(t), sa * sb * g(t)];
-    let vt = [sa * cb * dg(t), -ca * sb * dg(t), sa * sb * dg(t)];
-    (v, vt)
-}
-
-fn source(k: f64) -> SourceFn {
-    Arc::new(move |x: [f64; 2], t: f64| {
-        let (sa, ca, sb, cb) = (
-            (PI * x[0]).sin(),
-            (PI * x[0]).cos(),
-            (PI * x[1]).sin(),
-            (PI * x[1]).cos(),
-        );
-        let (v, vt) = exact(x, t);
-        let conv = [PI * g(t) * g(t) * sa * ca, PI * g(t) * g(t) * sb * cb];
-        let gp = [PI * ca * sb * g(t), PI * sa * cb * g(t)];
-        let rho = RHO * (1.0 + v[2] / k);
-        let f0 = rho * (vt[0] + conv[0]) + gp[0] + 2.0 * PI * PI * MU * v[0];
-        let f1 = rho * (vt[1] + conv[1]) + gp[1] + 2.0 * PI * PI * MU * v[1];
-        let s = (vt[2] + v[0] * gp[0] + v[1] * gp[1]) / k;
-        [f0, f1, s]
-    })
-}
+// ----- manufactured solution (tests/common/mms.rs, as tests/manufactured.rs) -----
 
 fn solve_manufactured(n: usize, steps: usize, kind: CellKind) -> FlowSolver {
     let lin = channel(n, n, 1.0, 1.0, kind, 0.2);
     let mesh = Arc::new(lin.to_quadratic().unwrap());
-    let air = Air {
-        density_kg_m3: RHO,
-        viscosity_pa_s: MU,
-        sound_speed_m_s: (K_SLOW / RHO).sqrt(),
-        ..Air::default()
-    };
-    let opts = FlowOptions {
-        model: FlowModel::Compressible,
-        air,
-        dt: T_END / steps as f64,
-        rho_inf: 0.5,
-        rtol: 1e-11,
-        ..Default::default()
-    };
-    let bcs = ["left", "right", "bottom", "top"]
-        .iter()
-        .map(|t| {
-            BoundaryCondition::velocity(t, |x, t| {
-                let (v, _) = exact(x, t);
-                [v[0], v[1]]
-            })
-        })
-        .collect();
-    let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
-    s.set_source(Some(source(K_SLOW)));
-    let nn = mesh.n_nodes();
-    let (mut y, mut yd) = (vec![0.0; 3 * nn], vec![0.0; 3 * nn]);
-    for (k, x) in mesh.nodes().iter().enumerate() {
-        let (v, vt) = exact(*x, 0.0);
-        y[3 * k..3 * k + 3].copy_from_slice(&v);
-        yd[3 * k..3 * k + 3].copy_from_slice(&vt);
-    }
-    s.set_state_and_rate(&y, &yd).unwrap();
-    for _ in 0..steps {
-        s.step().unwrap();
-    }
-    s
+    mms::solve(mesh, steps, 0.0, mms::K_SLOW, 0.5, true)
 }
 
 /// L2 norm of the error of `fields` (0, 1: velocity; 2: pressure) against the exact
 /// solution, by a degree-6 rule.
 fn l2_error(s: &FlowSolver, fields: &[usize]) -> f64 {
-    let mesh = s.mesh();
-    let mut cv = CellValues::new(6);
-    let mut e2 = 0.0;
-    let mut buf = Vec::new();
-    for c in 0..mesh.n_cells() {
-        let nodes = mesh.cell(c);
-        buf.clear();
-        buf.extend(nodes.iter().map(|&i| mesh.node(i)));
-        cv.reinit(mesh.cell_kind(c), &buf).unwrap();
-        for q in 0..cv.n_points() {
-            let nb = cv.basis(q);
-            let ex = exact(cv.point(q), s.time()).0;
-            for &f in fields {
-                let uh: f64 = nodes
-                    .iter()
-                    .enumerate()
-                    .map(|(a, &nd)| nb[a] * s.state()[3 * nd + f])
-                    .sum();
-                e2 += (uh - ex[f]).powi(2) * cv.jxw(q);
-            }
-        }
-    }
-    e2.sqrt()
+    mms::l2_error(s, None, fields, 6)
 }
 
 /// Fitted spatial rates (velocity, pressure) on distorted straight-sided quadratic
@@ -330,42 +206,7 @@ fn quadratic_meshes_move_and_preserve_uniform_flow() {
             .fold(0.0, f64::max);
         assert!(rigid < 1e-15, "rigid motion error {rigid:.3e}");
 
-        let u = [3.0, -1.0];
-        let opts = FlowOptions {
-            dt: 1e-4,
-            rho_inf: 0.5,
-            ..Default::default()
-        };
-        let mut bcs: Vec<BoundaryCondition> = ["left", "bottom", "top"]
-            .iter()
-            .map(|t| BoundaryCondition::velocity(t, move |_, _| u))
-            .collect();
-        bcs.push(BoundaryCondition::pressure("right", 0.0));
-        let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
-        let n = mesh.n_nodes();
-        let y: Vec<f64> = (0..n).flat_map(|_| [u[0], u[1], 0.0]).collect();
-        s.set_state(&y).unwrap();
-        let x0 = mesh.nodes().to_vec();
-        let mut worst: f64 = 0.0;
-        for k in 1..=10 {
-            let t = k as f64 * opts.dt;
-            let a = 1.5e-3 * (2.0 * PI * 500.0 * t).sin();
-            let next: Vec<[f64; 2]> = x0
-                .iter()
-                .map(|p| {
-                    let b = (PI * p[0] / l).sin() * (PI * p[1] / h).sin();
-                    [p[0] + a * b, p[1] + 0.5 * a * b * (PI * p[0] / l).cos()]
-                })
-                .collect();
-            s.set_next_coordinates(&next).unwrap();
-            s.step().unwrap();
-            for c in s.state().chunks(3) {
-                worst = worst
-                    .max((c[0] - u[0]).abs())
-                    .max((c[1] - u[1]).abs())
-                    .max(c[2].abs());
-            }
-        }
+        let worst = free_stream_deviation(mesh, FlowModel::Compressible, (l, h), 10);
         println!(
             "{:?}: max deviation from uniform flow {worst:.3e}",
             kind.quadratic()

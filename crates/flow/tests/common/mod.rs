@@ -66,3 +66,94 @@ pub fn peak_frequency(x: &[f64], dt: f64, f_lo: f64, f_hi: f64) -> f64 {
     }
     0.5 * (a + b)
 }
+pub mod mms;
+
+/// Plane Poiseuille flow from rest in the channel `[0, l] x [0, h]` of `mesh`: pressure
+/// `dp` at `left`, 0 at `right`, no-slip `bottom` and `top`, 12 steps of `opts.dt`.
+/// Returns (max nodal velocity error / u_max, max nodal pressure error / dp, solver)
+/// against `u = G y (h - y) / (2 mu)`, `p = dp (1 - x / l)`.
+pub fn poiseuille_run(
+    mesh: Arc<Mesh>,
+    opts: voxrs_flow::solver::FlowOptions,
+    (l, h, dp): (f64, f64, f64),
+) -> (f64, f64, voxrs_flow::solver::FlowSolver) {
+    use voxrs_flow::bc::BoundaryCondition;
+    let bcs = vec![
+        BoundaryCondition::pressure("left", dp),
+        BoundaryCondition::pressure("right", 0.0),
+        BoundaryCondition::no_slip("bottom"),
+        BoundaryCondition::no_slip("top"),
+    ];
+    let mut s = voxrs_flow::solver::FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
+    for _ in 0..12 {
+        s.step().unwrap();
+    }
+    let mu = opts.air.viscosity_pa_s;
+    let g = dp / l;
+    let umax = g * h * h / (8.0 * mu);
+    let (mut ev, mut ep) = (0.0f64, 0.0f64);
+    let y = s.state();
+    for (i, x) in mesh.nodes().iter().enumerate() {
+        let u = g / (2.0 * mu) * x[1] * (h - x[1]);
+        ev = ev.max((y[3 * i] - u).abs()).max(y[3 * i + 1].abs());
+        ep = ep.max((y[3 * i + 2] - dp * (1.0 - x[0] / l)).abs());
+    }
+    (ev / umax, ep / dp, s)
+}
+
+/// Uniform flow `u = (3, -1)` m/s (velocity given on `left`, `bottom`, `top`, p = 0 at
+/// `right`) on the channel `[0, l] x [0, h]` of `mesh`, whose interior nodes follow a
+/// smooth displacement of amplitude 1.5 mm that vanishes on the boundary, for `steps`
+/// steps of 1e-4 s (rho_inf = 0.5). Returns the largest deviation from the uniform
+/// state over all steps and nodes.
+pub fn free_stream_deviation(
+    mesh: Arc<Mesh>,
+    model: voxrs_flow::state::FlowModel,
+    (l, h): (f64, f64),
+    steps: usize,
+) -> f64 {
+    use std::f64::consts::PI;
+    use voxrs_flow::bc::BoundaryCondition;
+    use voxrs_flow::solver::{FlowOptions, FlowSolver};
+    let u = [3.0, -1.0];
+    let opts = FlowOptions {
+        model,
+        dt: 1e-4,
+        rho_inf: 0.5,
+        ..Default::default()
+    };
+    let mut bcs: Vec<BoundaryCondition> = ["left", "bottom", "top"]
+        .iter()
+        .map(|t| BoundaryCondition::velocity(t, move |_, _| u))
+        .collect();
+    bcs.push(BoundaryCondition::pressure("right", 0.0));
+    let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
+    let y: Vec<f64> = (0..mesh.n_nodes())
+        .flat_map(|_| [u[0], u[1], 0.0])
+        .collect();
+    s.set_state(&y).unwrap();
+    let x0 = mesh.nodes().to_vec();
+    let mut worst: f64 = 0.0;
+    for k in 1..=steps {
+        // A smooth displacement field of amplitude 1.5 mm (0.6 cells of the 16 x 8
+        // channel) that vanishes on the boundary.
+        let t = k as f64 * opts.dt;
+        let a = 1.5e-3 * (2.0 * PI * 500.0 * t).sin();
+        let next: Vec<[f64; 2]> = x0
+            .iter()
+            .map(|p| {
+                let b = (PI * p[0] / l).sin() * (PI * p[1] / h).sin();
+                [p[0] + a * b, p[1] + 0.5 * a * b * (PI * p[0] / l).cos()]
+            })
+            .collect();
+        s.set_next_coordinates(&next).unwrap();
+        s.step().unwrap();
+        for c in s.state().chunks(3) {
+            worst = worst
+                .max((c[0] - u[0]).abs())
+                .max((c[1] - u[1]).abs())
+                .max(c[2].abs());
+        }
+    }
+    worst
+}
