@@ -613,6 +613,36 @@ pub struct EdgeValues {
     tangent: Vec<[f64; 2]>,
 }
 
+/// Edge values for the boundary edges of a mesh that may mix linear (line2) and
+/// quadratic (line3) edges: the kind is chosen by the number of edge nodes.
+#[derive(Debug, Clone)]
+pub struct BoundaryEdgeValues {
+    line2: EdgeValues,
+    line3: EdgeValues,
+}
+
+impl BoundaryEdgeValues {
+    /// Quadrature exact to `linear_degree` on line2 edges, `quadratic_degree` on line3.
+    pub fn new(linear_degree: usize, quadratic_degree: usize) -> Self {
+        BoundaryEdgeValues {
+            line2: EdgeValues::new(EdgeKind::Line2, linear_degree),
+            line3: EdgeValues::new(EdgeKind::Line3, quadratic_degree),
+        }
+    }
+
+    /// Reinitializes on the edge nodes `coords` (2: line2, 3: line3 with the mid node
+    /// last) and returns the values.
+    pub fn reinit(&mut self, coords: &[[f64; 2]]) -> Result<&EdgeValues> {
+        let ev = if coords.len() == 3 {
+            &mut self.line3
+        } else {
+            &mut self.line2
+        };
+        ev.reinit(coords)?;
+        Ok(ev)
+    }
+}
+
 impl EdgeValues {
     /// Values for `kind` with quadrature exact to `degree`.
     pub fn new(kind: EdgeKind, degree: usize) -> Self {

@@ -32,7 +32,7 @@ pub mod sparse;
 pub use assembly::{Assembler, LocalSystem};
 pub use dirichlet::DirichletBc;
 pub use dofmap::DofMap;
-pub use element::{CellValues, EdgeValues, ReferenceElement};
+pub use element::{BoundaryEdgeValues, CellValues, EdgeValues, ReferenceElement};
 pub use error::{FemError, Result};
 pub use linsolve::{FactorPrecision, LinearSolver, SolverKind, SparseCholesky, SparseLu};
 pub use mesh::{BoundaryEdge, CellKind, EdgeKind, Mesh};

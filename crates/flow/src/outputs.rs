@@ -21,15 +21,12 @@
 use crate::error::{FlowError, Result};
 use crate::solver::FlowSolver;
 use voxrs_fem::element::{reference_cell, MAX_CELL_NODES};
-use voxrs_fem::{CellValues, EdgeKind, EdgeValues, FemError, Mesh};
+use voxrs_fem::{BoundaryEdgeValues, CellValues, FemError, Mesh};
 
-/// Edge values for the flow-rate and traction integrals of a boundary edge of `kind`
-/// (degree 3 on line2 as before, 4 on line3).
-fn edge_values(kind: EdgeKind) -> EdgeValues {
-    match kind {
-        EdgeKind::Line2 => EdgeValues::new(EdgeKind::Line2, 3),
-        EdgeKind::Line3 => EdgeValues::new(EdgeKind::Line3, 4),
-    }
+/// Edge values for the flow-rate and traction integrals (degree 3 on line2 edges, 4 on
+/// line3).
+fn edge_values() -> BoundaryEdgeValues {
+    BoundaryEdgeValues::new(3, 4)
 }
 
 /// Nodal velocity [m/s].
@@ -279,15 +276,14 @@ pub fn flow_rate_tag(s: &FlowSolver, tag: &str) -> Result<f64> {
     let edges = mesh.edges_with_tag(tag).map_err(FlowError::Fem)?;
     let x = s.coordinates();
     let y = s.state();
-    let mut evs = [edge_values(EdgeKind::Line2), edge_values(EdgeKind::Line3)];
+    let mut evs = edge_values();
     let mut q_total = 0.0;
     let mut xy = Vec::with_capacity(3);
     for e in edges {
         let en = mesh.edge_nodes(&e);
-        let ev = &mut evs[usize::from(en.len() == 3)];
         xy.clear();
         xy.extend(en.iter().map(|&n| x[n]));
-        ev.reinit(&xy).map_err(FlowError::Fem)?;
+        let ev = evs.reinit(&xy).map_err(FlowError::Fem)?;
         for q in 0..ev.n_points() {
             let nb = ev.basis(q);
             let nrm = ev.normal(q);
@@ -337,16 +333,15 @@ pub fn traction_integral(s: &FlowSolver, tag: &str) -> Result<[f64; 2]> {
     let x = s.coordinates();
     let y = s.state();
     let mu = s.options().air.viscosity_pa_s;
-    let mut evs = [edge_values(EdgeKind::Line2), edge_values(EdgeKind::Line3)];
+    let mut evs = edge_values();
     let mut f = [0.0; 2];
     let mut buf = Vec::new();
     let mut xy = Vec::with_capacity(3);
     for e in edges {
         let en = mesh.edge_nodes(&e);
-        let ev = &mut evs[usize::from(en.len() == 3)];
         xy.clear();
         xy.extend(en.iter().map(|&n| x[n]));
-        ev.reinit(&xy).map_err(FlowError::Fem)?;
+        let ev = evs.reinit(&xy).map_err(FlowError::Fem)?;
         let nodes = mesh.cell(e.cell);
         buf.clear();
         buf.extend(nodes.iter().map(|&i| x[i]));

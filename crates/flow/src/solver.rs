@@ -36,7 +36,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use voxrs_fem::krylov::{Gmres, GmresOptions};
 use voxrs_fem::{
-    Assembler, CellValues, DirichletBc, DofMap, EdgeKind, EdgeValues, FactorPrecision, FemError,
+    Assembler, BoundaryEdgeValues, CellValues, DirichletBc, DofMap, FactorPrecision, FemError,
     Mesh, SparseLu,
 };
 
@@ -365,8 +365,10 @@ pub struct FlowSolver {
     krylov_rhs: Vec<f64>,
     /// Increments of the last steps, most recent first (GMRES initial guesses).
     increments: Vec<Vec<f64>>,
-    /// Basis of the guess space of the current solve, and its scratch.
+    /// Basis of the guess space of the current solve (its first `guess_len` vectors;
+    /// the buffers are kept between steps), and the scratch of `subspace_guess`.
     guess_basis: Vec<Vec<f64>>,
+    guess_len: usize,
     guess_work: Vec<Vec<f64>>,
     jac: Vec<f64>,
     res: Vec<f64>,
@@ -400,15 +402,27 @@ pub struct FlowSolver {
     dir_values: Vec<f64>,
     /// Scratch of length n_dofs for the prescribed values (no allocation per step).
     dir_scratch: Vec<f64>,
-    /// Edge values of the natural boundary integrals (reused): line2 edges ...
-    edge_values: EdgeValues,
-    /// ... and line3 edges of quadratic cells (degree 4: the Line3 basis times a
-    /// linear pressure is cubic).
-    edge_values_quadratic: EdgeValues,
+    /// Edge values of the natural boundary integrals (reused): degree 2 on line2 edges,
+    /// 4 on the line3 edges of quadratic cells (the Line3 basis times a linear pressure
+    /// is cubic).
+    edge_values: BoundaryEdgeValues,
     source: Option<SourceFn>,
     time: f64,
     steps: usize,
     last_report: StepReport,
+}
+
+/// Appends a copy of `v` to the first `len` vectors of `pool`, reusing a kept buffer
+/// when there is one; returns the copy.
+fn push_guess<'a>(pool: &'a mut Vec<Vec<f64>>, len: &mut usize, v: &[f64]) -> &'a mut Vec<f64> {
+    if *len == pool.len() {
+        pool.push(Vec::with_capacity(v.len()));
+    }
+    let u = &mut pool[*len];
+    u.clear();
+    u.extend_from_slice(v);
+    *len += 1;
+    u
 }
 
 fn fem(e: FemError) -> FlowError {
@@ -483,6 +497,7 @@ impl FlowSolver {
             krylov_rhs: vec![0.0; nd],
             increments: Vec::new(),
             guess_basis: Vec::new(),
+            guess_len: 0,
             guess_work: Vec::new(),
             jac: vec![0.0; pattern.nnz()],
             res: vec![0.0; nd],
@@ -508,8 +523,7 @@ impl FlowSolver {
             dirichlet,
             dir_values: Vec::new(),
             dir_scratch: vec![0.0; nd],
-            edge_values: EdgeValues::new(EdgeKind::Line2, 2),
-            edge_values_quadratic: EdgeValues::new(EdgeKind::Line3, 4),
+            edge_values: BoundaryEdgeValues::new(2, 4),
             source: None,
             time: 0.0,
             steps: 0,
@@ -948,14 +962,9 @@ impl FlowSolver {
         for (k, edges) in &self.natural_edges {
             let bc = &self.bcs[*k];
             for e in edges {
-                let ev = if e.len() == 3 {
-                    &mut self.edge_values_quadratic
-                } else {
-                    &mut self.edge_values
-                };
                 xy.clear();
                 xy.extend(e.iter().map(|&n| self.x_af[n]));
-                ev.reinit(&xy).map_err(fem)?;
+                let ev = self.edge_values.reinit(&xy).map_err(fem)?;
                 for q in 0..ev.n_points() {
                     let x = ev.point(q);
                     let nrm = ev.normal(q);
@@ -1027,12 +1036,15 @@ impl FlowSolver {
         let krylov_mode = self.opts.effective_linear_solver() == LinearSolverMode::GmresStaleLu;
         // GMRES guess space: the increments of the last steps (constrained dofs zeroed:
         // the corrections vanish there).
-        self.guess_basis.clear();
+        self.guess_len = 0;
         if krylov_mode && self.opts.gmres_guess_steps > 0 {
-            for inc in self.increments.iter().take(self.opts.gmres_guess_steps) {
-                let mut u = inc.clone();
-                self.dirichlet.zero_constrained(&mut u);
-                self.guess_basis.push(u);
+            for k in 0..self.increments.len().min(self.opts.gmres_guess_steps) {
+                let u = push_guess(
+                    &mut self.guess_basis,
+                    &mut self.guess_len,
+                    &self.increments[k],
+                );
+                self.dirichlet.zero_constrained(u);
             }
         }
         let mut rep = StepReport::default();
@@ -1129,14 +1141,14 @@ impl FlowSolver {
                         *b = -r;
                     }
                     self.dy.iter_mut().for_each(|d| *d = 0.0);
-                    if !self.guess_basis.is_empty() {
+                    if self.guess_len > 0 {
                         let jac = &self.jac;
                         voxrs_fem::krylov::subspace_guess(
                             |x, y| {
                                 voxrs_fem::sparse::mul_vec(&pattern, jac, x, y);
                                 Ok(())
                             },
-                            &self.guess_basis,
+                            &self.guess_basis[..self.guess_len],
                             &self.krylov_rhs,
                             &mut self.dy,
                             &mut self.guess_work,
@@ -1186,7 +1198,7 @@ impl FlowSolver {
                 self.dirichlet.zero_constrained(&mut self.dy);
                 if self.opts.gmres_guess_steps > 0 {
                     // This correction joins the guess space of the step's next solve.
-                    self.guess_basis.push(self.dy.clone());
+                    push_guess(&mut self.guess_basis, &mut self.guess_len, &self.dy);
                 }
                 rep.solve_s += ts.elapsed().as_secs_f64();
             } else {
