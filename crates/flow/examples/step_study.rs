@@ -1,6 +1,10 @@
 //! Study of the time per step on the benchmark channel (220 x 50 quads), printing
 //! what each step did. `cargo run --release -p voxrs-flow --example step_study --
 //! [compressible|incompressible] [direct|modified_newton|gmres_stale_lu] [steps]`
+//! Environment: `F32` (single-precision factors), `GUESS=k` (GMRES guess from the last
+//! k increments), `REFAC=n` (refactor after a solve needing more than n GMRES
+//! iterations), `GRTOL=r` (GMRES tolerance of each correction), `RATE` (constant-rate
+//! predictor), `QUIET` (summary line only).
 use std::sync::Arc;
 use voxrs_fem::mesh::structured_rectangle;
 use voxrs_fem::{CellKind, FactorPrecision};
@@ -41,6 +45,10 @@ fn main() {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(15),
+        gmres_rtol: std::env::var("GRTOL")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(FlowOptions::default().gmres_rtol),
         ..Default::default()
     };
     let bcs = vec![
