@@ -28,6 +28,7 @@ pub mod mesh;
 pub mod newton;
 pub mod quadrature;
 pub mod sparse;
+pub mod split_lu;
 
 pub use assembly::{Assembler, LocalSystem};
 pub use dirichlet::DirichletBc;

@@ -107,6 +107,8 @@ pub struct SparseLu {
     factor_mem: MemBuffer,
     solve_mem: MemBuffer,
     factorized: bool,
+    /// Factorize and solve on the calling thread only (see [`SparseLu::set_sequential`]).
+    sequential: bool,
 }
 
 impl SparseLu {
@@ -149,7 +151,23 @@ impl SparseLu {
             symbolic,
             factors,
             factorized: false,
+            sequential: false,
         })
+    }
+
+    /// Runs factorizations and solves on the calling thread (`true`) instead of the
+    /// Rayon pool (the default): for several solvers working side by side, e.g. the
+    /// two subdomains of [`crate::split_lu::SplitLu`].
+    pub fn set_sequential(&mut self, sequential: bool) {
+        self.sequential = sequential;
+    }
+
+    fn par(&self) -> Par {
+        if self.sequential {
+            Par::Seq
+        } else {
+            par()
+        }
     }
 
     /// The precision of the factors.
@@ -169,6 +187,7 @@ impl SparseLu {
     pub fn factorize(&mut self, values: &[f64]) -> Result<()> {
         check_values(&self.pattern, values)?;
         self.factorized = false;
+        let p = self.par();
         let sym = symbolic_ref(&self.pattern);
         let stack = MemStack::new(&mut self.factor_mem);
         let failed = |e| {
@@ -178,7 +197,7 @@ impl SparseLu {
             LuFactors::Double(numeric) => {
                 let a = SparseColMatRef::new(sym, values);
                 self.symbolic
-                    .factorize_numeric_lu(numeric, a, par(), stack, Default::default())
+                    .factorize_numeric_lu(numeric, a, p, stack, Default::default())
                     .map_err(failed)?;
             }
             LuFactors::Single {
@@ -197,7 +216,7 @@ impl SparseLu {
                 }
                 let a = SparseColMatRef::new(sym, v32.as_slice());
                 self.symbolic
-                    .factorize_numeric_lu(numeric, a, par(), stack, Default::default())
+                    .factorize_numeric_lu(numeric, a, p, stack, Default::default())
                     .map_err(failed)?;
             }
         }
@@ -215,18 +234,73 @@ impl SparseLu {
         self.solve_impl(rhs, true)
     }
 
+    /// Solves `A X = B` in place for `ncols` right-hand sides stored column after
+    /// column in `rhs` (length `n * ncols`). Allocates the scratch for `ncols`
+    /// columns on each call (meant for block solves at setup time, not inner loops).
+    pub fn solve_columns_in_place(&mut self, rhs: &mut [f64], ncols: usize) -> Result<()> {
+        let n = self.pattern.n();
+        if ncols == 0 {
+            return Ok(());
+        }
+        if rhs.len() != n * ncols {
+            return Err(FemError::InvalidInput(format!(
+                "{} right-hand-side values for {ncols} columns of {n} unknowns",
+                rhs.len()
+            )));
+        }
+        check_solve(self.factorized, n, &rhs[..n])?;
+        let p = self.par();
+        let req = match &self.factors {
+            LuFactors::Double(_) => self.symbolic.solve_in_place_scratch::<f64>(ncols, p),
+            LuFactors::Single { .. } => self.symbolic.solve_in_place_scratch::<f32>(ncols, p),
+        };
+        let mut mem =
+            MemBuffer::try_new(req).map_err(|_| FemError::LinearSolver("out of memory".into()))?;
+        let stack = MemStack::new(&mut mem);
+        match &mut self.factors {
+            LuFactors::Double(numeric) => {
+                let lu = LuRef::new_unchecked(&self.symbolic, numeric);
+                let b = MatMut::from_column_major_slice_mut(rhs, n, ncols);
+                lu.solve_in_place_with_conj(Conj::No, b, p, stack);
+            }
+            LuFactors::Single { numeric, .. } => {
+                let mut b32: Vec<f32> = rhs.iter().map(|&v| v as f32).collect();
+                if let Some(k) = b32.iter().position(|v| !v.is_finite()) {
+                    return Err(FemError::LinearSolver(format!(
+                        "right-hand side entry {k} ({:e}) is outside the single-precision \
+                         range of the factors",
+                        rhs[k]
+                    )));
+                }
+                let lu = LuRef::new_unchecked(&self.symbolic, numeric);
+                let b = MatMut::from_column_major_slice_mut(b32.as_mut_slice(), n, ncols);
+                lu.solve_in_place_with_conj(Conj::No, b, p, stack);
+                for (d, &v) in rhs.iter_mut().zip(&b32) {
+                    *d = v as f64;
+                }
+            }
+        }
+        if let Some(k) = rhs.iter().position(|v| !v.is_finite()) {
+            return Err(FemError::LinearSolver(format!(
+                "solution entry {k} is not finite: the matrix is singular or nearly so"
+            )));
+        }
+        Ok(())
+    }
+
     fn solve_impl(&mut self, rhs: &mut [f64], transpose: bool) -> Result<()> {
         let n = self.pattern.n();
         check_solve(self.factorized, n, rhs)?;
+        let p = self.par();
         let stack = MemStack::new(&mut self.solve_mem);
         match &mut self.factors {
             LuFactors::Double(numeric) => {
                 let lu = LuRef::new_unchecked(&self.symbolic, numeric);
                 let b = MatMut::from_column_major_slice_mut(rhs, n, 1);
                 if transpose {
-                    lu.solve_transpose_in_place_with_conj(Conj::No, b, par(), stack);
+                    lu.solve_transpose_in_place_with_conj(Conj::No, b, p, stack);
                 } else {
-                    lu.solve_in_place_with_conj(Conj::No, b, par(), stack);
+                    lu.solve_in_place_with_conj(Conj::No, b, p, stack);
                 }
             }
             LuFactors::Single {
@@ -245,9 +319,9 @@ impl SparseLu {
                 let lu = LuRef::new_unchecked(&self.symbolic, numeric);
                 let b = MatMut::from_column_major_slice_mut(b32.as_mut_slice(), n, 1);
                 if transpose {
-                    lu.solve_transpose_in_place_with_conj(Conj::No, b, par(), stack);
+                    lu.solve_transpose_in_place_with_conj(Conj::No, b, p, stack);
                 } else {
-                    lu.solve_in_place_with_conj(Conj::No, b, par(), stack);
+                    lu.solve_in_place_with_conj(Conj::No, b, p, stack);
                 }
                 for (d, &v) in rhs.iter_mut().zip(b32.iter()) {
                     *d = v as f64;

@@ -4,7 +4,8 @@
 //! Environment: `F32` (single-precision factors), `GUESS=k` (GMRES guess from the last
 //! k increments), `REFAC=n` (refactor after a solve needing more than n GMRES
 //! iterations), `GRTOL=r` (GMRES tolerance of each correction), `RATE` (constant-rate
-//! predictor), `QUIET` (summary line only).
+//! predictor), `WHOLE` (one factorization instead of the two-subdomain split),
+//! `QUIET` (summary line only).
 use std::sync::Arc;
 use voxrs_fem::mesh::structured_rectangle;
 use voxrs_fem::{CellKind, FactorPrecision};
@@ -49,6 +50,7 @@ fn main() {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(FlowOptions::default().gmres_rtol),
+        split_factorization: std::env::var("WHOLE").is_err(),
         ..Default::default()
     };
     let bcs = vec![

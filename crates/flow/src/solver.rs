@@ -35,9 +35,9 @@ use crate::time::GeneralizedAlpha;
 use std::sync::Arc;
 use std::time::Instant;
 use voxrs_fem::krylov::{Gmres, GmresOptions};
+use voxrs_fem::split_lu::AnyLu;
 use voxrs_fem::{
-    Assembler, BoundaryEdgeValues, CellValues, DirichletBc, DofMap, FactorPrecision, FemError,
-    Mesh, SparseLu,
+    Assembler, BoundaryEdgeValues, CellValues, DirichletBc, DofMap, FactorPrecision, FemError, Mesh,
 };
 
 /// A body force [N/m^3] and mass source [1/s] as a function of position and time
@@ -206,6 +206,14 @@ pub struct FlowOptions {
     /// pressure at t_{n+alpha_f} and its temporal rate (modulo its undetermined mean)
     /// drops to 1.1, against 1.99 with the default.
     pub pressure_at_step_end: bool,
+    /// Factor the Jacobian on two subdomains and their interface
+    /// ([`voxrs_fem::split_lu::SplitLu`]): the mesh cut at the median of the node
+    /// coordinate along its principal axis, the two subdomain factorizations and
+    /// back-substitutions run side by side on two threads. Used only with more than
+    /// one thread and at least [`voxrs_fem::split_lu::MIN_SPLIT_UNKNOWNS`] unknowns
+    /// (otherwise, or if the cut fails, one factorization). The solutions are those of
+    /// the same matrix (to round-off in double precision).
+    pub split_factorization: bool,
 }
 
 impl Default for FlowOptions {
@@ -234,6 +242,7 @@ impl Default for FlowOptions {
             pressure_at_step_end: false,
             factor_precision: FactorPrecision::Double,
             gmres_guess_steps: 0,
+            split_factorization: true,
         }
     }
 }
@@ -359,7 +368,7 @@ pub struct FlowSolver {
     start_pending: bool,
     dofmap: DofMap,
     assembler: Assembler,
-    lu: SparseLu,
+    lu: AnyLu,
     factorized: bool,
     gmres: Gmres,
     krylov_rhs: Vec<f64>,
@@ -414,6 +423,30 @@ pub struct FlowSolver {
 
 /// Appends a copy of `v` to the first `len` vectors of `pool`, reusing a kept buffer
 /// when there is one; returns the copy.
+/// Coordinate of each unknown's node along the principal axis of the node cloud
+/// (the eigenvector of the largest eigenvalue of the coordinates' covariance), for
+/// `fields` unknowns per node: the key along which the split factorization cuts.
+fn principal_axis_key(nodes: &[[f64; 2]], fields: usize) -> Vec<f64> {
+    let n = nodes.len().max(1) as f64;
+    let mean = nodes
+        .iter()
+        .fold([0.0; 2], |m, x| [m[0] + x[0] / n, m[1] + x[1] / n]);
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for x in nodes {
+        let (dx, dy) = (x[0] - mean[0], x[1] - mean[1]);
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    // Angle of the major axis of the 2 x 2 covariance.
+    let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let (c, s) = (theta.cos(), theta.sin());
+    nodes
+        .iter()
+        .flat_map(|x| std::iter::repeat_n(c * x[0] + s * x[1], fields))
+        .collect()
+}
+
 fn push_guess<'a>(pool: &'a mut Vec<Vec<f64>>, len: &mut usize, v: &[f64]) -> &'a mut Vec<f64> {
     if *len == pool.len() {
         pool.push(Vec::with_capacity(v.len()));
@@ -444,7 +477,10 @@ impl FlowSolver {
             LinearSolverMode::Direct => FactorPrecision::Double,
             _ => opts.factor_precision,
         };
-        let lu = SparseLu::with_precision(pattern.clone(), precision).map_err(fem)?;
+        let key = opts
+            .split_factorization
+            .then(|| principal_axis_key(mesh.nodes(), 3));
+        let lu = AnyLu::new(pattern.clone(), precision, key.as_deref()).map_err(fem)?;
         let mut natural_edges = Vec::new();
         let mut strong_nodes = Vec::new();
         for (k, bc) in bcs.iter().enumerate() {
@@ -738,6 +774,13 @@ impl FlowSolver {
     pub fn integrator(&self) -> &GeneralizedAlpha {
         &self.ga
     }
+    /// True while the Jacobian is factored on two subdomains
+    /// ([`FlowOptions::split_factorization`]; false for small systems, one thread, or
+    /// after a split factorization met a singular block and fell back).
+    pub fn factorization_is_split(&self) -> bool {
+        self.lu.is_split()
+    }
+
     /// The report of the last step.
     pub fn last_report(&self) -> &StepReport {
         &self.last_report

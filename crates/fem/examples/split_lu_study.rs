@@ -1,0 +1,71 @@
+//! Study: the two-subdomain LU (`voxrs_fem::split_lu::SplitLu`) against one
+//! factorization (`SparseLu`) on the 33 813-unknown flow-like benchmark system
+//! (220 x 50 quads, 3 unknowns per node), cut at the middle of the channel: numeric
+//! factorization and back-substitution times (best of repeats) and the relative
+//! residual of each solution, in double and single precision.
+//!
+//! `cargo run --release -p voxrs-fem --example split_lu_study`
+use std::time::Instant;
+use voxrs_fem::mesh::structured_rectangle;
+use voxrs_fem::split_lu::SplitLu;
+use voxrs_fem::{CellKind, FactorPrecision, SparseLu};
+
+fn best<F: FnMut()>(reps: usize, mut f: F) -> f64 {
+    let mut b = f64::INFINITY;
+    for _ in 0..reps {
+        let t = Instant::now();
+        f();
+        b = b.min(t.elapsed().as_secs_f64());
+    }
+    b
+}
+
+fn main() {
+    let (_, a, b) = voxrs_fem::bench::fluid_like_system(220, 50, 1).unwrap();
+    // The same mesh as the benchmark system: the key of each unknown is the x of its node.
+    let mesh = structured_rectangle(220, 50, [0.0, 0.0], [0.2, 0.018], CellKind::Quad4).unwrap();
+    let key: Vec<f64> = (0..a.n()).map(|d| mesh.nodes()[d / 3][0]).collect();
+    let residual = |x: &[f64]| {
+        let mut ax = vec![0.0; x.len()];
+        a.mul_vec(x, &mut ax);
+        let r: f64 = ax
+            .iter()
+            .zip(&b)
+            .map(|(u, v)| (u - v).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        r / b.iter().map(|v| v * v).sum::<f64>().sqrt()
+    };
+    for precision in [FactorPrecision::Double, FactorPrecision::Single] {
+        let mut whole = SparseLu::with_precision(a.pattern.clone(), precision).unwrap();
+        let f_whole = best(3, || whole.factorize(&a.values).unwrap());
+        let mut x = b.clone();
+        let s_whole = best(15, || {
+            x.copy_from_slice(&b);
+            whole.solve_in_place(&mut x).unwrap()
+        });
+        let r_whole = residual(&x);
+        let t = Instant::now();
+        let mut split = SplitLu::new(a.pattern.clone(), &key, precision).unwrap();
+        let setup = t.elapsed().as_secs_f64();
+        let f_split = best(3, || split.factorize(&a.values).unwrap());
+        let mut y = b.clone();
+        let s_split = best(15, || {
+            y.copy_from_slice(&b);
+            split.solve_in_place(&mut y).unwrap()
+        });
+        let r_split = residual(&y);
+        println!(
+            "{precision:?}: one LU: factor {:.3} s, solve {:.2} ms, residual {:.1e} | split {:?} \
+             (setup {:.3} s): factor {:.3} s, solve {:.2} ms, residual {:.1e}",
+            f_whole,
+            1e3 * s_whole,
+            r_whole,
+            split.sizes(),
+            setup,
+            f_split,
+            1e3 * s_split,
+            r_split
+        );
+    }
+}

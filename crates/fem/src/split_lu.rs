@@ -1,0 +1,480 @@
+//! Sparse LU on two subdomains and their interface, for two cores.
+//!
+//! The unknowns are cut in two halves by a scalar key per unknown (e.g. the
+//! coordinate of its node along the long axis of the mesh): the first half minus the
+//! unknowns coupled to the second half forms subdomain 0, the second half subdomain 1,
+//! the removed ones the interface `S`. In that order the matrix is
+//!
+//! ```text
+//!     [ A00   0   A0S ]
+//! A = [  0   A11  A1S ]
+//!     [ AS0  AS1  ASS ]
+//! ```
+//!
+//! and its block LU needs the two subdomain factorizations (faer, COLAMD, run side by
+//! side, one per thread), `W_k = A_kk^{-1} A_kS` (one block solve per subdomain, at
+//! factorization time) and the dense Schur complement
+//! `Z = ASS - AS0 W_0 - AS1 W_1` (LU with partial pivoting). A solve is then
+//!
+//! ```text
+//! y_k = A_kk^{-1} b_k   (both subdomains at once)
+//! x_S = Z^{-1} (b_S - AS0 y_0 - AS1 y_1)
+//! x_k = y_k - W_k x_S   (both subdomains at once)
+//! ```
+//!
+//! which is the solution with the factors of `A` (to round-off; pivoting is confined
+//! to each block). The back-substitutions, which run on one core in a single
+//! factorization ([`crate::SparseLu`]), run on two, and each works on about half the
+//! factors; the price is reading `W_k` (`n_k x n_S` values) once per solve.
+//! Measured on the 33 813-unknown flow-like benchmark system:
+//! `examples/split_lu_study.rs` and `docs/fem-core.md`.
+//!
+//! With [`FactorPrecision::Single`] the subdomain factors and `W_k` are kept in `f32`
+//! (a preconditioner accurate to about `1e-7` relative, as for [`crate::SparseLu`]);
+//! the Schur complement and all products with the interface stay in `f64`.
+
+use crate::error::{FemError, Result};
+use crate::linsolve::{FactorPrecision, SparseLu};
+use crate::sparse::SparsityPattern;
+use nalgebra::{DMatrix, DVector};
+use std::sync::Arc;
+
+/// The largest interface handled (its dense Schur complement has `n_S^2` entries).
+pub const MAX_INTERFACE: usize = 4000;
+
+/// `W_k = A_kk^{-1} A_kS`, row-major `n_k x n_S` (each row one dot product with
+/// `x_S` in the solve, `W_k` streamed once), in the factors' precision.
+enum Coupling {
+    Double(Vec<f64>),
+    Single(Vec<f32>),
+}
+
+struct Subdomain {
+    /// Global unknowns, sorted.
+    dofs: Vec<usize>,
+    lu: SparseLu,
+    /// Positions in the global values of the entries of `A_kk` (its pattern's order).
+    sub_positions: Vec<usize>,
+    sub_values: Vec<f64>,
+    /// Entries of `A_kS`: (local row, interface column, global position).
+    to_interface: Vec<(usize, usize, usize)>,
+    /// Entries of `A_Sk`: (interface row, local column, global position).
+    from_interface: Vec<(usize, usize, usize)>,
+    /// Values of `A_Sk` at the last factorization (the solve uses the factored matrix).
+    from_values: Vec<f64>,
+    w: Coupling,
+    /// Work vector of length `n_k`.
+    y: Vec<f64>,
+}
+
+/// Two-subdomain block LU (see the module documentation).
+pub struct SplitLu {
+    n: usize,
+    pattern: Arc<SparsityPattern>,
+    sub: [Subdomain; 2],
+    /// Global unknowns of the interface, sorted.
+    interface: Vec<usize>,
+    /// Entries of `ASS`: (interface row, interface column, global position).
+    interface_entries: Vec<(usize, usize, usize)>,
+    schur: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
+    precision: FactorPrecision,
+    factorized: bool,
+}
+
+impl SplitLu {
+    /// Cuts the unknowns of `pattern` at the median of `key` (one finite value per
+    /// unknown; unknowns with equal keys stay together) and analyses both subdomains. Fails if the cut leaves a subdomain
+    /// empty or an interface larger than [`MAX_INTERFACE`].
+    pub fn new(
+        pattern: Arc<SparsityPattern>,
+        key: &[f64],
+        precision: FactorPrecision,
+    ) -> Result<Self> {
+        let n = pattern.n();
+        if key.len() != n {
+            return Err(FemError::InvalidInput(format!(
+                "split LU: {} keys for {n} unknowns",
+                key.len()
+            )));
+        }
+        if let Some(i) = key.iter().position(|k| !k.is_finite()) {
+            return Err(FemError::InvalidInput(format!(
+                "split LU: key of unknown {i} is not finite ({})",
+                key[i]
+            )));
+        }
+        // Side 0: the keys below the median key (equal keys, e.g. the unknowns of one
+        // node, stay on one side); all of them if that is empty.
+        let mut sorted = key.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[n / 2];
+        let below = key.iter().filter(|&&k| k < median).count();
+        let side: Vec<u8> = key
+            .iter()
+            .map(|&k| u8::from(!(k < median || (below == 0 && k <= median))))
+            .collect();
+        // Unknowns of side 0 coupled (in either direction) to side 1 form the interface.
+        const S: u8 = 2;
+        let mut role = side.clone();
+        let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
+        for j in 0..n {
+            for &i in &ri[cp[j]..cp[j + 1]] {
+                if side[i] != side[j] {
+                    let on0 = if side[i] == 0 { i } else { j };
+                    role[on0] = S;
+                }
+            }
+        }
+        let mut local = vec![0usize; n];
+        let mut lists: [Vec<usize>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+        for d in 0..n {
+            let r = role[d] as usize;
+            local[d] = lists[r].len();
+            lists[r].push(d);
+        }
+        let [d0, d1, interface] = lists;
+        if d0.is_empty() || d1.is_empty() {
+            return Err(FemError::InvalidInput(format!(
+                "split LU: the cut at the median key leaves subdomains of {} and {} unknowns \
+                 (interface {}); the matrix does not split in two",
+                d0.len(),
+                d1.len(),
+                interface.len()
+            )));
+        }
+        if interface.len() > MAX_INTERFACE {
+            return Err(FemError::InvalidInput(format!(
+                "split LU: interface of {} unknowns (at most {MAX_INTERFACE})",
+                interface.len()
+            )));
+        }
+        let ns = interface.len();
+        let mut to_if: [Vec<(usize, usize, usize)>; 2] = [Vec::new(), Vec::new()];
+        let mut from_if: [Vec<(usize, usize, usize)>; 2] = [Vec::new(), Vec::new()];
+        let mut interface_entries = Vec::new();
+        for j in 0..n {
+            for (pos, &i) in (cp[j]..cp[j + 1]).zip(&ri[cp[j]..cp[j + 1]]) {
+                match (role[i], role[j]) {
+                    (S, S) => interface_entries.push((local[i], local[j], pos)),
+                    (k, S) => to_if[k as usize].push((local[i], local[j], pos)),
+                    (S, k) => from_if[k as usize].push((local[i], local[j], pos)),
+                    (a, b) if a != b => {
+                        return Err(FemError::InvalidInput(format!(
+                            "split LU: entry ({i}, {j}) couples the two subdomains"
+                        )))
+                    }
+                    _ => {}
+                }
+            }
+        }
+        let make = |dofs: Vec<usize>,
+                    to_interface: Vec<(usize, usize, usize)>,
+                    from_interface: Vec<(usize, usize, usize)>|
+         -> Result<Subdomain> {
+            let (p, sub_positions) = pattern.submatrix(&dofs);
+            let mut lu = SparseLu::with_precision(Arc::new(p), precision)?;
+            lu.set_sequential(true);
+            let nk = dofs.len();
+            Ok(Subdomain {
+                sub_values: vec![0.0; sub_positions.len()],
+                sub_positions,
+                from_values: vec![0.0; from_interface.len()],
+                to_interface,
+                from_interface,
+                w: match precision {
+                    FactorPrecision::Double => Coupling::Double(vec![0.0; nk * ns]),
+                    FactorPrecision::Single => Coupling::Single(vec![0.0; nk * ns]),
+                },
+                y: vec![0.0; nk],
+                dofs,
+                lu,
+            })
+        };
+        let [t0, t1] = to_if;
+        let [f0, f1] = from_if;
+        let (s0, s1) = rayon::join(|| make(d0, t0, f0), || make(d1, t1, f1));
+        Ok(SplitLu {
+            n,
+            pattern,
+            sub: [s0?, s1?],
+            interface,
+            interface_entries,
+            schur: None,
+            precision,
+            factorized: false,
+        })
+    }
+
+    /// Number of unknowns of subdomain 0, subdomain 1 and the interface.
+    pub fn sizes(&self) -> [usize; 3] {
+        [
+            self.sub[0].dofs.len(),
+            self.sub[1].dofs.len(),
+            self.interface.len(),
+        ]
+    }
+
+    /// The precision of the subdomain factors.
+    pub fn precision(&self) -> FactorPrecision {
+        self.precision
+    }
+
+    /// The pattern this solver was built for.
+    pub fn pattern(&self) -> &Arc<SparsityPattern> {
+        &self.pattern
+    }
+
+    /// Numeric factorization of the matrix with `values` on the pattern.
+    pub fn factorize(&mut self, values: &[f64]) -> Result<()> {
+        if values.len() != self.pattern.nnz() {
+            return Err(FemError::InvalidInput(format!(
+                "{} matrix values given for a pattern of {} entries",
+                values.len(),
+                self.pattern.nnz()
+            )));
+        }
+        self.factorized = false;
+        let ns = self.interface.len();
+        let [a, b] = &mut self.sub;
+        let (ra, rb) = rayon::join(
+            || factor_subdomain(a, values, ns),
+            || factor_subdomain(b, values, ns),
+        );
+        ra?;
+        rb?;
+        // Z = ASS - sum_k AS_k W_k.
+        let mut z = DMatrix::<f64>::zeros(ns, ns);
+        for &(r, c, pos) in &self.interface_entries {
+            z[(r, c)] += values[pos];
+        }
+        for s in &self.sub {
+            for (&(r, c, _), &v) in s.from_interface.iter().zip(&s.from_values) {
+                match &s.w {
+                    Coupling::Double(w) => {
+                        for j in 0..ns {
+                            z[(r, j)] -= v * w[c * ns + j];
+                        }
+                    }
+                    Coupling::Single(w) => {
+                        for j in 0..ns {
+                            z[(r, j)] -= v * w[c * ns + j] as f64;
+                        }
+                    }
+                }
+            }
+        }
+        if let Some((i, _)) = z.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(FemError::LinearSolver(format!(
+                "split LU: interface Schur complement entry {i} is not finite"
+            )));
+        }
+        let lu = z.lu();
+        if !lu.is_invertible() {
+            return Err(FemError::LinearSolver(
+                "split LU: the interface Schur complement is singular (singular matrix?)".into(),
+            ));
+        }
+        self.schur = Some(lu);
+        self.factorized = true;
+        Ok(())
+    }
+
+    /// Solves `A x = b` in place with the current factors.
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<()> {
+        if !self.factorized {
+            return Err(FemError::LinearSolver(
+                "solve called before a successful factorization".into(),
+            ));
+        }
+        if rhs.len() != self.n {
+            return Err(FemError::InvalidInput(format!(
+                "right-hand side of length {} for a system of {} unknowns",
+                rhs.len(),
+                self.n
+            )));
+        }
+        let [a, b] = &mut self.sub;
+        let rhs_ref: &[f64] = rhs;
+        let (ra, rb) = rayon::join(|| interior_solve(a, rhs_ref), || interior_solve(b, rhs_ref));
+        ra?;
+        rb?;
+        let ns = self.interface.len();
+        let mut g = DVector::<f64>::from_iterator(ns, self.interface.iter().map(|&d| rhs[d]));
+        for s in &self.sub {
+            for (&(r, c, _), &v) in s.from_interface.iter().zip(&s.from_values) {
+                g[r] -= v * s.y[c];
+            }
+        }
+        let schur = self.schur.as_ref().expect("factorized above");
+        if !schur.solve_mut(&mut g) {
+            return Err(FemError::LinearSolver(
+                "split LU: the interface Schur complement is singular".into(),
+            ));
+        }
+        let xs = g.as_slice();
+        let [a, b] = &mut self.sub;
+        rayon::join(|| back_substitute(a, xs), || back_substitute(b, xs));
+        for s in &self.sub {
+            for (&d, &v) in s.dofs.iter().zip(&s.y) {
+                rhs[d] = v;
+            }
+        }
+        for (&d, &v) in self.interface.iter().zip(xs) {
+            rhs[d] = v;
+        }
+        if let Some(k) = rhs.iter().position(|v| !v.is_finite()) {
+            return Err(FemError::LinearSolver(format!(
+                "solution component {k} is not finite: the matrix is singular or nearly so"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Factors `A_kk` and forms `W_k = A_kk^{-1} A_kS`.
+fn factor_subdomain(s: &mut Subdomain, values: &[f64], ns: usize) -> Result<()> {
+    for (v, &p) in s.sub_values.iter_mut().zip(&s.sub_positions) {
+        *v = values[p];
+    }
+    s.lu.factorize(&s.sub_values)?;
+    for (v, &(_, _, p)) in s.from_values.iter_mut().zip(&s.from_interface) {
+        *v = values[p];
+    }
+    let nk = s.dofs.len();
+    let mut w = vec![0.0; nk * ns];
+    for &(r, c, p) in &s.to_interface {
+        w[c * nk + r] = values[p];
+    }
+    s.lu.solve_columns_in_place(&mut w, ns)?;
+    // Column-major (the block solve) to row-major.
+    match &mut s.w {
+        Coupling::Double(d) => {
+            for i in 0..nk {
+                for j in 0..ns {
+                    d[i * ns + j] = w[j * nk + i];
+                }
+            }
+        }
+        Coupling::Single(d) => {
+            for i in 0..nk {
+                for j in 0..ns {
+                    d[i * ns + j] = w[j * nk + i] as f32;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `y_k = A_kk^{-1} b_k`.
+fn interior_solve(s: &mut Subdomain, rhs: &[f64]) -> Result<()> {
+    for (y, &d) in s.y.iter_mut().zip(&s.dofs) {
+        *y = rhs[d];
+    }
+    s.lu.solve_in_place(&mut s.y)
+}
+
+/// `x_k = y_k - W_k x_S`.
+fn back_substitute(s: &mut Subdomain, xs: &[f64]) {
+    let ns = xs.len();
+    if ns == 0 {
+        return;
+    }
+    match &s.w {
+        Coupling::Double(w) => {
+            for (y, row) in s.y.iter_mut().zip(w.chunks_exact(ns)) {
+                *y -= dot8(row, xs, |a| a);
+            }
+        }
+        Coupling::Single(w) => {
+            for (y, row) in s.y.iter_mut().zip(w.chunks_exact(ns)) {
+                *y -= dot8(row, xs, |a| a as f64);
+            }
+        }
+    }
+}
+
+/// Dot product with eight partial sums (independent chains the compiler can keep
+/// in vector registers; a single running sum is bound by the latency of the adds).
+#[inline]
+fn dot8<T: Copy>(a: &[T], b: &[f64], widen: impl Fn(T) -> f64) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (ac, ar) = a.split_at(a.len() - a.len() % 8);
+    let (bc, br) = b.split_at(ac.len());
+    for (x, y) in ac.chunks_exact(8).zip(bc.chunks_exact(8)) {
+        for l in 0..8 {
+            acc[l] += widen(x[l]) * y[l];
+        }
+    }
+    let mut sum = acc.iter().sum::<f64>();
+    for (x, y) in ar.iter().zip(br) {
+        sum += widen(*x) * y;
+    }
+    sum
+}
+
+/// A sparse LU of the whole matrix ([`SparseLu`]) or split in two subdomains
+/// ([`SplitLu`]), chosen at construction; one interface for the solvers that use it.
+pub enum AnyLu {
+    /// One factorization.
+    Whole(Box<SparseLu>),
+    /// Two subdomains and their interface.
+    Split(Box<SplitLu>),
+}
+
+/// Systems with fewer unknowns are not split (the interface work does not pay).
+pub const MIN_SPLIT_UNKNOWNS: usize = 20_000;
+
+impl AnyLu {
+    /// A split LU when `key` is given, the system has at least
+    /// [`MIN_SPLIT_UNKNOWNS`] unknowns, Rayon has more than one thread and the cut
+    /// at the median key succeeds; otherwise one factorization.
+    pub fn new(
+        pattern: Arc<SparsityPattern>,
+        precision: FactorPrecision,
+        key: Option<&[f64]>,
+    ) -> Result<Self> {
+        if let Some(key) = key {
+            if pattern.n() >= MIN_SPLIT_UNKNOWNS && rayon::current_num_threads() > 1 {
+                if let Ok(s) = SplitLu::new(pattern.clone(), key, precision) {
+                    return Ok(AnyLu::Split(Box::new(s)));
+                }
+            }
+        }
+        Ok(AnyLu::Whole(Box::new(SparseLu::with_precision(
+            pattern, precision,
+        )?)))
+    }
+
+    /// True for the two-subdomain factorization.
+    pub fn is_split(&self) -> bool {
+        matches!(self, AnyLu::Split(_))
+    }
+
+    /// Numeric factorization. A split factorization whose subdomain or interface
+    /// block is singular (the whole matrix may not be) is replaced by one
+    /// factorization of the whole matrix, for this and all later calls.
+    pub fn factorize(&mut self, values: &[f64]) -> Result<()> {
+        match self {
+            AnyLu::Whole(lu) => lu.factorize(values),
+            AnyLu::Split(s) => match s.factorize(values) {
+                Ok(()) => Ok(()),
+                Err(FemError::LinearSolver(_)) => {
+                    let mut lu = SparseLu::with_precision(s.pattern().clone(), s.precision())?;
+                    lu.factorize(values)?;
+                    *self = AnyLu::Whole(Box::new(lu));
+                    Ok(())
+                }
+                Err(e) => Err(e),
+            },
+        }
+    }
+
+    /// Solves `A x = b` in place with the current factors.
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<()> {
+        match self {
+            AnyLu::Whole(lu) => lu.solve_in_place(rhs),
+            AnyLu::Split(s) => s.solve_in_place(rhs),
+        }
+    }
+}
