@@ -217,6 +217,116 @@ pub fn mul_vec(pattern: &SparsityPattern, values: &[f64], x: &[f64], y: &mut [f6
     }
 }
 
+/// `y = A x` on several threads: the columns are cut into one block per thread
+/// (equal numbers of entries), each block scatters into its own buffer over the rows
+/// it touches, and the buffers are summed into `y` in a fixed order, so the result
+/// does not depend on the scheduling (it may differ from [`mul_vec`] in the last
+/// bits where the blocks overlap). Below [`ParallelProduct::MIN_PARALLEL_NNZ`]
+/// entries, or on one thread, it runs [`mul_vec`].
+#[derive(Debug, Clone)]
+pub struct ParallelProduct {
+    n: usize,
+    nnz: usize,
+    /// Column block `c` is `cols[c]..cols[c + 1]`.
+    cols: Vec<usize>,
+    /// Rows `rows[c].0..rows[c].1` are touched by block `c`; its buffer covers them.
+    rows: Vec<(usize, usize)>,
+    buffers: Vec<Vec<f64>>,
+}
+
+impl ParallelProduct {
+    /// Matrices with fewer entries use the serial product.
+    pub const MIN_PARALLEL_NNZ: usize = 100_000;
+
+    /// Blocks for `pattern` and the current Rayon thread count.
+    pub fn new(pattern: &SparsityPattern) -> Self {
+        let threads = rayon::current_num_threads().max(1);
+        let blocks = if pattern.nnz() < Self::MIN_PARALLEL_NNZ {
+            1
+        } else {
+            threads
+        };
+        let n = pattern.n;
+        let mut cols = vec![0usize];
+        let per = pattern.nnz().div_ceil(blocks);
+        for j in 0..n {
+            let last = *cols.last().unwrap_or(&0);
+            if cols.len() < blocks && pattern.col_ptr[j + 1] - pattern.col_ptr[last] >= per {
+                cols.push(j + 1);
+            }
+        }
+        if *cols.last().unwrap_or(&0) != n {
+            cols.push(n);
+        }
+        let mut rows = Vec::with_capacity(cols.len() - 1);
+        let mut buffers = Vec::with_capacity(cols.len() - 1);
+        for c in 0..cols.len() - 1 {
+            let (a, b) = (pattern.col_ptr[cols[c]], pattern.col_ptr[cols[c + 1]]);
+            let span = pattern.row_idx[a..b]
+                .iter()
+                .fold((usize::MAX, 0usize), |(lo, hi), &r| {
+                    (lo.min(r), hi.max(r + 1))
+                });
+            let span = if a == b { (0, 0) } else { span };
+            buffers.push(vec![0.0; span.1 - span.0]);
+            rows.push(span);
+        }
+        ParallelProduct {
+            n,
+            nnz: pattern.nnz(),
+            cols,
+            rows,
+            buffers,
+        }
+    }
+
+    /// Number of column blocks (1: the serial product).
+    pub fn blocks(&self) -> usize {
+        self.cols.len() - 1
+    }
+
+    /// `y = A x` for the pattern this was built for and `values` on it.
+    ///
+    /// # Panics
+    /// If `pattern` is not the one given to [`ParallelProduct::new`] (size or number
+    /// of entries differ), or the lengths of `values`, `x`, `y` do not match it.
+    pub fn apply(&mut self, pattern: &SparsityPattern, values: &[f64], x: &[f64], y: &mut [f64]) {
+        use rayon::prelude::*;
+        assert!(
+            pattern.n == self.n && pattern.nnz() == self.nnz,
+            "ParallelProduct built for another pattern"
+        );
+        assert!(values.len() == self.nnz && x.len() == self.n && y.len() == self.n);
+        if self.blocks() <= 1 {
+            mul_vec(pattern, values, x, y);
+            return;
+        }
+        let (cols, rows) = (&self.cols, &self.rows);
+        self.buffers
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, buf)| {
+                buf.iter_mut().for_each(|v| *v = 0.0);
+                let lo = rows[c].0;
+                for j in cols[c]..cols[c + 1] {
+                    let xj = x[j];
+                    if xj == 0.0 {
+                        continue;
+                    }
+                    for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                        buf[pattern.row_idx[k] - lo] += values[k] * xj;
+                    }
+                }
+            });
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for (buf, &(lo, hi)) in self.buffers.iter().zip(rows) {
+            for (yi, bi) in y[lo..hi].iter_mut().zip(buf) {
+                *yi += bi;
+            }
+        }
+    }
+}
+
 /// Euclidean norm.
 pub fn norm2(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
@@ -233,6 +343,42 @@ mod tests {
         assert!(p.is_structurally_symmetric());
         assert_eq!(p.find(4, 1), Some(4));
         assert_eq!(p.find(3, 0), None);
+    }
+
+    #[test]
+    fn parallel_product_equals_the_serial_one() {
+        // A banded nonsymmetric matrix large enough for the parallel path.
+        let n = 40_000;
+        let lists: Vec<Vec<usize>> = (0..n - 2).map(|i| vec![i, i + 1, i + 2]).collect();
+        let p = SparsityPattern::from_element_dofs(n, lists.iter().map(|l| l.as_slice())).unwrap();
+        assert!(p.nnz() >= ParallelProduct::MIN_PARALLEL_NNZ);
+        let values: Vec<f64> = (0..p.nnz())
+            .map(|k| ((k * 7919) % 1000) as f64 / 37.0 - 9.0)
+            .collect();
+        let x: Vec<f64> = (0..n)
+            .map(|i| ((i * 104_729) % 997) as f64 / 50.0 - 7.0)
+            .collect();
+        let mut y0 = vec![0.0; n];
+        mul_vec(&p, &values, &x, &mut y0);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let mut y1 = vec![f64::NAN; n];
+        let blocks = pool.install(|| {
+            let mut prod = ParallelProduct::new(&p);
+            prod.apply(&p, &values, &x, &mut y1);
+            prod.blocks()
+        });
+        assert_eq!(blocks, 3);
+        let scale = y0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (a, b) in y0.iter().zip(&y1) {
+            assert!((a - b).abs() <= 1e-14 * scale, "{a} vs {b}");
+        }
+        // A small matrix takes the serial path.
+        let small =
+            SparsityPattern::from_element_dofs(5, [&[0usize, 2][..], &[2, 4, 1][..]]).unwrap();
+        assert_eq!(ParallelProduct::new(&small).blocks(), 1);
     }
 
     #[test]

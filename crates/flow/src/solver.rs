@@ -379,6 +379,8 @@ pub struct FlowSolver {
     guess_basis: Vec<Vec<f64>>,
     guess_len: usize,
     guess_work: Vec<Vec<f64>>,
+    /// `J x` of the GMRES mode on all threads.
+    product: voxrs_fem::sparse::ParallelProduct,
     jac: Vec<f64>,
     res: Vec<f64>,
     dy: Vec<f64>,
@@ -535,6 +537,7 @@ impl FlowSolver {
             guess_basis: Vec::new(),
             guess_len: 0,
             guess_work: Vec::new(),
+            product: voxrs_fem::sparse::ParallelProduct::new(&pattern),
             jac: vec![0.0; pattern.nnz()],
             res: vec![0.0; nd],
             dy: vec![0.0; nd],
@@ -1185,10 +1188,10 @@ impl FlowSolver {
                     }
                     self.dy.iter_mut().for_each(|d| *d = 0.0);
                     if self.guess_len > 0 {
-                        let jac = &self.jac;
+                        let (jac, product) = (&self.jac, &mut self.product);
                         voxrs_fem::krylov::subspace_guess(
                             |x, y| {
-                                voxrs_fem::sparse::mul_vec(&pattern, jac, x, y);
+                                product.apply(&pattern, jac, x, y);
                                 Ok(())
                             },
                             &self.guess_basis[..self.guess_len],
@@ -1198,10 +1201,10 @@ impl FlowSolver {
                         )
                         .map_err(fem)?;
                     }
-                    let (jac, lu) = (&self.jac, &mut self.lu);
+                    let (jac, lu, product) = (&self.jac, &mut self.lu, &mut self.product);
                     let out = self.gmres.solve(
                         |x, y| {
-                            voxrs_fem::sparse::mul_vec(&pattern, jac, x, y);
+                            product.apply(&pattern, jac, x, y);
                             Ok(())
                         },
                         |v| lu.solve_in_place(v),
