@@ -131,3 +131,29 @@ def test_linear_solver_modes_agree_and_report_gmres_iterations():
         voxrs.FlowSimulation(mesh, conds, linear_solver="gmres_stale_lu", gmres_rtol=2.0)
     with pytest.raises(voxrs.InputError, match="factor_precision"):
         voxrs.FlowSimulation(mesh, conds, factor_precision="half")
+
+
+def test_split_factorization_is_used_on_large_meshes_and_gives_the_same_steps():
+    import os
+
+    # 140 x 50 quads: 21 573 unknowns, above the 20 000 of the split.
+    mesh = voxrs.Mesh.rectangle(140, 50, size=(0.1, 0.02))
+    conds = [
+        flow.pressure("left", 10.0),
+        flow.pressure("right", 0.0),
+        flow.no_slip("top"),
+        flow.no_slip("bottom"),
+    ]
+    v = {}
+    for split in (True, False):
+        sim = voxrs.FlowSimulation(mesh, conds, split_factorization=split)
+        sim.step(3)
+        v[split] = sim.velocity.copy()
+        expect = split and (os.cpu_count() or 1) > 1
+        assert sim.factorization_is_split == expect
+    scale = np.abs(v[False]).max()
+    assert scale > 1e-3
+    assert np.abs(v[True] - v[False]).max() < 1e-7 * scale
+    # A small mesh is never split.
+    small = voxrs.FlowSimulation(voxrs.Mesh.rectangle(20, 6, size=(0.02, 0.004)), conds)
+    assert not small.factorization_is_split

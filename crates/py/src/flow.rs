@@ -107,7 +107,10 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 /// factors of those two modes; the residual is always evaluated in double precision
 /// and ``"direct"`` always factors in double precision. ``gmres_guess_steps`` (GMRES
 /// mode): each linear solve starts from the least-squares combination of the last
-/// that many step increments (0: from zero).
+/// that many step increments (0: from zero). ``split_factorization`` (default on):
+/// on meshes of at least 20 000 unknowns and with two or more threads, the Jacobian
+/// is factored on two halves of the mesh and their interface, both halves side by
+/// side (the same solutions; ``factorization_is_split`` says whether it is in use).
 ///
 /// ``atol`` is the absolute Newton tolerance on the residual norm (default 1e-14);
 /// flows with very small loads (a Poiseuille channel at dp = 0.01 Pa has residuals of
@@ -120,7 +123,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14, gmres_guess_steps=2))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14, gmres_guess_steps=2, split_factorization=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -141,6 +144,7 @@ impl PyFlowSimulation {
         factor_precision: &str,
         atol: f64,
         gmres_guess_steps: usize,
+        split_factorization: bool,
     ) -> PyResult<Self> {
         let factor_precision =
             voxrs_flow::solver::parse_factor_precision(factor_precision).map_err(flow_err)?;
@@ -193,6 +197,7 @@ impl PyFlowSimulation {
             gmres_refactor_iterations,
             factor_precision,
             gmres_guess_steps,
+            split_factorization,
             max_iterations,
             rtol,
             atol,
@@ -241,6 +246,11 @@ impl PyFlowSimulation {
     #[getter]
     fn steps(&self) -> usize {
         self.inner.steps()
+    }
+    /// True while the Jacobian is factored on two subdomains (``split_factorization``).
+    #[getter]
+    fn factorization_is_split(&self) -> bool {
+        self.inner.factorization_is_split()
     }
     /// Number of unknowns (3 per node).
     #[getter]
