@@ -15,7 +15,10 @@ Statistics (median, mean, max) are over the `--steps` steps after `--warmup` ste
 (the start from rest: first factorization, the initial pressure wave); the JSON also
 gives the total Newton iterations and LU factorizations of the timed steps.
 
-Each reuse mode runs with its LU factors in single precision (the Python default)
+Every mode factors the Jacobian on two subdomains and their interface
+(`split_factorization`, the default on this mesh with two threads); the defaults of
+each model and full Newton run once more with one factorization, as the reference of
+the same session. Each reuse mode runs with its LU factors in single precision (the Python default)
 and in double precision (`factor_precision`); GMRES also without its initial guess
 from the last two step increments (`gmres_guess_steps` 2, the default, or 0). All at
 the library's default Newton tolerance (rtol = 1e-9, xtol = 1e-12) and predictor
@@ -57,6 +60,7 @@ def run(
     predictor="constant_state",
     factor_precision="single",
     gmres_guess_steps=2,
+    split_factorization=True,
 ):
     t0 = time.perf_counter()
     sim = voxrs.FlowSimulation(
@@ -71,6 +75,7 @@ def run(
         predictor=predictor,
         factor_precision=factor_precision,
         gmres_guess_steps=gmres_guess_steps,
+        split_factorization=split_factorization,
     )
     setup_s = time.perf_counter() - t0
     reports = []
@@ -92,6 +97,9 @@ def run(
         # Precision of the reused LU factors ("direct" always factors in double).
         "factor_precision": "double" if linear_solver == "direct" else factor_precision,
         "gmres_guess_steps": gmres_guess_steps if linear_solver == "gmres_stale_lu" else None,
+        # Asked for, and whether the factorization really ran on two subdomains.
+        "split_factorization": split_factorization,
+        "factorization_is_split": sim.factorization_is_split,
         "newton_rtol": rtol,
         "newton_xtol": xtol,
         "predictor": predictor,
@@ -184,8 +192,11 @@ def main():
     # Each mode with the reused factors in single precision (the Python default) and,
     # for the two reuse modes, in double precision, in the same session.
     # GMRES also without the initial guess from past increments (gmres_guess_steps = 0).
+    # The default factorization on two subdomains (split) in every mode, and the
+    # defaults of each model once more with one factorization, as the reference of
+    # the same session.
     configs = [
-        (m, ls, prec, guess)
+        (m, ls, prec, guess, True)
         for m in ("compressible", "incompressible")
         for ls, prec, guess in (
             ("direct", "double", 0),
@@ -196,14 +207,16 @@ def main():
             ("gmres_stale_lu", "double", 2),
         )
     ]
+    whole = [
+        ("compressible", "direct", "double", 0, False),
+        ("compressible", "gmres_stale_lu", "single", 2, False),
+        ("incompressible", "direct", "double", 0, False),
+        ("incompressible", "modified_newton", "single", 0, False),
+    ]
     if args.defaults_only:
-        configs = [
-            ("compressible", "direct", "double", 0),
-            ("compressible", "gmres_stale_lu", "single", 2),
-            ("incompressible", "direct", "double", 0),
-            ("incompressible", "modified_newton", "single", 0),
-        ]
-    for model, ls, prec, guess in configs:
+        configs = [(m, ls, prec, guess, True) for m, ls, prec, guess, _ in whole]
+    configs += whole
+    for model, ls, prec, guess, split in configs:
         r = run(
             mesh,
             conds,
@@ -214,13 +227,15 @@ def main():
             1e-4,
             factor_precision=prec,
             gmres_guess_steps=guess,
+            split_factorization=split,
         )
 
         def ms(k, s="mean", r=r):
             return r[k][s] * 1e3
 
         print(
-            f"{model:15s} {ls:16s} {prec:6s} guess {guess}: step mean {ms('step_total_s'):7.1f} ms "
+            f"{model:15s} {ls:16s} {prec:6s} guess {guess} "
+            f"{'split' if r['factorization_is_split'] else 'whole'}: step mean {ms('step_total_s'):7.1f} ms "
             f"(median {ms('step_total_s', 'median'):7.1f}, max {ms('step_total_s', 'max'):7.1f}), "
             f"{r['newton_iterations_per_step']['mean']:.2f} it, "
             f"{r['gmres_iterations_per_step']['mean']:.2f} GMRES it, "
@@ -236,6 +251,7 @@ def main():
         "threads": voxrs.num_threads(),
         "cpu_count": os.cpu_count(),
         "machine": platform.platform(),
+        "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "target_s": "one compressible step at dt = 1e-4 s under 0.150 s on 2 cores (mean)",
         "results": results,
     }

@@ -1,7 +1,8 @@
 //! Study: the two-subdomain LU (`voxrs_fem::split_lu::SplitLu`) against one
 //! factorization (`SparseLu`) on the 33 813-unknown flow-like benchmark system
 //! (220 x 50 quads, 3 unknowns per node), cut at the middle of the channel: numeric
-//! factorization and back-substitution times (best of repeats) and the relative
+//! factorization times (best of 3) and back-substitution times (medians of 31, the two
+//! alternating) and the relative
 //! residual of each solution, in double and single precision.
 //!
 //! `cargo run --release -p voxrs-fem --example split_lu_study`
@@ -39,22 +40,29 @@ fn main() {
     for precision in [FactorPrecision::Double, FactorPrecision::Single] {
         let mut whole = SparseLu::with_precision(a.pattern.clone(), precision).unwrap();
         let f_whole = best(3, || whole.factorize(&a.values).unwrap());
-        let mut x = b.clone();
-        let s_whole = best(15, || {
-            x.copy_from_slice(&b);
-            whole.solve_in_place(&mut x).unwrap()
-        });
-        let r_whole = residual(&x);
         let t = Instant::now();
         let mut split = SplitLu::new(a.pattern.clone(), &key, precision).unwrap();
         let setup = t.elapsed().as_secs_f64();
         let f_split = best(3, || split.factorize(&a.values).unwrap());
-        let mut y = b.clone();
-        let s_split = best(15, || {
+        // Solves alternate between the two (the host's speed drifts): medians of 31.
+        let (mut x, mut y) = (b.clone(), b.clone());
+        let (mut tw, mut ts) = (Vec::new(), Vec::new());
+        for _ in 0..31 {
+            x.copy_from_slice(&b);
+            let t = Instant::now();
+            whole.solve_in_place(&mut x).unwrap();
+            tw.push(t.elapsed().as_secs_f64());
             y.copy_from_slice(&b);
-            split.solve_in_place(&mut y).unwrap()
-        });
-        let r_split = residual(&y);
+            let t = Instant::now();
+            split.solve_in_place(&mut y).unwrap();
+            ts.push(t.elapsed().as_secs_f64());
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (s_whole, s_split) = (median(&mut tw), median(&mut ts));
+        let (r_whole, r_split) = (residual(&x), residual(&y));
         println!(
             "{precision:?}: one LU: factor {:.3} s, solve {:.2} ms, residual {:.1e} | split {:?} \
              (setup {:.3} s): factor {:.3} s, solve {:.2} ms, residual {:.1e}",
