@@ -9,14 +9,19 @@ L, H, DP = 4e-3, 1e-3, 0.01
 MU = 1.81351e-5
 
 
-def poiseuille(model="incompressible", dt=1.0):
-    mesh = voxrs.Mesh.rectangle(16, 8, size=(L, H))
-    conds = [
-        flow.pressure("left", DP),
+def pressure_driven(dp):
+    """Channel driven by dp [Pa] from left to right, no-slip top and bottom."""
+    return [
+        flow.pressure("left", dp),
         flow.pressure("right", 0.0),
         flow.no_slip("top"),
         flow.no_slip("bottom"),
     ]
+
+
+def poiseuille(model="incompressible", dt=1.0):
+    mesh = voxrs.Mesh.rectangle(16, 8, size=(L, H))
+    conds = pressure_driven(DP)
     sim = voxrs.FlowSimulation(mesh, conds, model=model, dt=dt, rho_inf=0.0)
     return mesh, sim
 
@@ -56,12 +61,7 @@ def test_compressible_density_follows_the_pressure():
 
 def test_stagnation_temperature_option_gives_the_temperature_field():
     mesh = voxrs.Mesh.rectangle(16, 8, size=(L, H))
-    conds = [
-        flow.pressure("left", DP),
-        flow.pressure("right", 0.0),
-        flow.no_slip("top"),
-        flow.no_slip("bottom"),
-    ]
+    conds = pressure_driven(DP)
     sim = voxrs.FlowSimulation(mesh, conds, dt=1e-3, thermal="stagnation_temperature")
     sim.step(5)
     v = sim.velocity
@@ -101,12 +101,7 @@ def test_field_plot_writes_png(tmp_path):
 
 def test_linear_solver_modes_agree_and_report_gmres_iterations():
     mesh = voxrs.Mesh.rectangle(20, 6, size=(0.02, 0.004))
-    conds = [
-        flow.pressure("left", 10.0),
-        flow.pressure("right", 0.0),
-        flow.no_slip("top"),
-        flow.no_slip("bottom"),
-    ]
+    conds = pressure_driven(10.0)
     states, reports = {}, {}
     runs = [(ls, "single") for ls in ("direct", "modified_newton", "gmres_stale_lu", None)]
     runs.append(("gmres_stale_lu", "double"))
@@ -138,12 +133,7 @@ def test_split_factorization_is_used_on_large_meshes_and_gives_the_same_steps():
 
     # 140 x 50 quads: 21 573 unknowns, above the 20 000 of the split.
     mesh = voxrs.Mesh.rectangle(140, 50, size=(0.1, 0.02))
-    conds = [
-        flow.pressure("left", 10.0),
-        flow.pressure("right", 0.0),
-        flow.no_slip("top"),
-        flow.no_slip("bottom"),
-    ]
+    conds = pressure_driven(10.0)
     v = {}
     for split in (True, False):
         sim = voxrs.FlowSimulation(mesh, conds, split_factorization=split)

@@ -11,39 +11,19 @@ use voxrs_fem::mesh::structured_rectangle;
 use voxrs_fem::split_lu::SplitLu;
 use voxrs_fem::{CellKind, FactorPrecision, SparseLu};
 
-fn best<F: FnMut()>(reps: usize, mut f: F) -> f64 {
-    let mut b = f64::INFINITY;
-    for _ in 0..reps {
-        let t = Instant::now();
-        f();
-        b = b.min(t.elapsed().as_secs_f64());
-    }
-    b
-}
-
 fn main() {
     let (_, a, b) = voxrs_fem::bench::fluid_like_system(220, 50, 1).unwrap();
     // The same mesh as the benchmark system: the key of each unknown is the x of its node.
     let mesh = structured_rectangle(220, 50, [0.0, 0.0], [0.2, 0.018], CellKind::Quad4).unwrap();
     let key: Vec<f64> = (0..a.n()).map(|d| mesh.nodes()[d / 3][0]).collect();
-    let residual = |x: &[f64]| {
-        let mut ax = vec![0.0; x.len()];
-        a.mul_vec(x, &mut ax);
-        let r: f64 = ax
-            .iter()
-            .zip(&b)
-            .map(|(u, v)| (u - v).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        r / b.iter().map(|v| v * v).sum::<f64>().sqrt()
-    };
+    let residual = |x: &[f64]| a.relative_residual(x, &b);
     for precision in [FactorPrecision::Double, FactorPrecision::Single] {
         let mut whole = SparseLu::with_precision(a.pattern.clone(), precision).unwrap();
-        let f_whole = best(3, || whole.factorize(&a.values).unwrap());
+        let f_whole = voxrs_fem::bench::best_of(3, || whole.factorize(&a.values).unwrap());
         let t = Instant::now();
         let mut split = SplitLu::new(a.pattern.clone(), &key, precision).unwrap();
         let setup = t.elapsed().as_secs_f64();
-        let f_split = best(3, || split.factorize(&a.values).unwrap());
+        let f_split = voxrs_fem::bench::best_of(3, || split.factorize(&a.values).unwrap());
         // Solves alternate between the two (the host's speed drifts): medians of 31.
         let (mut x, mut y) = (b.clone(), b.clone());
         let (mut tw, mut ts) = (Vec::new(), Vec::new());

@@ -27,6 +27,17 @@ pub struct CoreTimings {
     pub relative_residual: f64,
 }
 
+/// The shortest of `repeats` timed runs of `f` [s] (studies and benchmarks).
+pub fn best_of(repeats: usize, mut f: impl FnMut()) -> f64 {
+    let mut b = f64::INFINITY;
+    for _ in 0..repeats.max(1) {
+        let t = Instant::now();
+        f();
+        b = b.min(t.elapsed().as_secs_f64());
+    }
+    b
+}
+
 /// Builds and solves the benchmark system on an `nx` x `ny` channel of quads
 /// (0.2 m x 0.018 m), 3 unknowns per node. Stage times are the best of `repeats`.
 /// Returns the timings, the matrix and the right-hand side.

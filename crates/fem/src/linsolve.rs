@@ -226,86 +226,57 @@ impl SparseLu {
 
     /// Solves `A x = b` in place with the current factors.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<()> {
-        self.solve_impl(rhs, false)
+        self.solve_impl(rhs, 1, false)
     }
 
     /// Solves `A^T x = b` in place with the current factors.
     pub fn solve_transpose_in_place(&mut self, rhs: &mut [f64]) -> Result<()> {
-        self.solve_impl(rhs, true)
+        self.solve_impl(rhs, 1, true)
     }
 
     /// Solves `A X = B` in place for `ncols` right-hand sides stored column after
-    /// column in `rhs` (length `n * ncols`). Allocates the scratch for `ncols`
-    /// columns on each call (meant for block solves at setup time, not inner loops).
+    /// column in `rhs` (length `n * ncols`). With more than one column the scratch is
+    /// allocated on each call (meant for block solves at setup time, not inner loops).
     pub fn solve_columns_in_place(&mut self, rhs: &mut [f64], ncols: usize) -> Result<()> {
+        self.solve_impl(rhs, ncols, false)
+    }
+
+    fn solve_impl(&mut self, rhs: &mut [f64], ncols: usize, transpose: bool) -> Result<()> {
         let n = self.pattern.n();
-        if ncols == 0 {
-            return Ok(());
-        }
         if rhs.len() != n * ncols {
             return Err(FemError::InvalidInput(format!(
-                "{} right-hand-side values for {ncols} columns of {n} unknowns",
+                "right-hand side of length {} for {ncols} column(s) of {n} unknowns",
                 rhs.len()
             )));
         }
+        if ncols == 0 {
+            return Ok(());
+        }
         check_solve(self.factorized, n, &rhs[..n])?;
         let p = self.par();
-        let req = match &self.factors {
-            LuFactors::Double(_) => self.symbolic.solve_in_place_scratch::<f64>(ncols, p),
-            LuFactors::Single { .. } => self.symbolic.solve_in_place_scratch::<f32>(ncols, p),
-        };
-        let mut mem =
-            MemBuffer::try_new(req).map_err(|_| FemError::LinearSolver("out of memory".into()))?;
-        let stack = MemStack::new(&mut mem);
+        // One column: the scratch kept since construction; several: a new one.
+        let mut block_mem = None;
+        if ncols > 1 {
+            let req = match &self.factors {
+                LuFactors::Double(_) => self.symbolic.solve_in_place_scratch::<f64>(ncols, p),
+                LuFactors::Single { .. } => self.symbolic.solve_in_place_scratch::<f32>(ncols, p),
+            };
+            block_mem = Some(
+                MemBuffer::try_new(req)
+                    .map_err(|_| FemError::LinearSolver("out of memory".into()))?,
+            );
+        }
+        let stack = MemStack::new(block_mem.as_mut().unwrap_or(&mut self.solve_mem));
+        let symbolic = &self.symbolic;
         match &mut self.factors {
             LuFactors::Double(numeric) => {
-                let lu = LuRef::new_unchecked(&self.symbolic, numeric);
                 let b = MatMut::from_column_major_slice_mut(rhs, n, ncols);
-                lu.solve_in_place_with_conj(Conj::No, b, p, stack);
-            }
-            LuFactors::Single { numeric, .. } => {
-                let mut b32: Vec<f32> = rhs.iter().map(|&v| v as f32).collect();
-                if let Some(k) = b32.iter().position(|v| !v.is_finite()) {
-                    return Err(FemError::LinearSolver(format!(
-                        "right-hand side entry {k} ({:e}) is outside the single-precision \
-                         range of the factors",
-                        rhs[k]
-                    )));
-                }
-                let lu = LuRef::new_unchecked(&self.symbolic, numeric);
-                let b = MatMut::from_column_major_slice_mut(b32.as_mut_slice(), n, ncols);
-                lu.solve_in_place_with_conj(Conj::No, b, p, stack);
-                for (d, &v) in rhs.iter_mut().zip(&b32) {
-                    *d = v as f64;
-                }
-            }
-        }
-        if let Some(k) = rhs.iter().position(|v| !v.is_finite()) {
-            return Err(FemError::LinearSolver(format!(
-                "solution entry {k} is not finite: the matrix is singular or nearly so"
-            )));
-        }
-        Ok(())
-    }
-
-    fn solve_impl(&mut self, rhs: &mut [f64], transpose: bool) -> Result<()> {
-        let n = self.pattern.n();
-        check_solve(self.factorized, n, rhs)?;
-        let p = self.par();
-        let stack = MemStack::new(&mut self.solve_mem);
-        match &mut self.factors {
-            LuFactors::Double(numeric) => {
-                let lu = LuRef::new_unchecked(&self.symbolic, numeric);
-                let b = MatMut::from_column_major_slice_mut(rhs, n, 1);
-                if transpose {
-                    lu.solve_transpose_in_place_with_conj(Conj::No, b, p, stack);
-                } else {
-                    lu.solve_in_place_with_conj(Conj::No, b, p, stack);
-                }
+                lu_solve(symbolic, numeric, b, transpose, p, stack);
             }
             LuFactors::Single {
                 numeric, rhs: b32, ..
             } => {
+                b32.resize(n * ncols, 0.0);
                 for (d, &v) in b32.iter_mut().zip(rhs.iter()) {
                     *d = v as f32;
                 }
@@ -316,13 +287,8 @@ impl SparseLu {
                         rhs[k]
                     )));
                 }
-                let lu = LuRef::new_unchecked(&self.symbolic, numeric);
-                let b = MatMut::from_column_major_slice_mut(b32.as_mut_slice(), n, 1);
-                if transpose {
-                    lu.solve_transpose_in_place_with_conj(Conj::No, b, p, stack);
-                } else {
-                    lu.solve_in_place_with_conj(Conj::No, b, p, stack);
-                }
+                let b = MatMut::from_column_major_slice_mut(b32.as_mut_slice(), n, ncols);
+                lu_solve(symbolic, numeric, b, transpose, p, stack);
                 for (d, &v) in rhs.iter_mut().zip(b32.iter()) {
                     *d = v as f64;
                 }
@@ -334,6 +300,23 @@ impl SparseLu {
             )));
         }
         Ok(())
+    }
+}
+
+/// `X <- A^{-1} X` (or `A^{-T} X`) with faer's factors in either precision.
+fn lu_solve<T: faer::traits::ComplexField>(
+    symbolic: &SymbolicLu<usize>,
+    numeric: &NumericLu<usize, T>,
+    b: MatMut<'_, T>,
+    transpose: bool,
+    par: Par,
+    stack: &mut MemStack,
+) {
+    let lu = LuRef::new_unchecked(symbolic, numeric);
+    if transpose {
+        lu.solve_transpose_in_place_with_conj(Conj::No, b, par, stack);
+    } else {
+        lu.solve_in_place_with_conj(Conj::No, b, par, stack);
     }
 }
 

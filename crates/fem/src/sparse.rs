@@ -178,6 +178,13 @@ impl CscMatrix {
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
         mul_vec(&self.pattern, &self.values, x, y)
     }
+    /// `||A x - b||_2 / ||b||_2`.
+    pub fn relative_residual(&self, x: &[f64], b: &[f64]) -> f64 {
+        let mut ax = vec![0.0; self.n()];
+        self.mul_vec(x, &mut ax);
+        let r: f64 = ax.iter().zip(b).map(|(u, v)| (u - v).powi(2)).sum();
+        (r / b.iter().map(|v| v * v).sum::<f64>()).sqrt()
+    }
     /// Entry `(i, j)` (zero if not in the pattern).
     pub fn get(&self, i: usize, j: usize) -> f64 {
         self.pattern.find(i, j).map_or(0.0, |k| self.values[k])

@@ -5,18 +5,6 @@ use voxrs_fem::mesh::structured_rectangle;
 use voxrs_fem::split_lu::{AnyLu, SplitLu, MIN_SPLIT_UNKNOWNS};
 use voxrs_fem::{CellKind, CscMatrix, FactorPrecision, FemError, SparseLu, SparsityPattern};
 
-fn relative_residual(a: &CscMatrix, x: &[f64], b: &[f64]) -> f64 {
-    let mut ax = vec![0.0; x.len()];
-    a.mul_vec(x, &mut ax);
-    let r: f64 = ax
-        .iter()
-        .zip(b)
-        .map(|(u, v)| (u - v).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    r / b.iter().map(|v| v * v).sum::<f64>().sqrt()
-}
-
 /// The stabilized-flow-like benchmark operator on an nx x ny channel and the key
 /// (x of the node) of each unknown.
 fn system(nx: usize, ny: usize) -> (CscMatrix, Vec<f64>, Vec<f64>) {
@@ -42,7 +30,7 @@ fn split_solution_equals_the_whole_factorization() {
     whole.factorize(&a.values).unwrap();
     let mut y = b.clone();
     whole.solve_in_place(&mut y).unwrap();
-    let r = relative_residual(&a, &x, &b);
+    let r = a.relative_residual(&x, &b);
     assert!(r < 1e-13, "split residual {r:e}");
     let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let diff = x
@@ -67,10 +55,10 @@ fn split_solution_equals_the_whole_factorization() {
     split.factorize(&a2.values).unwrap();
     let mut x2 = b.clone();
     split.solve_in_place(&mut x2).unwrap();
-    let r2 = relative_residual(&a2, &x2, &b);
+    let r2 = a2.relative_residual(&x2, &b);
     assert!(r2 < 1e-13, "refactored residual {r2:e}");
     assert!(
-        relative_residual(&a, &x2, &b) > 1e-6,
+        a.relative_residual(&x2, &b) > 1e-6,
         "the new values were not used"
     );
 }
@@ -82,7 +70,7 @@ fn single_precision_split_solves_to_the_f32_level() {
     split.factorize(&a.values).unwrap();
     let mut x = b.clone();
     split.solve_in_place(&mut x).unwrap();
-    let r = relative_residual(&a, &x, &b);
+    let r = a.relative_residual(&x, &b);
     assert!(
         r < 1e-5 && r > 1e-12,
         "single-precision split residual {r:e}"
@@ -131,7 +119,7 @@ fn singular_subdomain_is_reported_and_any_lu_falls_back() {
     );
     let mut x = b.clone();
     lu.solve_in_place(&mut x).unwrap();
-    assert!(relative_residual(&a, &x, &b) < 1e-14);
+    assert!(a.relative_residual(&x, &b) < 1e-14);
 }
 
 #[test]

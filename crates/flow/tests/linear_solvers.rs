@@ -5,7 +5,6 @@
 mod common;
 use common::*;
 use voxrs_fem::{CellKind, FactorPrecision};
-use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode};
 use voxrs_flow::state::FlowModel;
 
@@ -37,12 +36,7 @@ fn run_with(
         gmres_guess_steps,
         ..Default::default()
     };
-    let bcs = vec![
-        BoundaryCondition::pressure("left", 10.0),
-        BoundaryCondition::pressure("right", 0.0),
-        BoundaryCondition::no_slip("bottom"),
-        BoundaryCondition::no_slip("top"),
-    ];
+    let bcs = pressure_driven(10.0);
     let mut s = FlowSolver::new(mesh, opts, bcs).unwrap();
     let mut r = Run {
         state: Vec::new(),

@@ -3,7 +3,6 @@
 mod common;
 use common::*;
 use voxrs_fem::CellKind;
-use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::solver::{FlowOptions, FlowSolver, Predictor};
 use voxrs_flow::state::FlowModel;
 
@@ -17,12 +16,7 @@ fn run(model: FlowModel, predictor: Predictor) -> (Vec<f64>, usize) {
         reuse_factorization: true,
         ..Default::default()
     };
-    let bcs = vec![
-        BoundaryCondition::pressure("left", 10.0),
-        BoundaryCondition::pressure("right", 0.0),
-        BoundaryCondition::no_slip("bottom"),
-        BoundaryCondition::no_slip("top"),
-    ];
+    let bcs = pressure_driven(10.0);
     let mut s = FlowSolver::new(mesh, opts, bcs).unwrap();
     let mut its = 0;
     for _ in 0..20 {

@@ -6,7 +6,6 @@
 mod common;
 use common::*;
 use voxrs_fem::{CellKind, FactorPrecision};
-use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode};
 use voxrs_flow::state::FlowModel;
 
@@ -22,12 +21,7 @@ fn run(mode: LinearSolverMode, precision: FactorPrecision, split: bool) -> (Vec<
         split_factorization: split,
         ..Default::default()
     };
-    let bcs = vec![
-        BoundaryCondition::pressure("left", 10.0),
-        BoundaryCondition::pressure("right", 0.0),
-        BoundaryCondition::no_slip("bottom"),
-        BoundaryCondition::no_slip("top"),
-    ];
+    let bcs = pressure_driven(10.0);
     let mut s = FlowSolver::new(mesh, opts, bcs).unwrap();
     for _ in 0..3 {
         s.step().unwrap();

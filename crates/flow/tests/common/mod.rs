@@ -15,6 +15,18 @@ pub fn channel(nx: usize, ny: usize, l: f64, h: f64, kind: CellKind, distortion:
 }
 
 /// Least-squares slope of log(e) against log(h).
+/// A channel driven by `dp` [Pa] between its left and right ends (weak pressures),
+/// no-slip top and bottom walls.
+pub fn pressure_driven(dp: f64) -> Vec<voxrs_flow::bc::BoundaryCondition> {
+    use voxrs_flow::bc::BoundaryCondition;
+    vec![
+        BoundaryCondition::pressure("left", dp),
+        BoundaryCondition::pressure("right", 0.0),
+        BoundaryCondition::no_slip("bottom"),
+        BoundaryCondition::no_slip("top"),
+    ]
+}
+
 pub fn fitted_rate(h: &[f64], e: &[f64]) -> f64 {
     let n = h.len() as f64;
     let lx: Vec<f64> = h.iter().map(|v| v.ln()).collect();
