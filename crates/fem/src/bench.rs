@@ -51,13 +51,14 @@ pub fn fluid_like_system(
     let dm = DofMap::new(mesh.n_nodes(), 3)?;
     let (flat, off) = dm.cell_dofs(&mesh);
     let best = |f: &mut dyn FnMut() -> Result<()>| -> Result<f64> {
-        let mut b = f64::INFINITY;
-        for _ in 0..repeats {
-            let t = Instant::now();
-            f()?;
-            b = b.min(t.elapsed().as_secs_f64());
-        }
-        Ok(b)
+        // The first failure ends the repeats and is returned.
+        let mut outcome = Ok(());
+        let t = best_of(repeats, || {
+            if outcome.is_ok() {
+                outcome = f();
+            }
+        });
+        outcome.map(|()| t)
     };
     let mut asm = None;
     let pattern_build_s = best(&mut || {

@@ -49,6 +49,24 @@ enum Coupling {
     Single(Vec<f32>),
 }
 
+impl Coupling {
+    /// Entry `k` of the row-major storage, widened to `f64`.
+    fn get(&self, k: usize) -> f64 {
+        match self {
+            Coupling::Double(w) => w[k],
+            Coupling::Single(w) => w[k] as f64,
+        }
+    }
+
+    /// Sets entry `k` (rounded to the storage precision).
+    fn set(&mut self, k: usize, v: f64) {
+        match self {
+            Coupling::Double(w) => w[k] = v,
+            Coupling::Single(w) => w[k] = v as f32,
+        }
+    }
+}
+
 struct Subdomain {
     /// Global unknowns, sorted.
     dofs: Vec<usize>,
@@ -69,7 +87,6 @@ struct Subdomain {
 
 /// Two-subdomain block LU (see the module documentation).
 pub struct SplitLu {
-    n: usize,
     pattern: Arc<SparsityPattern>,
     sub: [Subdomain; 2],
     /// Global unknowns of the interface, sorted.
@@ -194,7 +211,6 @@ impl SplitLu {
         let [f0, f1] = from_if;
         let (s0, s1) = rayon::join(|| make(d0, t0, f0), || make(d1, t1, f1));
         Ok(SplitLu {
-            n,
             pattern,
             sub: [s0?, s1?],
             interface,
@@ -249,17 +265,8 @@ impl SplitLu {
         }
         for s in &self.sub {
             for (&(r, c, _), &v) in s.from_interface.iter().zip(&s.from_values) {
-                match &s.w {
-                    Coupling::Double(w) => {
-                        for j in 0..ns {
-                            z[(r, j)] -= v * w[c * ns + j];
-                        }
-                    }
-                    Coupling::Single(w) => {
-                        for j in 0..ns {
-                            z[(r, j)] -= v * w[c * ns + j] as f64;
-                        }
-                    }
+                for j in 0..ns {
+                    z[(r, j)] -= v * s.w.get(c * ns + j);
                 }
             }
         }
@@ -286,11 +293,12 @@ impl SplitLu {
                 "solve called before a successful factorization".into(),
             ));
         }
-        if rhs.len() != self.n {
+        let n = self.pattern.n();
+        if rhs.len() != n {
             return Err(FemError::InvalidInput(format!(
                 "right-hand side of length {} for a system of {} unknowns",
                 rhs.len(),
-                self.n
+                n
             )));
         }
         let [a, b] = &mut self.sub;
@@ -347,20 +355,9 @@ fn factor_subdomain(s: &mut Subdomain, values: &[f64], ns: usize) -> Result<()> 
     }
     s.lu.solve_columns_in_place(&mut w, ns)?;
     // Column-major (the block solve) to row-major.
-    match &mut s.w {
-        Coupling::Double(d) => {
-            for i in 0..nk {
-                for j in 0..ns {
-                    d[i * ns + j] = w[j * nk + i];
-                }
-            }
-        }
-        Coupling::Single(d) => {
-            for i in 0..nk {
-                for j in 0..ns {
-                    d[i * ns + j] = w[j * nk + i] as f32;
-                }
-            }
+    for i in 0..nk {
+        for j in 0..ns {
+            s.w.set(i * ns + j, w[j * nk + i]);
         }
     }
     Ok(())

@@ -45,11 +45,7 @@ fn uniform_flow_keeps_the_stagnation_temperature_relation() {
         dt: 1e-5,
         ..Default::default()
     };
-    let mut bcs: Vec<BoundaryCondition> = ["left", "bottom", "top"]
-        .iter()
-        .map(|t| BoundaryCondition::velocity(t, move |_, _| u))
-        .collect();
-    bcs.push(BoundaryCondition::pressure("right", 0.0));
+    let bcs = uniform_inflow(u);
     let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
     let n = mesh.n_nodes();
     let mut y = vec![0.0; 3 * n];

@@ -27,6 +27,17 @@ pub fn pressure_driven(dp: f64) -> Vec<voxrs_flow::bc::BoundaryCondition> {
     ]
 }
 
+/// Uniform velocity `u` prescribed on the left, bottom and top edges, p = 0 on the right.
+pub fn uniform_inflow(u: [f64; 2]) -> Vec<voxrs_flow::bc::BoundaryCondition> {
+    use voxrs_flow::bc::BoundaryCondition;
+    let mut bcs: Vec<BoundaryCondition> = ["left", "bottom", "top"]
+        .iter()
+        .map(|t| BoundaryCondition::velocity(t, move |_, _| u))
+        .collect();
+    bcs.push(BoundaryCondition::pressure("right", 0.0));
+    bcs
+}
+
 pub fn fitted_rate(h: &[f64], e: &[f64]) -> f64 {
     let n = h.len() as f64;
     let lx: Vec<f64> = h.iter().map(|v| v.ln()).collect();
@@ -125,7 +136,6 @@ pub fn free_stream_deviation(
     steps: usize,
 ) -> f64 {
     use std::f64::consts::PI;
-    use voxrs_flow::bc::BoundaryCondition;
     use voxrs_flow::solver::{FlowOptions, FlowSolver};
     let u = [3.0, -1.0];
     let opts = FlowOptions {
@@ -134,11 +144,7 @@ pub fn free_stream_deviation(
         rho_inf: 0.5,
         ..Default::default()
     };
-    let mut bcs: Vec<BoundaryCondition> = ["left", "bottom", "top"]
-        .iter()
-        .map(|t| BoundaryCondition::velocity(t, move |_, _| u))
-        .collect();
-    bcs.push(BoundaryCondition::pressure("right", 0.0));
+    let bcs = uniform_inflow(u);
     let mut s = FlowSolver::new(mesh.clone(), opts, bcs).unwrap();
     let y: Vec<f64> = (0..mesh.n_nodes())
         .flat_map(|_| [u[0], u[1], 0.0])
