@@ -42,15 +42,16 @@ use std::sync::Arc;
 /// The largest interface handled (its dense Schur complement has `n_S^2` entries).
 pub const MAX_INTERFACE: usize = 4000;
 
-/// `W_k = A_kk^{-1} A_kS`, row-major `n_k x n_S` (each row one dot product with
-/// `x_S` in the solve, `W_k` streamed once), in the factors' precision.
+/// `W_k = A_kk^{-1} A_kS`, column-major `n_k x n_S` (as the block solve leaves it;
+/// the solve subtracts four columns at a time from `y_k`, streaming `W_k` once), in
+/// the factors' precision.
 enum Coupling {
     Double(Vec<f64>),
     Single(Vec<f32>),
 }
 
 impl Coupling {
-    /// Entry `k` of the row-major storage, widened to `f64`.
+    /// Entry `k` of the column-major storage, widened to `f64`.
     fn get(&self, k: usize) -> f64 {
         match self {
             Coupling::Double(w) => w[k],
@@ -58,11 +59,15 @@ impl Coupling {
         }
     }
 
-    /// Sets entry `k` (rounded to the storage precision).
-    fn set(&mut self, k: usize, v: f64) {
+    /// Replaces the entries by `w` (same length; rounded to the storage precision).
+    fn assign(&mut self, w: &[f64]) {
         match self {
-            Coupling::Double(w) => w[k] = v,
-            Coupling::Single(w) => w[k] = v as f32,
+            Coupling::Double(d) => d.copy_from_slice(w),
+            Coupling::Single(d) => {
+                for (d, &v) in d.iter_mut().zip(w) {
+                    *d = v as f32;
+                }
+            }
         }
     }
 }
@@ -264,9 +269,10 @@ impl SplitLu {
             z[(r, c)] += values[pos];
         }
         for s in &self.sub {
+            let nk = s.dofs.len();
             for (&(r, c, _), &v) in s.from_interface.iter().zip(&s.from_values) {
                 for j in 0..ns {
-                    z[(r, j)] -= v * s.w.get(c * ns + j);
+                    z[(r, j)] -= v * s.w.get(j * nk + c);
                 }
             }
         }
@@ -354,12 +360,7 @@ fn factor_subdomain(s: &mut Subdomain, values: &[f64], ns: usize) -> Result<()> 
         w[c * nk + r] = values[p];
     }
     s.lu.solve_columns_in_place(&mut w, ns)?;
-    // Column-major (the block solve) to row-major.
-    for i in 0..nk {
-        for j in 0..ns {
-            s.w.set(i * ns + j, w[j * nk + i]);
-        }
-    }
+    s.w.assign(&w);
     Ok(())
 }
 
@@ -373,41 +374,75 @@ fn interior_solve(s: &mut Subdomain, rhs: &[f64]) -> Result<()> {
 
 /// `x_k = y_k - W_k x_S`.
 fn back_substitute(s: &mut Subdomain, xs: &[f64]) {
-    let ns = xs.len();
-    if ns == 0 {
-        return;
-    }
     match &s.w {
-        Coupling::Double(w) => {
-            for (y, row) in s.y.iter_mut().zip(w.chunks_exact(ns)) {
-                *y -= dot8(row, xs, |a| a);
-            }
-        }
-        Coupling::Single(w) => {
-            for (y, row) in s.y.iter_mut().zip(w.chunks_exact(ns)) {
-                *y -= dot8(row, xs, |a| a as f64);
-            }
-        }
+        Coupling::Double(w) => subtract_columns(w, xs, &mut s.y),
+        Coupling::Single(w) => subtract_columns(w, xs, &mut s.y),
     }
 }
 
-/// Dot product with eight partial sums (independent chains the compiler can keep
-/// in vector registers; a single running sum is bound by the latency of the adds).
-#[inline]
-fn dot8<T: Copy>(a: &[T], b: &[f64], widen: impl Fn(T) -> f64) -> f64 {
-    let mut acc = [0.0f64; 8];
-    let (ac, ar) = a.split_at(a.len() - a.len() % 8);
-    let (bc, br) = b.split_at(ac.len());
-    for (x, y) in ac.chunks_exact(8).zip(bc.chunks_exact(8)) {
-        for l in 0..8 {
-            acc[l] += widen(x[l]) * y[l];
+/// A storage precision of `W_k`.
+trait Widen: Copy {
+    fn widen(self) -> f64;
+}
+
+impl Widen for f64 {
+    #[inline(always)]
+    fn widen(self) -> f64 {
+        self
+    }
+}
+
+impl Widen for f32 {
+    #[inline(always)]
+    fn widen(self) -> f64 {
+        self as f64
+    }
+}
+
+/// `y -= W x` for a column-major `W` (`y.len()` rows, `x.len()` columns), with AVX2
+/// where the processor has it (the same operations in the same order either way, so
+/// the same result bit for bit: no fused multiply-adds).
+fn subtract_columns<T: Widen>(w: &[T], x: &[f64], y: &mut [f64]) {
+    debug_assert_eq!(w.len(), x.len() * y.len());
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2 (checked above).
+        unsafe { subtract_columns_avx2(w, x, y) };
+        return;
+    }
+    subtract_columns_generic(w, x, y);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn subtract_columns_avx2<T: Widen>(w: &[T], x: &[f64], y: &mut [f64]) {
+    subtract_columns_generic(w, x, y);
+}
+
+/// Four columns per pass over `y` (a quarter of the passes of one at a time; the
+/// inner loop over rows vectorizes).
+#[inline(always)]
+fn subtract_columns_generic<T: Widen>(w: &[T], x: &[f64], y: &mut [f64]) {
+    let nk = y.len();
+    if nk == 0 {
+        return;
+    }
+    let mut cols = w.chunks_exact(4 * nk);
+    let mut xs = x.chunks_exact(4);
+    for (block, xb) in (&mut cols).zip(&mut xs) {
+        let (c0, rest) = block.split_at(nk);
+        let (c1, rest) = rest.split_at(nk);
+        let (c2, c3) = rest.split_at(nk);
+        let (x0, x1, x2, x3) = (xb[0], xb[1], xb[2], xb[3]);
+        for ((((y, a), b), c), d) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            *y -= a.widen() * x0 + b.widen() * x1 + c.widen() * x2 + d.widen() * x3;
         }
     }
-    let mut sum = acc.iter().sum::<f64>();
-    for (x, y) in ar.iter().zip(br) {
-        sum += widen(*x) * y;
+    for (col, &xj) in cols.remainder().chunks_exact(nk).zip(xs.remainder()) {
+        for (y, a) in y.iter_mut().zip(col) {
+            *y -= a.widen() * xj;
+        }
     }
-    sum
 }
 
 /// A sparse LU of the whole matrix ([`SparseLu`]) or split in two subdomains
@@ -472,6 +507,46 @@ impl AnyLu {
         match self {
             AnyLu::Whole(lu) => lu.solve_in_place(rhs),
             AnyLu::Split(s) => s.solve_in_place(rhs),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The blocked kernel (and its AVX2 build, where the processor has it) against the
+    /// textbook column-by-column loop, for column counts that are and are not
+    /// multiples of the block of four, in both storage precisions.
+    #[test]
+    fn subtract_columns_matches_the_plain_product() {
+        for (nk, ns) in [(1usize, 1usize), (7, 3), (13, 4), (37, 9), (64, 17)] {
+            let w: Vec<f64> = (0..nk * ns)
+                .map(|k| ((k * 7919 % 1013) as f64 - 500.0) * 1e-3)
+                .collect();
+            let w32: Vec<f32> = w.iter().map(|&v| v as f32).collect();
+            let x: Vec<f64> = (0..ns).map(|j| (j as f64 + 0.5).sin()).collect();
+            let y0: Vec<f64> = (0..nk).map(|i| i as f64 * 0.25).collect();
+            let plain = |w: &dyn Fn(usize) -> f64| -> Vec<f64> {
+                let mut y = y0.clone();
+                for j in 0..ns {
+                    for (i, yi) in y.iter_mut().enumerate() {
+                        *yi -= w(j * nk + i) * x[j];
+                    }
+                }
+                y
+            };
+            let (r64, r32) = (plain(&|k| w[k]), plain(&|k| w32[k] as f64));
+            let mut y = y0.clone();
+            subtract_columns(&w, &x, &mut y);
+            let mut g = y0.clone();
+            subtract_columns_generic(&w, &x, &mut g);
+            assert_eq!(y, g, "dispatched and generic kernels differ ({nk} x {ns})");
+            let mut y32 = y0.clone();
+            subtract_columns(&w32, &x, &mut y32);
+            for (a, b) in y.iter().zip(&r64).chain(y32.iter().zip(&r32)) {
+                assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} vs {b} ({nk} x {ns})");
+            }
         }
     }
 }
