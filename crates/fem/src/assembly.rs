@@ -10,7 +10,10 @@
 //!
 //! Every slot is summed in the same order whatever the number of threads, so
 //! the parallel result equals the serial one bit for bit. The only allocations
-//! are in [`Assembler::new`].
+//! are in [`Assembler::new`]. The gather lists hold 32-bit indices (they are
+//! streamed on every assembly; measured on the 11 000-quad flow channel: 5.1–5.5 ms
+//! per Jacobian gather against 5.9–6.1 ms with `usize` ones), which limits one
+//! assembler to 2^32 - 1 element-matrix entries (an error at construction).
 
 use crate::error::{FemError, Result};
 use crate::sparse::SparsityPattern;
@@ -48,6 +51,53 @@ impl Lists {
     }
 }
 
+/// For each output slot, the scratch positions summed into it (in element order), with
+/// 32-bit indices: the gather streams these lists on every assembly, so half the bytes
+/// of `usize` ones.
+#[derive(Debug, Clone, Default)]
+struct Gather {
+    offsets: Vec<u32>,
+    data: Vec<u32>,
+}
+
+impl Gather {
+    fn from_lists(l: Lists, what: &str) -> Result<Gather> {
+        let narrow = |v: Vec<usize>| -> Result<Vec<u32>> {
+            v.into_iter()
+                .map(|x| {
+                    u32::try_from(x).map_err(|_| {
+                        FemError::InvalidInput(format!(
+                            "{what} scratch of more than {} entries: too many elements for \
+                             one assembler",
+                            u32::MAX
+                        ))
+                    })
+                })
+                .collect()
+        };
+        Ok(Gather {
+            offsets: narrow(l.offsets)?,
+            data: narrow(l.data)?,
+        })
+    }
+
+    /// `out[s] = sum of src[p] over the positions p of slot s`, in parallel over slots.
+    fn sum_into(&self, src: &[f64], out: &mut [f64]) {
+        let (offsets, data) = (&self.offsets, &self.data);
+        out.par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(s, out)| {
+                let (a, b) = (offsets[s] as usize, offsets[s + 1] as usize);
+                let mut acc = 0.0;
+                for &p in &data[a..b] {
+                    acc += src[p as usize];
+                }
+                *out = acc;
+            });
+    }
+}
+
 /// Global assembler for a fixed set of elements (dof lists) on a fixed pattern.
 #[derive(Debug, Clone)]
 pub struct Assembler {
@@ -58,8 +108,8 @@ pub struct Assembler {
     vec_stride: usize,
     /// For each scratch position of the matrix buffer, its CSC slot (usize::MAX = padding).
     mat_slot_of: Vec<usize>,
-    mat_gather: Lists,
-    vec_gather: Lists,
+    mat_gather: Gather,
+    vec_gather: Gather,
     mat_scratch: Vec<f64>,
     vec_scratch: Vec<f64>,
 }
@@ -154,8 +204,8 @@ impl Assembler {
             l.offsets.truncate(n_targets + 1);
             l
         };
-        let mat_gather = invert_padded(&mat_slot_of, pattern.nnz());
-        let vec_gather = invert_padded(&vec_slot_of, n_dofs);
+        let mat_gather = Gather::from_lists(invert_padded(&mat_slot_of, pattern.nnz()), "matrix")?;
+        let vec_gather = Gather::from_lists(invert_padded(&vec_slot_of, n_dofs), "vector")?;
         Ok(Assembler {
             mat_scratch: vec![0.0; n_elem * mat_stride],
             vec_scratch: vec![0.0; n_elem * vec_stride],
@@ -294,30 +344,10 @@ impl Assembler {
 
     fn gather(&self, matrix: Option<&mut [f64]>, vector: Option<&mut [f64]>) {
         if let Some(m) = matrix {
-            let (g, src) = (&self.mat_gather, &self.mat_scratch);
-            m.par_iter_mut()
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(s, out)| {
-                    let mut acc = 0.0;
-                    for &p in g.get(s) {
-                        acc += src[p];
-                    }
-                    *out = acc;
-                });
+            self.mat_gather.sum_into(&self.mat_scratch, m);
         }
         if let Some(v) = vector {
-            let (g, src) = (&self.vec_gather, &self.vec_scratch);
-            v.par_iter_mut()
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(d, out)| {
-                    let mut acc = 0.0;
-                    for &p in g.get(d) {
-                        acc += src[p];
-                    }
-                    *out = acc;
-                });
+            self.vec_gather.sum_into(&self.vec_scratch, v);
         }
     }
 }
