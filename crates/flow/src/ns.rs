@@ -188,10 +188,34 @@ pub fn cell_residual(
     p: &KernelParams,
     input: &CellInput<'_>,
     res: &mut [f64],
+    jac: Option<&mut [f64]>,
+) {
+    // One build per node count: with the loop bounds known at compile time the
+    // element loops are unrolled and the bounds checks go.
+    match cv.n_nodes() {
+        3 => cell_residual_n::<3>(cv, p, input, res, jac),
+        4 => cell_residual_n::<4>(cv, p, input, res, jac),
+        6 => cell_residual_n::<6>(cv, p, input, res, jac),
+        9 => cell_residual_n::<9>(cv, p, input, res, jac),
+        _ => cell_residual_n::<0>(cv, p, input, res, jac),
+    }
+}
+
+/// [`cell_residual`] for cells of `NN` nodes (`NN = 0`: any count, read from `cv`).
+fn cell_residual_n<const NN: usize>(
+    cv: &CellValues,
+    p: &KernelParams,
+    input: &CellInput<'_>,
+    res: &mut [f64],
     mut jac: Option<&mut [f64]>,
 ) {
-    let nn = cv.n_nodes();
+    let nn = if NN > 0 { NN } else { cv.n_nodes() };
     let nd = 3 * nn;
+    let res = &mut res[..nd];
+    let state = &input.state[..nd];
+    let rate = &input.rate[..nd];
+    let mesh_velocity = &input.mesh_velocity[..nn];
+    let tau_velocity = &input.tau_velocity[..nn];
     let inv_k_const = 1.0 / p.bulk_modulus;
     let nu = p.mu / p.rho0;
     let (cm, cf, cfp) = (p.c_rate, p.c_state, p.c_state_p);
@@ -210,8 +234,8 @@ pub fn cell_residual(
     );
     let mut lap_n = [0.0; voxrs_fem::element::MAX_CELL_NODES];
     for q in 0..cv.n_points() {
-        let nb = cv.basis(q);
-        let g = cv.gradients(q);
+        let nb = &cv.basis(q)[..nn];
+        let g = &cv.gradients(q)[..nn];
         let dx = cv.jxw(q);
         // mu lap v of the strong residual: quadratic cells only (see the module docs).
         let mut mu_lap_v = [0.0; 2];
@@ -219,21 +243,21 @@ pub fn cell_residual(
             let hs = cv.hessians(q);
             for a in 0..nn {
                 lap_n[a] = p.mu * (hs[a][0][0] + hs[a][1][1]);
-                mu_lap_v[0] += lap_n[a] * input.state[3 * a];
-                mu_lap_v[1] += lap_n[a] * input.state[3 * a + 1];
+                mu_lap_v[0] += lap_n[a] * state[3 * a];
+                mu_lap_v[1] += lap_n[a] * state[3 * a + 1];
             }
         }
         // Interpolate.
         let (mut v, mut pr, mut gv, mut gp) = ([0.0; 2], 0.0, [[0.0; 2]; 2], [0.0; 2]);
         let (mut vd, mut pd, mut w, mut at) = ([0.0; 2], 0.0, [0.0; 2], [0.0; 2]);
         for a in 0..nn {
-            let s = &input.state[3 * a..3 * a + 3];
-            let r = &input.rate[3 * a..3 * a + 3];
+            let s = &state[3 * a..3 * a + 3];
+            let r = &rate[3 * a..3 * a + 3];
             for i in 0..2 {
                 v[i] += nb[a] * s[i];
                 vd[i] += nb[a] * r[i];
-                w[i] += nb[a] * input.mesh_velocity[a][i];
-                at[i] += nb[a] * (input.tau_velocity[a][i] - input.mesh_velocity[a][i]);
+                w[i] += nb[a] * mesh_velocity[a][i];
+                at[i] += nb[a] * (tau_velocity[a][i] - mesh_velocity[a][i]);
                 for j in 0..2 {
                     gv[i][j] += s[i] * g[a][j];
                 }
@@ -290,6 +314,7 @@ pub fn cell_residual(
         let Some(jac) = jac.as_deref_mut() else {
             continue;
         };
+        let jac = &mut jac[..nd * nd];
         // Linearisation of the strong residuals with respect to node b's unknowns.
         for b in 0..nn {
             let adv_gb = adv[0] * g[b][0] + adv[1] * g[b][1];
