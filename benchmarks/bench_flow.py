@@ -13,7 +13,10 @@ benchmarks/results/bench_flow.json. Timings are measured inside Rust (StepReport
 
 Statistics (median, mean, max) are over the `--steps` steps after `--warmup` steps
 (the start from rest: first factorization, the initial pressure wave); the JSON also
-gives the total Newton iterations and LU factorizations of the timed steps.
+gives the total Newton iterations and LU factorizations of the timed steps, and
+`host`: the host's memory speed before and after (`memory_probe`) and the share of CPU
+time stolen by the hypervisor during the run, since timings on a shared host move with
+both.
 
 Every mode factors the Jacobian on two subdomains and their interface
 (`split_factorization`, the default on this mesh with two threads); the defaults of
@@ -34,8 +37,47 @@ import platform
 import statistics
 import time
 
+import numpy as np
+
 import voxrs
 from voxrs import flow
+
+
+def cpu_times():
+    """The aggregate line of /proc/stat (user, nice, system, idle, iowait, irq, softirq,
+    steal ...) in clock ticks, or None where there is none."""
+    try:
+        with open("/proc/stat") as f:
+            return [int(v) for v in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+
+
+def steal_fraction(before, after):
+    """Share of the CPU time between two cpu_times() that the hypervisor gave to
+    others (the `st` column of vmstat)."""
+    if before is None or after is None or len(before) < 8:
+        return None
+    d = [a - b for a, b in zip(after, before)]
+    total = sum(d[:8])
+    return d[7] / total if total > 0 else None
+
+
+def memory_probe():
+    """How fast this host streams memory right now [GB/s], one thread: a sum over
+    16 MB (cache-sized, like the factors of the benchmark) and over 256 MB (main memory),
+    best of 5. On a shared host both move with the neighbours' load; the flow step,
+    which streams ~60 MB per GMRES iteration, moves with them."""
+    out = {}
+    for label, mb in (("cache_16mb_gbs", 16), ("memory_256mb_gbs", 256)):
+        a = np.ones(mb * 1_000_000 // 8)
+        best = float("inf")
+        for _ in range(5):
+            t = time.perf_counter()
+            a.sum()
+            best = min(best, time.perf_counter() - t)
+        out[label] = round(mb / 1e3 / best, 2)
+    return out
 
 
 def channel_conditions():
@@ -188,6 +230,9 @@ def main():
             "size_m": [0.2, 0.02],
         }
         out_path = args.out or os.path.join(results_dir, "bench_flow.json")
+    host_before = memory_probe()
+    ticks_before = cpu_times()
+    t_start = time.time()
     results = []
     # Each mode with the reused factors in single precision (the Python default) and,
     # for the two reuse modes, in double precision, in the same session.
@@ -253,11 +298,18 @@ def main():
         "machine": platform.platform(),
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "target_s": "one compressible step at dt = 1e-4 s under 0.150 s on 2 cores (mean)",
+        "host": {
+            "memory_probe_before": host_before,
+            "memory_probe_after": memory_probe(),
+            "steal_fraction": steal_fraction(ticks_before, cpu_times()),
+            "wall_s": round(time.time() - t_start, 1),
+        },
         "results": results,
     }
     os.makedirs(os.path.dirname(out_path), exist_ok=True)
     with open(out_path, "w") as f:
         json.dump(out, f, indent=2)
+    print("host:", out["host"])
     print("wrote", out_path)
 
 

@@ -1,7 +1,8 @@
 //! Micro-benchmark of the flow element kernel (`voxrs_flow::ns::cell_residual`): time
 //! per call with and without the Jacobian, one thread, on one cell of each kind (a
 //! slightly sheared cell of 1 mm, air, dt = 1e-4 s, SUPG/PSPG/LSIC on), best of 5 runs
-//! of 200 000 calls. `cargo run --release -p voxrs-flow --example kernel_bench`.
+//! of 200 000 calls; and the geometry it needs (`CellValues::reinit`: basis gradients
+//! and weights on the cell). `cargo run --release -p voxrs-flow --example kernel_bench`.
 //! Figures: `docs/flow.md` (benchmark section).
 use voxrs_fem::mesh::structured_rectangle;
 use voxrs_fem::CellKind;
@@ -57,10 +58,16 @@ fn main() {
             }) / calls as f64
         };
         let (tj, tr) = (time(true), time(false));
+        let tg = voxrs_fem::bench::best_of(5, || {
+            for _ in 0..calls {
+                cv.reinit(kind, std::hint::black_box(&coords)).unwrap();
+            }
+        }) / calls as f64;
         println!(
-            "{kind:?}: residual + Jacobian {:.3} us, residual {:.3} us",
+            "{kind:?}: residual + Jacobian {:.3} us, residual {:.3} us, geometry (CellValues::reinit) {:.3} us",
             tj * 1e6,
-            tr * 1e6
+            tr * 1e6,
+            tg * 1e6
         );
     }
 }
