@@ -545,7 +545,10 @@ mod tests {
             let mut y32 = y0.clone();
             subtract_columns(&w32, &x, &mut y32);
             for (a, b) in y.iter().zip(&r64).chain(y32.iter().zip(&r32)) {
-                assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{a} vs {b} ({nk} x {ns})");
+                assert!(
+                    (a - b).abs() <= 1e-13 * (1.0 + b.abs()),
+                    "{a} vs {b} ({nk} x {ns})"
+                );
             }
         }
     }

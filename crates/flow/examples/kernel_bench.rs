@@ -22,7 +22,12 @@ fn main() {
         ideal_gas: None,
         pspg: 1.0,
     };
-    for kind in [CellKind::Tri3, CellKind::Quad4, CellKind::Tri6, CellKind::Quad9] {
+    for kind in [
+        CellKind::Tri3,
+        CellKind::Quad4,
+        CellKind::Tri6,
+        CellKind::Quad9,
+    ] {
         let mesh = structured_rectangle(1, 1, [0.0, 0.0], [1e-3, 1e-3], kind).unwrap();
         let coords: Vec<[f64; 2]> = mesh
             .cell(0)
@@ -52,7 +57,11 @@ fn main() {
         let mut time = |with_jac: bool| {
             voxrs_fem::bench::best_of(5, || {
                 for _ in 0..calls {
-                    let j = if with_jac { Some(jac.as_mut_slice()) } else { None };
+                    let j = if with_jac {
+                        Some(jac.as_mut_slice())
+                    } else {
+                        None
+                    };
                     cell_residual(&cv, &p, std::hint::black_box(&input), &mut res, j);
                 }
             }) / calls as f64
