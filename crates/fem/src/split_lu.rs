@@ -58,18 +58,6 @@ impl Coupling {
             Coupling::Single(w) => w[k] as f64,
         }
     }
-
-    /// Replaces the entries by `w` (same length; rounded to the storage precision).
-    fn assign(&mut self, w: &[f64]) {
-        match self {
-            Coupling::Double(d) => d.copy_from_slice(w),
-            Coupling::Single(d) => {
-                for (d, &v) in d.iter_mut().zip(w) {
-                    *d = v as f32;
-                }
-            }
-        }
-    }
 }
 
 struct Subdomain {
@@ -355,12 +343,28 @@ fn factor_subdomain(s: &mut Subdomain, values: &[f64], ns: usize) -> Result<()> 
         *v = values[p];
     }
     let nk = s.dofs.len();
-    let mut w = vec![0.0; nk * ns];
-    for &(r, c, p) in &s.to_interface {
-        w[c * nk + r] = values[p];
+    let to_interface = &s.to_interface;
+    let fill = |w: &mut [f64]| {
+        w.fill(0.0);
+        for &(r, c, p) in to_interface {
+            w[c * nk + r] = values[p];
+        }
+    };
+    match &mut s.w {
+        // Double: the block solve runs in the kept storage (no copy, no allocation).
+        Coupling::Double(w) => {
+            fill(w);
+            s.lu.solve_columns_in_place(w, ns)?;
+        }
+        Coupling::Single(w32) => {
+            let mut w = vec![0.0; nk * ns];
+            fill(&mut w);
+            s.lu.solve_columns_in_place(&mut w, ns)?;
+            for (d, &v) in w32.iter_mut().zip(&w) {
+                *d = v as f32;
+            }
+        }
     }
-    s.lu.solve_columns_in_place(&mut w, ns)?;
-    s.w.assign(&w);
     Ok(())
 }
 

@@ -423,8 +423,6 @@ pub struct FlowSolver {
     last_report: StepReport,
 }
 
-/// Appends a copy of `v` to the first `len` vectors of `pool`, reusing a kept buffer
-/// when there is one; returns the copy.
 /// Coordinate of each unknown's node along the principal axis of the node cloud
 /// (the eigenvector of the largest eigenvalue of the coordinates' covariance), for
 /// `fields` unknowns per node: the key along which the split factorization cuts.
@@ -449,6 +447,8 @@ fn principal_axis_key(nodes: &[[f64; 2]], fields: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Appends a copy of `v` to the first `len` vectors of `pool`, reusing a kept buffer
+/// when there is one; returns the copy.
 fn push_guess<'a>(pool: &'a mut Vec<Vec<f64>>, len: &mut usize, v: &[f64]) -> &'a mut Vec<f64> {
     if *len == pool.len() {
         pool.push(Vec::with_capacity(v.len()));
