@@ -72,6 +72,51 @@ impl Predictor {
     }
 }
 
+/// The velocity `v~` of the stabilization parameters `tau_M`, `tau_C` and of the SUPG
+/// weight `(v~ - w)·grad q` in a step. Either choice is known before the step, so tau
+/// is constant during the Newton iterations and the Jacobian stays exact; and either
+/// keeps the method consistent (the stabilization terms multiply the strong residual).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StabilizationVelocity {
+    /// `v~ = v_n`, the converged velocity at the start of the step. A first-order lag
+    /// of the stabilization: measured on the incompressible manufactured solution
+    /// (8 x 8 cells, rho_inf = 0.5) it brings the pressure's temporal rate down to 1.76.
+    StartOfStep,
+    /// `v~` extrapolated linearly in time to `t_{n+alpha_f}` from the converged
+    /// velocities at the alpha levels `t_{n-1+alpha_f}`, `t_{n-2+alpha_f}` of the two
+    /// previous steps (the default; `v_n` for the first two steps after the state is
+    /// set). Second order like `Extrapolated`, but built from the levels at which the
+    /// discrete equations hold, where the 2-step mode of the end-of-step values is
+    /// absent (for the incompressible pressure exactly: `p_{n+alpha_f}` is smooth while
+    /// `p_{n+1} = (p_{n+alpha_f} - (1 - alpha_f) p_n)/alpha_f` carries the mode).
+    #[default]
+    AlphaLevels,
+    /// `v~ = v_n + alpha_f dt v̇_n`, extrapolated to `t_{n+alpha_f}`. The rate `v̇_n`
+    /// of generalized-alpha carries the scheme's least damped high-frequency mode
+    /// (period two steps, amplitude ratio `-rho_inf` per step) at twice its amplitude
+    /// in `v` divided by `gamma dt`: fed back into tau and the SUPG direction it kept
+    /// that mode alive in the glottal jet of the [i:] airway (a 2-step saw-tooth of
+    /// +-4 Pa 1 mm below the glottal exit at rho_inf = 0.8, and Newton failures),
+    /// which the start-of-step velocity does not (measured; docs/flow.md).
+    Extrapolated,
+}
+
+impl StabilizationVelocity {
+    /// Parses "alpha_levels" / "start_of_step" / "extrapolated".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "alpha_levels" => Ok(StabilizationVelocity::AlphaLevels),
+            "start_of_step" => Ok(StabilizationVelocity::StartOfStep),
+            "extrapolated" => Ok(StabilizationVelocity::Extrapolated),
+            other => Err(FlowError::InvalidParameter {
+                field: "stabilization_velocity",
+                value: other.to_string(),
+                allowed: "\"alpha_levels\", \"start_of_step\" or \"extrapolated\"".into(),
+            }),
+        }
+    }
+}
+
 /// How each Newton iteration solves `J dy = -r`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LinearSolverMode {
@@ -122,6 +167,24 @@ pub fn parse_factor_precision(s: &str) -> Result<FactorPrecision> {
 /// Residual reduction in a step below which a Newton iteration whose residual stopped
 /// contracting (ratio > 1/2) is taken as converged at the round-off floor.
 pub const STAGNATION_REDUCTION: f64 = 1e-6;
+
+/// Growth of the residual over its value at the start of the step beyond which the
+/// Newton iteration is taken as diverging and stopped (the step is then cut; see
+/// [`FlowOptions::max_step_cuts`]).
+pub const DIVERGENCE_GROWTH: f64 = 1e4;
+
+/// Largest number of successive halvings of one Newton correction whose residual grew
+/// (full Newton and GMRES modes).
+pub const MAX_BACKTRACKS: usize = 3;
+
+/// Whether `e` is a failure of the step's nonlinear or linear solve (which a shorter
+/// step may cure), as opposed to bad input or an invalid mesh.
+fn is_step_failure(e: &FlowError) -> bool {
+    matches!(
+        e,
+        FlowError::Fem(FemError::NewtonDiverged { .. }) | FlowError::Fem(FemError::LinearSolver(_))
+    )
+}
 
 /// Options of a flow simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -214,6 +277,14 @@ pub struct FlowOptions {
     /// (otherwise, or if the cut fails, one factorization). The solutions are those of
     /// the same matrix (to round-off in double precision).
     pub split_factorization: bool,
+    /// When a step's Newton iteration fails, retry the interval as two half steps
+    /// (the mesh moving linearly between its two positions), each of which may be
+    /// halved again, down to steps of `dt / 2^max_step_cuts`. 0: a failed step is an
+    /// error at once. The caller still sees one step of `dt`; the report says how many
+    /// sub-steps it took ([`StepReport::substeps`]).
+    pub max_step_cuts: usize,
+    /// The velocity in the stabilization parameters and the SUPG weight.
+    pub stabilization_velocity: StabilizationVelocity,
 }
 
 impl Default for FlowOptions {
@@ -223,7 +294,7 @@ impl Default for FlowOptions {
             thermal: ThermalModel::Barotropic,
             air: Air::paper_36c(),
             dt: 1e-4,
-            rho_inf: 1.0,
+            rho_inf: 0.8,
             max_iterations: 20,
             rtol: 1e-9,
             atol: 1e-14,
@@ -243,6 +314,8 @@ impl Default for FlowOptions {
             factor_precision: FactorPrecision::Double,
             gmres_guess_steps: 0,
             split_factorization: true,
+            max_step_cuts: 4,
+            stabilization_velocity: StabilizationVelocity::AlphaLevels,
         }
     }
 }
@@ -330,8 +403,14 @@ pub struct StepReport {
     /// Modified Newton: a correction made the residual grow, so the step was restarted
     /// from its predictor as full Newton.
     pub restarted_as_full_newton: bool,
-    /// Residual norm before each iteration and after the last.
+    /// Residual norm before each iteration and after the last (of the last sub-step
+    /// when the step was cut).
     pub residual_history: Vec<f64>,
+    /// Corrections halved because the residual grew (backtracking line search).
+    pub backtracks: usize,
+    /// Sub-steps the step took: 1, or more when a failed Newton iteration made the
+    /// solver cut the step (see [`FlowOptions::max_step_cuts`]).
+    pub substeps: usize,
     /// Time in assembly (residual and Jacobian, strong conditions).
     pub assembly_s: f64,
     /// Time in numeric factorizations.
@@ -421,6 +500,13 @@ pub struct FlowSolver {
     time: f64,
     steps: usize,
     last_report: StepReport,
+    /// Time step of the kept LU factors.
+    lu_dt: f64,
+    /// Converged velocities at the alpha levels of the last two steps (most recent
+    /// first), their times, and how many are valid (`StabilizationVelocity::AlphaLevels`).
+    alpha_history: [Vec<[f64; 2]>; 2],
+    alpha_history_t: [f64; 2],
+    alpha_history_len: usize,
 }
 
 /// Coordinate of each unknown's node along the principal axis of the node cloud
@@ -567,6 +653,10 @@ impl FlowSolver {
             time: 0.0,
             steps: 0,
             last_report: StepReport::default(),
+            lu_dt: 0.0,
+            alpha_history: [vec![[0.0; 2]; n], vec![[0.0; 2]; n]],
+            alpha_history_t: [0.0; 2],
+            alpha_history_len: 0,
             mesh,
         };
         s.rebuild_dirichlet()?;
@@ -720,6 +810,7 @@ impl FlowSolver {
         self.y.copy_from_slice(y);
         self.yd_n.iter_mut().for_each(|v| *v = 0.0);
         self.start_pending = true;
+        self.alpha_history_len = 0;
         self.increments.clear();
         Ok(())
     }
@@ -1034,10 +1125,129 @@ impl FlowSolver {
         Ok(())
     }
 
-    /// Advances one time step. On failure the state is left at the start of the step.
+    /// Advances one time step of `dt`. On failure the state is left at the start of
+    /// the step.
+    ///
+    /// If the Newton iteration of the step fails (no convergence, or a residual that
+    /// is not finite), the interval is taken as two half steps, each halved again if it
+    /// fails, down to `dt / 2^max_step_cuts`, the mesh moving linearly from its
+    /// positions at `t_n` to those at `t_{n+1}`. A step of generalized-alpha depends
+    /// only on `(y_n, ẏ_n)`, so sub-steps of any length join the run without
+    /// restarting the scheme; they are second order like the others. (Measured on the
+    /// [i:] airway from rest: the glottal jet at a cell Courant number near 140 makes
+    /// isolated steps whose Newton iteration from the previous state does not
+    /// converge; halving them once or twice lets the run go on.)
     pub fn step(&mut self) -> Result<StepReport> {
         let t_start = Instant::now();
+        let first_error = match self.step_single() {
+            Ok(rep) => return Ok(rep),
+            Err(e) if self.opts.max_step_cuts > 0 && is_step_failure(&e) => e,
+            Err(e) => return Err(e),
+        };
+        // The rare path: snapshot the start of the step (allocations are fine here).
         let dt = self.opts.dt;
+        let t_end = self.time + dt;
+        let x_end = self.x_next.clone();
+        let saved = (
+            self.y_n.clone(),
+            self.yd_n.clone(),
+            self.x_n.clone(),
+            self.time,
+            self.steps,
+            self.start_pending,
+        );
+        let mut total = StepReport::default();
+        let out = self.advance_by_halves(t_end, &x_end, 1, &mut total);
+        self.opts.dt = dt;
+        self.x_next.copy_from_slice(&x_end);
+        match out {
+            Ok(()) => {
+                self.time = t_end;
+                self.steps = saved.4 + 1;
+                total.total_s = t_start.elapsed().as_secs_f64();
+                self.last_report = total.clone();
+                Ok(total)
+            }
+            Err(e) => {
+                let (y_n, yd_n, x_n, time, steps, start_pending) = saved;
+                self.y_n = y_n;
+                self.yd_n = yd_n;
+                self.x_n = x_n;
+                self.y.copy_from_slice(&self.y_n);
+                self.time = time;
+                self.steps = steps;
+                self.start_pending = start_pending;
+                self.factorized = false;
+                let history = match &first_error {
+                    FlowError::Fem(FemError::NewtonDiverged { history, .. }) => history.clone(),
+                    _ => Vec::new(),
+                };
+                Err(FlowError::Fem(FemError::NewtonDiverged {
+                    reason: format!(
+                        "flow step from t = {time:.6e} s to {t_end:.6e} s failed, also when cut \
+                         into sub-steps down to dt/{} ({e}); the state is left at the start \
+                         of the step. Try a smaller dt, a smaller rho_inf (more numerical \
+                         dissipation) or linear_solver = \"direct\"",
+                        1usize << self.opts.max_step_cuts
+                    ),
+                    history,
+                }))
+            }
+        }
+    }
+
+    /// Advances from the current time to `t_end` (mesh to `x_end`) as two half steps,
+    /// halving a failed one again while `depth < max_step_cuts`.
+    fn advance_by_halves(
+        &mut self,
+        t_end: f64,
+        x_end: &[[f64; 2]],
+        depth: usize,
+        total: &mut StepReport,
+    ) -> Result<()> {
+        let t_mid = self.time + 0.5 * (t_end - self.time);
+        let x_mid: Vec<[f64; 2]> = self
+            .x_n
+            .iter()
+            .zip(x_end)
+            .map(|(a, b)| [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])])
+            .collect();
+        for (t_target, x_target) in [(t_mid, x_mid.as_slice()), (t_end, x_end)] {
+            self.opts.dt = t_target - self.time;
+            self.x_next.copy_from_slice(x_target);
+            match self.step_single() {
+                Ok(r) => {
+                    total.iterations += r.iterations;
+                    total.factorizations += r.factorizations;
+                    total.gmres_iterations += r.gmres_iterations;
+                    total.backtracks += r.backtracks;
+                    total.restarted_as_full_newton |= r.restarted_as_full_newton;
+                    total.assembly_s += r.assembly_s;
+                    total.factorization_s += r.factorization_s;
+                    total.solve_s += r.solve_s;
+                    total.residual_history = r.residual_history;
+                    total.substeps += 1;
+                }
+                Err(e) if depth < self.opts.max_step_cuts && is_step_failure(&e) => {
+                    self.advance_by_halves(t_target, x_target, depth + 1, total)?;
+                }
+                Err(e) => return Err(e),
+            }
+            // Land exactly on the target time (no drift from the halved steps).
+            self.time = t_target;
+        }
+        Ok(())
+    }
+
+    /// One generalized-alpha step of `opts.dt` from the current state to the mesh
+    /// position `x_next`.
+    fn step_single(&mut self) -> Result<StepReport> {
+        let t_start = Instant::now();
+        let dt = self.opts.dt;
+        if dt != self.lu_dt {
+            // The Jacobian's rate coefficient changed: stale factors would not do.
+            self.factorized = false;
+        }
         let euler_start = self.start_pending && self.opts.consistent_start && self.ga.rho_inf < 1.0;
         let new_ga = if euler_start {
             GeneralizedAlpha::backward_euler()
@@ -1052,18 +1262,36 @@ impl FlowSolver {
         let af = self.step_ga.alpha_f;
         let t1 = self.time + dt;
         let t_af = self.time + af * dt;
+        let extrapolate = match self.opts.stabilization_velocity {
+            StabilizationVelocity::Extrapolated => af * dt,
+            _ => 0.0,
+        };
+        // Linear extrapolation from the last two alpha levels: v~ = v1 + s (v1 - v2).
+        let from_alpha_levels = (self.opts.stabilization_velocity
+            == StabilizationVelocity::AlphaLevels
+            && self.alpha_history_len == 2)
+            .then(|| {
+                let [t1, t2] = self.alpha_history_t;
+                (t_af - t1) / (t1 - t2)
+            });
         for i in 0..self.x_n.len() {
             for d in 0..2 {
                 self.w[i][d] = (self.x_next[i][d] - self.x_n[i][d]) / dt;
                 self.x_af[i][d] = self.x_n[i][d] + af * (self.x_next[i][d] - self.x_n[i][d]);
             }
-            // Velocity of the stabilization parameters: a second-order extrapolation to
-            // t_{n+alpha_f} from known data, so tau stays constant during the Newton
-            // iterations (exact Jacobian) without a first-order lag.
-            self.v_tau[i] = [
-                self.y_n[3 * i] + af * dt * self.yd_n[3 * i],
-                self.y_n[3 * i + 1] + af * dt * self.yd_n[3 * i + 1],
-            ];
+            // Velocity of the stabilization parameters, from known data so that tau
+            // stays constant during the Newton iterations (exact Jacobian); see
+            // `StabilizationVelocity`.
+            self.v_tau[i] = match from_alpha_levels {
+                Some(s) => {
+                    let (v1, v2) = (self.alpha_history[0][i], self.alpha_history[1][i]);
+                    [v1[0] + s * (v1[0] - v2[0]), v1[1] + s * (v1[1] - v2[1])]
+                }
+                None => [
+                    self.y_n[3 * i] + extrapolate * self.yd_n[3 * i],
+                    self.y_n[3 * i + 1] + extrapolate * self.yd_n[3 * i + 1],
+                ],
+            };
         }
         // Predictor, then the prescribed values; the rates follow from y.
         match self.opts.predictor {
@@ -1103,7 +1331,10 @@ impl FlowSolver {
         // Set once a modified-Newton step has been restarted as full Newton.
         let mut full_newton = false;
         let mut converged = false;
+        let mut halvings = 0;
+        rep.substeps = 1;
         for it in 0..=self.opts.max_iterations {
+            let backtracking = mode != LinearSolverMode::ModifiedNewton || full_newton;
             self.update_levels();
             let ta = Instant::now();
             // GMRES mode: the Jacobian is assembled together with the residual (one pass)
@@ -1124,6 +1355,21 @@ impl FlowSolver {
             if it == 0 {
                 r0 = r;
             }
+            if r > DIVERGENCE_GROWTH * r0 {
+                break;
+            }
+            if backtracking && it > 0 && r > r_prev && halvings < MAX_BACKTRACKS {
+                // The full correction made the residual grow: take half of it back
+                // (a backtracking line search on the residual norm) and look again.
+                halvings += 1;
+                rep.backtracks += 1;
+                for (y, d) in self.y.iter_mut().zip(self.dy.iter_mut()) {
+                    *d *= 0.5;
+                    *y -= *d;
+                }
+                continue;
+            }
+            halvings = 0;
             if r <= self.opts.atol || (it > 0 && r <= self.opts.rtol * r0) {
                 converged = true;
                 break;
@@ -1232,6 +1478,7 @@ impl FlowSolver {
                     rep.factorization_s += tf.elapsed().as_secs_f64();
                     rep.factorizations += 1;
                     self.factorized = true;
+                    self.lu_dt = dt;
                     need_factor = false;
                 }
                 let ts = Instant::now();
@@ -1258,6 +1505,7 @@ impl FlowSolver {
                     rep.factorization_s += tf.elapsed().as_secs_f64();
                     rep.factorizations += 1;
                     self.factorized = true;
+                    self.lu_dt = dt;
                     need_factor = !reuse || full_newton;
                 }
                 let ts = Instant::now();
@@ -1303,6 +1551,18 @@ impl FlowSolver {
             inc.clear();
             inc.extend(self.y.iter().zip(&self.y_n).map(|(a, b)| a - b));
             self.increments.insert(0, inc);
+        }
+        if self.opts.stabilization_velocity == StabilizationVelocity::AlphaLevels {
+            // The converged velocity at this step's alpha level joins the history.
+            self.alpha_history.swap(0, 1);
+            for (v, y) in self.alpha_history[0]
+                .iter_mut()
+                .zip(self.y_af.chunks_exact(3))
+            {
+                *v = [y[0], y[1]];
+            }
+            self.alpha_history_t = [t_af, self.alpha_history_t[0]];
+            self.alpha_history_len = (self.alpha_history_len + 1).min(2);
         }
         self.y_n.copy_from_slice(&self.y);
         self.yd_n.copy_from_slice(&self.yd);

@@ -13,7 +13,9 @@ use voxrs_flow::air::Air;
 use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::error::FlowError;
 use voxrs_flow::outputs;
-use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode, Predictor, StepReport};
+use voxrs_flow::solver::{
+    FlowOptions, FlowSolver, LinearSolverMode, Predictor, StabilizationVelocity, StepReport,
+};
 use voxrs_flow::state::{FlowModel, ThermalModel};
 
 /// Converts a flow error into the matching Python exception.
@@ -85,6 +87,8 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
     d.set_item("factorizations", r.factorizations)?;
     d.set_item("gmres_iterations", r.gmres_iterations)?;
     d.set_item("restarted_as_full_newton", r.restarted_as_full_newton)?;
+    d.set_item("backtracks", r.backtracks)?;
+    d.set_item("substeps", r.substeps)?;
     d.set_item("residual_history", r.residual_history.clone())?;
     d.set_item("assembly_s", r.assembly_s)?;
     d.set_item("factorization_s", r.factorization_s)?;
@@ -112,6 +116,17 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 /// is factored on two halves of the mesh and their interface, both halves side by
 /// side (the same solutions; ``factorization_is_split`` says whether it is in use).
 ///
+/// ``rho_inf`` (default 0.8) is the spectral radius of generalized-alpha at infinite
+/// step: 1 is the undamped midpoint rule, whose end-of-step pressure saw-tooths and
+/// which failed on the [i:] airway at 4.5 ms; 0.8 damps the 2-step mode by 0.8 per
+/// step and a 2 kHz formant by 0.3% per cycle (docs/flow.md). ``max_step_cuts``: a step
+/// whose Newton iteration fails is retried as halved sub-steps, down to
+/// ``dt / 2**max_step_cuts`` (0: fail at once; the report's ``substeps`` counts them).
+/// ``stabilization_velocity``, the velocity in tau and the SUPG weight:
+/// ``"alpha_levels"`` (default: extrapolated from the alpha levels of the last two
+/// steps), ``"start_of_step"`` (``v_n``) or ``"extrapolated"`` (``v_n + alpha_f dt
+/// dv/dt_n``, which kept a 2-step saw-tooth alive in the glottal jet).
+///
 /// ``atol`` is the absolute Newton tolerance on the residual norm (default 1e-14);
 /// flows with very small loads (a Poiseuille channel at dp = 0.01 Pa has residuals of
 /// order 1e-5 N/m) need ``atol=0`` to converge to round-off.
@@ -123,7 +138,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14, gmres_guess_steps=2, split_factorization=true))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -145,7 +160,11 @@ impl PyFlowSimulation {
         atol: f64,
         gmres_guess_steps: usize,
         split_factorization: bool,
+        max_step_cuts: usize,
+        stabilization_velocity: &str,
     ) -> PyResult<Self> {
+        let stabilization_velocity =
+            StabilizationVelocity::parse(stabilization_velocity).map_err(flow_err)?;
         let factor_precision =
             voxrs_flow::solver::parse_factor_precision(factor_precision).map_err(flow_err)?;
         let predictor = Predictor::parse(predictor).map_err(flow_err)?;
@@ -203,6 +222,8 @@ impl PyFlowSimulation {
             atol,
             xtol,
             predictor,
+            max_step_cuts,
+            stabilization_velocity,
             ..Default::default()
         };
         let mut bcs = Vec::new();
