@@ -4,6 +4,7 @@
 mod errors;
 mod flow;
 mod mesh;
+mod mesh_motion;
 mod phonation;
 mod solid;
 
@@ -69,6 +70,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<mesh::PyMesh>()?;
     flow::register(m)?;
+    mesh_motion::register(m)?;
     m.add_function(wrap_pyfunction!(num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(bench_fem_core, m)?)?;
