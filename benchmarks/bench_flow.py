@@ -103,15 +103,18 @@ def run(
     factor_precision="single",
     gmres_guess_steps=2,
     split_factorization=True,
+    rho_inf=None,
 ):
     t0 = time.perf_counter()
+    # rho_inf and every option not named here at the library's default.
+    extra = {} if rho_inf is None else {"rho_inf": rho_inf}
     sim = voxrs.FlowSimulation(
         mesh,
         conds,
         model=model,
         dt=dt,
-        rho_inf=1.0,
         linear_solver=linear_solver,
+        **extra,
         rtol=rtol,
         xtol=xtol,
         predictor=predictor,
@@ -147,6 +150,7 @@ def run(
         "predictor": predictor,
         "warmup_steps": warmup,
         "dt_s": dt,
+        "rho_inf": sim.rho_inf,
         "setup_s (pattern, symbolic LU)": setup_s,
         "first_step": {
             k: first[k]

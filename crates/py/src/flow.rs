@@ -268,6 +268,16 @@ impl PyFlowSimulation {
     fn steps(&self) -> usize {
         self.inner.steps()
     }
+    /// Spectral radius of generalized-alpha at infinite step in use.
+    #[getter]
+    fn rho_inf(&self) -> f64 {
+        self.inner.options().rho_inf
+    }
+    /// Time step [s].
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.options().dt
+    }
     /// True while the Jacobian is factored on two subdomains (``split_factorization``).
     #[getter]
     fn factorization_is_split(&self) -> bool {
