@@ -20,10 +20,16 @@
 //! the values set before a step are those at `t_{n+1}`. All work vectors are
 //! allocated in [`HhtIntegrator::new`]: a step allocates nothing but the Newton
 //! residual history.
+//!
+//! Extra contributions (contact, [`super::SolidContribution`]) given to
+//! [`HhtIntegrator::with_contributions`] are part of `g` like the internal force;
+//! after Newton converges each is asked to `augment` (Newton solves again while one
+//! updates its multipliers) and then to `commit` the step.
 
 // Index loops over several same-length vectors at once.
 #![allow(clippy::needless_range_loop)]
 
+use super::contribution::SolidContribution;
 use super::model::SolidModel;
 use crate::error::{FemError, Result};
 use crate::linsolve::{SolverKind, SparseLu};
@@ -96,7 +102,10 @@ impl SolidState {
 /// What one step reports.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepReport {
+    /// Newton iterations, summed over the solves of the step.
     pub newton_iterations: usize,
+    /// Newton solves (1 + multiplier updates of the contributions).
+    pub solves: usize,
     pub factorizations: usize,
     /// Residual norm per Newton iteration.
     pub residual_history: Vec<f64>,
@@ -124,10 +133,26 @@ pub struct HhtIntegrator {
     newton: Newton,
     work: Work,
     x: Vec<f64>,
+    contributions: Vec<Box<dyn SolidContribution>>,
+}
+
+/// Adds the contributions' forces (and tangents) at `u`.
+fn add_contributions(
+    contributions: &mut [Box<dyn SolidContribution>],
+    model: &SolidModel,
+    u: &[f64],
+    force: &mut [f64],
+    mut tangent: Option<&mut [f64]>,
+) -> Result<()> {
+    for c in contributions.iter_mut() {
+        c.add_force(model, u, force, tangent.as_deref_mut())?;
+    }
+    Ok(())
 }
 
 struct HhtSystem<'a> {
     model: &'a mut SolidModel,
+    contributions: &'a mut [Box<dyn SolidContribution>],
     state: &'a SolidState,
     g_prev: &'a [f64],
     work: &'a mut Work,
@@ -150,6 +175,13 @@ impl NonlinearSystem for HhtSystem<'_> {
         }
         self.model
             .internal_force(x, Some(&mut w.fint), jac.as_deref_mut())?;
+        add_contributions(
+            self.contributions,
+            self.model,
+            x,
+            &mut w.fint,
+            jac.as_deref_mut(),
+        )?;
         self.model
             .external_force(x, 1.0, &mut w.fext, jac.as_deref_mut());
         w.last_x.copy_from_slice(x);
@@ -181,7 +213,23 @@ impl HhtIntegrator {
     /// An integrator from `initial` (its acceleration is recomputed from the equation
     /// of motion, zero at constrained dofs).
     pub fn new(model: SolidModel, initial: SolidState, options: HhtOptions) -> Result<Self> {
+        Self::with_contributions(model, initial, options, Vec::new())
+    }
+
+    /// As [`HhtIntegrator::new`], with extra force contributions (e.g. contact pairs),
+    /// whose couplings are first reserved in the model's pattern.
+    pub fn with_contributions(
+        mut model: SolidModel,
+        initial: SolidState,
+        options: HhtOptions,
+        contributions: Vec<Box<dyn SolidContribution>>,
+    ) -> Result<Self> {
         options.validate()?;
+        let mut groups = Vec::new();
+        for c in &contributions {
+            groups.extend(c.couplings(&model)?);
+        }
+        model.reserve_couplings(&groups)?;
         let n = model.n_dofs();
         for (name, v) in [("u", &initial.u), ("v", &initial.v), ("a", &initial.a)] {
             if v.len() != n {
@@ -209,6 +257,7 @@ impl HhtIntegrator {
             newton,
             work,
             x: vec![0.0; n],
+            contributions,
         };
         it.refresh_force()?;
         // Consistent initial acceleration: M a_0 = -g_0 on the free dofs.
@@ -228,6 +277,13 @@ impl HhtIntegrator {
         let w = &mut self.work;
         let s = &self.state;
         self.model.internal_force(&s.u, Some(&mut w.fint), None)?;
+        add_contributions(
+            &mut self.contributions,
+            &self.model,
+            &s.u,
+            &mut w.fint,
+            None,
+        )?;
         self.model.external_force(&s.u, 1.0, &mut w.fext, None);
         if self.model.is_damped() {
             self.model.damping_matrix().mul_vec(&s.v, &mut w.tmp2);
@@ -265,6 +321,8 @@ impl HhtIntegrator {
         // accelerations are noisy in thin layers); if Newton fails from there (e.g. an
         // element inverted), start again from u_n.
         let mut result = Err(FemError::InvalidInput(String::new()));
+        let mut iterations = 0;
+        let mut solves = 0;
         for predictor in [true, false] {
             for i in 0..self.x.len() {
                 let s = &self.state;
@@ -275,20 +333,38 @@ impl HhtIntegrator {
                 };
             }
             self.model.set_prescribed(&mut self.x, 1.0);
-            let mut sys = HhtSystem {
-                model: &mut self.model,
-                state: &self.state,
-                g_prev: &self.g_prev,
-                work: &mut self.work,
-                alpha: self.options.alpha,
-                gamma,
-                dt,
-                c0: 1.0 / (beta * dt * dt),
-                c1: 1.0 / (beta * dt),
-                c2: 0.5 / beta - 1.0,
-                damped,
+            iterations = 0;
+            solves = 0;
+            result = loop {
+                let mut sys = HhtSystem {
+                    model: &mut self.model,
+                    contributions: &mut self.contributions,
+                    state: &self.state,
+                    g_prev: &self.g_prev,
+                    work: &mut self.work,
+                    alpha: self.options.alpha,
+                    gamma,
+                    dt,
+                    c0: 1.0 / (beta * dt * dt),
+                    c1: 1.0 / (beta * dt),
+                    c2: 0.5 / beta - 1.0,
+                    damped,
+                };
+                let rep = self.newton.solve(&mut sys, &mut self.x);
+                let Ok(rep) = rep else { break rep };
+                iterations += rep.iterations;
+                solves += 1;
+                let mut all = true;
+                for c in self.contributions.iter_mut() {
+                    match c.augment(&self.model, &self.x) {
+                        Ok(done) => all &= done,
+                        Err(e) => return Err(e),
+                    }
+                }
+                if all {
+                    break Ok(rep);
+                }
             };
-            result = self.newton.solve(&mut sys, &mut self.x);
             if result.is_ok() {
                 break;
             }
@@ -309,7 +385,17 @@ impl HhtIntegrator {
             let w = &mut self.work;
             self.model
                 .internal_force(&self.x, Some(&mut w.fint), None)?;
+            add_contributions(
+                &mut self.contributions,
+                &self.model,
+                &self.x,
+                &mut w.fint,
+                None,
+            )?;
             self.model.external_force(&self.x, 1.0, &mut w.fext, None);
+        }
+        for c in self.contributions.iter_mut() {
+            c.commit(&self.model, &self.x, dt)?;
         }
         let w = &mut self.work;
         let s = &mut self.state;
@@ -330,7 +416,8 @@ impl HhtIntegrator {
             self.g_prev[i] = w.tmp2[i] + w.fint[i] - w.fext[i];
         }
         Ok(StepReport {
-            newton_iterations: rep.iterations,
+            newton_iterations: iterations,
+            solves,
             factorizations: rep.factorizations,
             residual_history: rep.residual_history,
         })
@@ -383,6 +470,14 @@ impl HhtIntegrator {
     /// Mutable model.
     pub fn model_mut(&mut self) -> &mut SolidModel {
         &mut self.model
+    }
+    /// The extra contributions (downcast with `as_any` to read their results).
+    pub fn contributions(&self) -> &[Box<dyn SolidContribution>] {
+        &self.contributions
+    }
+    /// Mutable extra contributions.
+    pub fn contributions_mut(&mut self) -> &mut [Box<dyn SolidContribution>] {
+        &mut self.contributions
     }
     /// Options.
     pub fn options(&self) -> &HhtOptions {

@@ -21,6 +21,7 @@
 //! println!("f1 = {} Hz", modes.freq_hz[0]);
 //! ```
 
+pub mod contribution;
 pub mod dynamics;
 pub mod element;
 pub mod loads;
@@ -30,10 +31,11 @@ pub mod model;
 pub mod rayleigh;
 pub mod statics;
 
+pub use contribution::SolidContribution;
 pub use dynamics::{HhtIntegrator, HhtOptions, SolidState, StepReport};
 pub use element::QuadFormulation;
 pub use material::{MaterialModel, SolidMaterial};
 pub use modal::{natural_frequencies, natural_frequencies_at, Modes};
 pub use model::{CellStress, SolidModel};
 pub use rayleigh::{damping_ratio, rayleigh_coefficients};
-pub use statics::{solve_static, StaticReport};
+pub use statics::{solve_static, solve_static_with, StaticReport};

@@ -51,6 +51,8 @@ pub struct SolidModel {
     pressure_slots: Vec<[usize; 16]>,
     tractions: Vec<TractionLoad>,
     nodal_forces: Vec<f64>,
+    /// Extra coupling groups reserved in the pattern (see [`SolidModel::reserve_couplings`]).
+    reserved: Vec<Vec<usize>>,
 }
 
 impl SolidModel {
@@ -125,6 +127,7 @@ impl SolidModel {
             pressure_slots: vec![],
             tractions: vec![],
             nodal_forces: vec![0.0; n],
+            reserved: vec![],
         };
         model.assemble_constant_matrices()?;
         Ok(model)
@@ -186,6 +189,71 @@ impl SolidModel {
             },
         )?;
         Ok(())
+    }
+
+    /// Adds the all-to-all couplings of each dof group in `groups` to the sparsity
+    /// pattern (e.g. the node pairs that may come into contact), so that a
+    /// [`super::SolidContribution`] can fill them. If they are all there already
+    /// nothing changes; otherwise the pattern is rebuilt and the constant matrices
+    /// reassembled, and solvers built on the old pattern must be rebuilt.
+    pub fn reserve_couplings(&mut self, groups: &[Vec<usize>]) -> Result<()> {
+        let n = self.n_dofs();
+        if let Some(&d) = groups.iter().flatten().find(|&&d| d >= n) {
+            return Err(FemError::InvalidInput(format!(
+                "coupling dof {d} out of range (model has {n} dofs)"
+            )));
+        }
+        let pattern = self.assembler.pattern().clone();
+        let missing: Vec<Vec<usize>> = groups
+            .iter()
+            .filter(|g| {
+                g.iter()
+                    .any(|&r| g.iter().any(|&c| pattern.find(r, c).is_none()))
+            })
+            .cloned()
+            .collect();
+        if missing.is_empty() {
+            return Ok(());
+        }
+        self.reserved.extend(missing);
+        let (flat, offsets) = self.dofmap.cell_dofs(&self.mesh);
+        self.assembler = Assembler::new(n, &flat, &offsets, &self.reserved)?;
+        let pattern = self.assembler.pattern().clone();
+        self.mass = CscMatrix::zeros(pattern.clone());
+        self.stiffness0 = CscMatrix::zeros(pattern.clone());
+        self.damping = CscMatrix::zeros(pattern.clone());
+        self.assemble_constant_matrices()?;
+        self.pressure_slots = Self::edge_slots(&pattern, self.pressures.iter())?;
+        self.rebuild_bc()
+    }
+
+    fn edge_slots<'a>(
+        pattern: &SparsityPattern,
+        loads: impl Iterator<Item = &'a PressureLoad>,
+    ) -> Result<Vec<[usize; 16]>> {
+        let mut out = Vec::new();
+        for load in loads {
+            for e in &load.edges {
+                out.push(Self::one_edge_slots(pattern, e, &load.tag)?);
+            }
+        }
+        Ok(out)
+    }
+
+    fn one_edge_slots(pattern: &SparsityPattern, e: &[usize; 2], tag: &str) -> Result<[usize; 16]> {
+        let d = [2 * e[0], 2 * e[0] + 1, 2 * e[1], 2 * e[1] + 1];
+        let mut slots = [0; 16];
+        for r in 0..4 {
+            for c in 0..4 {
+                slots[r * 4 + c] = pattern.find(d[r], d[c]).ok_or_else(|| {
+                    FemError::InvalidInput(format!(
+                        "edge {:?} of tag '{tag}' is not an edge of a cell",
+                        e
+                    ))
+                })?;
+            }
+        }
+        Ok(slots)
     }
 
     // ----- accessors -----
@@ -407,18 +475,7 @@ impl SolidModel {
         let edges = self.tag_edges(tag)?;
         let pattern = self.assembler.pattern().clone();
         for e in &edges {
-            let d = [2 * e[0], 2 * e[0] + 1, 2 * e[1], 2 * e[1] + 1];
-            let mut slots = [0; 16];
-            for r in 0..4 {
-                for c in 0..4 {
-                    slots[r * 4 + c] = pattern.find(d[r], d[c]).ok_or_else(|| {
-                        FemError::InvalidInput(format!(
-                            "edge {:?} of tag '{tag}' is not an edge of a cell",
-                            e
-                        ))
-                    })?;
-                }
-            }
+            let slots = Self::one_edge_slots(&pattern, e, tag)?;
             self.pressure_slots.push(slots);
         }
         self.pressures.push(PressureLoad {

@@ -4,16 +4,23 @@
 //! prescribed displacements move linearly from their starting values to their
 //! targets, the previous solution is the initial guess, and Newton (consistent
 //! tangent including the follower-pressure stiffness, line search) solves the step.
+//! Extra contributions (contact) enter through [`solve_static_with`]: each load
+//! step is solved, augmented and committed as [`super::contribution`] describes.
 
+use super::contribution::{self, SolidContribution};
 use super::model::SolidModel;
 use crate::error::{FemError, Result};
 use crate::linsolve::SolverKind;
 use crate::newton::{Newton, NewtonOptions, NewtonReport, NonlinearSystem};
 
-/// What a static solve reports: one Newton report per load step.
+/// What a static solve reports: one Newton report per Newton solve (a load step
+/// without contributions has one; with augmented-Lagrangian contributions, one
+/// per multiplier update), and the number of solves of each load step.
 #[derive(Debug, Clone)]
 pub struct StaticReport {
     pub steps: Vec<NewtonReport>,
+    /// Newton solves per load step (1 + number of multiplier updates).
+    pub solves_per_step: Vec<usize>,
 }
 
 impl StaticReport {
@@ -23,15 +30,17 @@ impl StaticReport {
     }
 }
 
-struct StaticSystem<'a> {
+struct StaticSystem<'a, 'c> {
     model: &'a mut SolidModel,
+    contributions: &'a mut [&'c mut dyn SolidContribution],
     scale: f64,
     fext: Vec<f64>,
 }
 
-impl NonlinearSystem for StaticSystem<'_> {
+impl NonlinearSystem for StaticSystem<'_, '_> {
     fn evaluate(&mut self, x: &[f64], r: &mut [f64], mut jac: Option<&mut [f64]>) -> Result<()> {
         self.model.internal_force(x, Some(r), jac.as_deref_mut())?;
+        contribution::add_all(self.contributions, self.model, x, r, jac.as_deref_mut())?;
         self.model
             .external_force(x, self.scale, &mut self.fext, jac.as_deref_mut());
         for (ri, fi) in r.iter_mut().zip(&self.fext) {
@@ -50,6 +59,19 @@ pub fn solve_static(
     load_steps: usize,
     options: NewtonOptions,
 ) -> Result<StaticReport> {
+    solve_static_with(model, u, load_steps, options, &mut [])
+}
+
+/// As [`solve_static`], with extra force contributions (e.g. contact pairs) whose
+/// couplings are first reserved in the model's pattern. Each load step is solved
+/// again after every `augment` that asks for it, then committed.
+pub fn solve_static_with(
+    model: &mut SolidModel,
+    u: &mut [f64],
+    load_steps: usize,
+    options: NewtonOptions,
+    contributions: &mut [&mut dyn SolidContribution],
+) -> Result<StaticReport> {
     if load_steps == 0 {
         return Err(FemError::InvalidInput(
             "load_steps = 0 is not allowed (must be >= 1)".into(),
@@ -62,30 +84,45 @@ pub fn solve_static(
             model.n_dofs()
         )));
     }
+    contribution::reserve_all(contributions, model)?;
     let mut newton = Newton::new(model.pattern().clone(), SolverKind::Lu, options)?;
     let start: Vec<f64> = model.dirichlet().dofs().iter().map(|&d| u[d]).collect();
     let targets = model.prescribed_values().to_vec();
     let dofs = model.dirichlet().dofs().to_vec();
     let n = model.n_dofs();
     let mut steps = Vec::with_capacity(load_steps);
+    let mut solves_per_step = Vec::with_capacity(load_steps);
     for k in 1..=load_steps {
         let lambda = k as f64 / load_steps as f64;
         for ((&d, &s), &g) in dofs.iter().zip(&start).zip(&targets) {
             u[d] = s + lambda * (g - s);
         }
-        let mut sys = StaticSystem {
-            model,
-            scale: lambda,
-            fext: vec![0.0; n],
-        };
-        let rep = newton.solve(&mut sys, u).map_err(|e| match e {
-            FemError::NewtonDiverged { reason, history } => FemError::NewtonDiverged {
-                reason: format!("load step {k}/{load_steps} (factor {lambda}): {reason}"),
-                history,
-            },
-            other => other,
-        })?;
-        steps.push(rep);
+        let mut solves = 0;
+        loop {
+            let mut sys = StaticSystem {
+                model,
+                contributions,
+                scale: lambda,
+                fext: vec![0.0; n],
+            };
+            let rep = newton.solve(&mut sys, u).map_err(|e| match e {
+                FemError::NewtonDiverged { reason, history } => FemError::NewtonDiverged {
+                    reason: format!("load step {k}/{load_steps} (factor {lambda}): {reason}"),
+                    history,
+                },
+                other => other,
+            })?;
+            steps.push(rep);
+            solves += 1;
+            if contribution::augment_all(contributions, model, u)? {
+                break;
+            }
+        }
+        contribution::commit_all(contributions, model, u, 0.0)?;
+        solves_per_step.push(solves);
     }
-    Ok(StaticReport { steps })
+    Ok(StaticReport {
+        steps,
+        solves_per_step,
+    })
 }

@@ -1,0 +1,115 @@
+//! Extra contributions to the structural residual and tangent (contact, springs, ...).
+//!
+//! The solid solvers know nothing about contact. Anything that adds a force
+//! `f_c(u)` [N/m] to the equilibrium of the structure implements
+//! [`SolidContribution`]: the static solve then finds `f_int(u) + f_c(u) = f_ext(u)`
+//! and HHT-alpha treats `f_c` like the internal force (weighted `1 + alpha` at
+//! `t_{n+1}` and `-alpha` at `t_n`), with `d f_c / d u` added to the tangent, so
+//! Newton keeps its quadratic convergence when the contribution's tangent is
+//! consistent. The protocol of a step (a load step, or a time step) is:
+//!
+//! 1. Newton solves with [`SolidContribution::add_force`] evaluated at every iterate
+//!    (the contribution may redo its search there: it is handed the current `u`);
+//! 2. [`SolidContribution::augment`] is called at the converged `u`; if it returns
+//!    `false` (e.g. augmented-Lagrangian multipliers were updated), Newton solves
+//!    again from there, until every contribution returns `true`;
+//! 3. [`SolidContribution::commit`] is called once at the accepted `u`, where
+//!    history (e.g. the friction state) moves on.
+//!
+//! Couplings between dofs that are in no common cell (contact between two bodies)
+//! must be in the fixed sparsity pattern before a solver builds its factorization:
+//! [`SolidContribution::couplings`] lists them, and the solvers reserve them through
+//! [`super::SolidModel::reserve_couplings`] before they start.
+
+use super::model::SolidModel;
+use crate::error::Result;
+use std::any::Any;
+
+/// A force `f_c(u)` added to the internal force of a [`SolidModel`]. See the module docs.
+pub trait SolidContribution: Send {
+    /// Groups of dofs whose mutual couplings the tangent may fill (each group is
+    /// coupled all-to-all in the pattern).
+    fn couplings(&self, model: &SolidModel) -> Result<Vec<Vec<usize>>>;
+
+    /// Adds `f_c(u)` [N/m] to `force` and, if given, `d f_c / d u` to `tangent`
+    /// (values on `model.pattern()`). Must not change history: it is also called at
+    /// line-search trial points.
+    fn add_force(
+        &mut self,
+        model: &SolidModel,
+        u: &[f64],
+        force: &mut [f64],
+        tangent: Option<&mut [f64]>,
+    ) -> Result<()>;
+
+    /// Called at a converged `u`: returns `true` if the contribution accepts it,
+    /// `false` if it changed its own parameters (multipliers) so that Newton must
+    /// solve again. It must return an error rather than `false` forever.
+    fn augment(&mut self, _model: &SolidModel, _u: &[f64]) -> Result<bool> {
+        Ok(true)
+    }
+
+    /// The step ended at `u` (accepted): move history on. `dt_s` is the time step
+    /// [s] (0 for a static load step).
+    fn commit(&mut self, _model: &SolidModel, _u: &[f64], _dt_s: f64) -> Result<()> {
+        Ok(())
+    }
+
+    /// For downcasting to the concrete type (to read its results).
+    fn as_any(&self) -> &dyn Any;
+    /// For downcasting to the concrete type (to change its settings).
+    fn as_any_mut(&mut self) -> &mut dyn Any;
+}
+
+/// Adds the forces (and tangents) of all `contributions` at `u`.
+pub(crate) fn add_all(
+    contributions: &mut [&mut dyn SolidContribution],
+    model: &SolidModel,
+    u: &[f64],
+    force: &mut [f64],
+    mut tangent: Option<&mut [f64]>,
+) -> Result<()> {
+    for c in contributions.iter_mut() {
+        c.add_force(model, u, force, tangent.as_deref_mut())?;
+    }
+    Ok(())
+}
+
+/// Reserves the couplings of all `contributions` in the model's pattern.
+pub(crate) fn reserve_all(
+    contributions: &[&mut dyn SolidContribution],
+    model: &mut SolidModel,
+) -> Result<()> {
+    let mut groups = Vec::new();
+    for c in contributions {
+        groups.extend(c.couplings(model)?);
+    }
+    model.reserve_couplings(&groups)
+}
+
+/// Calls `augment` on every contribution; `true` if all accept `u`.
+pub(crate) fn augment_all(
+    contributions: &mut [&mut dyn SolidContribution],
+    model: &SolidModel,
+    u: &[f64],
+) -> Result<bool> {
+    let mut all = true;
+    for c in contributions.iter_mut() {
+        // every contribution updates, even after one has asked for another solve
+        all &= c.augment(model, u)?;
+    }
+    Ok(all)
+}
+
+/// Calls `commit` on every contribution.
+pub(crate) fn commit_all(
+    contributions: &mut [&mut dyn SolidContribution],
+    model: &SolidModel,
+    u: &[f64],
+    dt_s: f64,
+) -> Result<()> {
+    for c in contributions.iter_mut() {
+        c.commit(model, u, dt_s)?;
+    }
+    Ok(())
+}
