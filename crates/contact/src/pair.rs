@@ -1,0 +1,803 @@
+//! [`ContactPair`]: two tagged surfaces of deformable bodies (or one surface and a
+//! rigid line) in frictional contact, as a [`SolidContribution`] of the structure.
+//!
+//! **Symmetric two-pass node-to-segment.** Each surface is slave once: pass A
+//! projects the nodes of A onto the segments of B, pass B the nodes of B onto A,
+//! and each pass carries half the force (weight 1/2), so neither surface is master
+//! and two identical bodies see identical pressures. Against a rigid line there is
+//! one pass of weight 1. The kernel (normal augmented Lagrangian, regularized
+//! Coulomb friction, exact tangent) is in [`crate::kernel`].
+//!
+//! **Search.** At every evaluation (every Newton iterate and line-search trial) the
+//! master segments are rebinned in a [`SegmentGrid`] at their current positions and
+//! each slave node takes, among the segments within the search radius onto which it
+//! projects (`0 <= xi <= 1`) and that face it (slave and master normals opposed),
+//! the one with the smallest `|g|`.
+//!
+//! **Penalty and tolerance from the model.** For each surface, `k = mean over its
+//! segments of E* / h` with `E* = E / (1 - nu^2)` (plane strain) of the cell behind
+//! the segment and `h` = that cell's area over the segment's length (its depth);
+//! `eps_N = penalty_factor * min(k_A, k_B)` [Pa/m], `eps_T = tangential_ratio *
+//! eps_N`. Uzawa updates `lambda <- p_N` after each converged Newton solve until the
+//! largest penetration is below `gap_tolerance_m` (default: 1% of the smallest cell
+//! depth on the surfaces).
+//!
+//! **Pattern.** A slave node can touch any master segment: the couplings of every
+//! (slave node, master segment) pair within `reach_m` in the reference configuration
+//! (default: all pairs) are reserved in the structure's pattern.
+//!
+//! Pressures are nominal (force per reference tributary length and unit depth), in Pa.
+
+use crate::error::{ContactError, Result};
+use crate::kernel::{node_segment, ContactStatus, KernelOut, KernelParams, PrevPoint};
+use crate::search::SegmentGrid;
+use std::any::Any;
+use voxrs_fem::solid::{SolidContribution, SolidModel};
+use voxrs_fem::FemError;
+
+/// Options of a contact pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactOptions {
+    /// Coulomb friction coefficient `mu` (>= 0; 0 = frictionless).
+    pub friction_coefficient: f64,
+    /// Normal penalty as a multiple of the surfaces' stiffness `E*/h` (> 0).
+    pub penalty_factor: f64,
+    /// Tangential penalty over normal penalty (> 0).
+    pub tangential_ratio: f64,
+    /// Largest penetration [m] accepted by the augmented Lagrangian; `None`: 1% of the
+    /// smallest cell depth on the contact surfaces.
+    pub gap_tolerance_m: Option<f64>,
+    /// Largest number of multiplier updates per step.
+    pub max_augmentations: usize,
+    /// Search radius [m]; `None`: the longest segment of the surfaces.
+    pub search_radius_m: Option<f64>,
+    /// Only pairs closer than this [m] in the reference configuration may touch
+    /// (their couplings are reserved); `None`: all pairs.
+    pub reach_m: Option<f64>,
+}
+
+impl Default for ContactOptions {
+    fn default() -> Self {
+        ContactOptions {
+            friction_coefficient: 0.0,
+            penalty_factor: 10.0,
+            tangential_ratio: 1.0,
+            gap_tolerance_m: None,
+            max_augmentations: 30,
+            search_radius_m: None,
+            reach_m: None,
+        }
+    }
+}
+
+impl ContactOptions {
+    /// Frictional options with coefficient `mu`, the rest default.
+    pub fn with_friction(mu: f64) -> Self {
+        ContactOptions {
+            friction_coefficient: mu,
+            ..Default::default()
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let bad = |name: &str, v: f64, allowed: &str| {
+            Err(ContactError::InvalidInput(format!(
+                "{name} = {v} is not allowed (must be {allowed})"
+            )))
+        };
+        let o = self;
+        if !(o.friction_coefficient >= 0.0 && o.friction_coefficient.is_finite()) {
+            return bad(
+                "friction_coefficient",
+                o.friction_coefficient,
+                "finite and >= 0",
+            );
+        }
+        if !(o.penalty_factor > 0.0 && o.penalty_factor.is_finite()) {
+            return bad("penalty_factor", o.penalty_factor, "finite and > 0");
+        }
+        if !(o.tangential_ratio > 0.0 && o.tangential_ratio.is_finite()) {
+            return bad("tangential_ratio", o.tangential_ratio, "finite and > 0");
+        }
+        for (name, v) in [
+            ("gap_tolerance_m", o.gap_tolerance_m),
+            ("search_radius_m", o.search_radius_m),
+            ("reach_m", o.reach_m),
+        ] {
+            if let Some(v) = v {
+                if !(v > 0.0 && v.is_finite()) {
+                    return bad(name, v, "finite and > 0 m");
+                }
+            }
+        }
+        if o.max_augmentations == 0 {
+            return bad("max_augmentations", 0.0, ">= 1");
+        }
+        Ok(())
+    }
+}
+
+/// One contact surface: oriented segments (body on the left), its nodes and the
+/// reference quantities the pair needs.
+#[derive(Debug, Clone)]
+struct Side {
+    tag: String,
+    segments: Vec<[usize; 2]>,
+    nodes: Vec<usize>,
+    /// For each node, its segments (one or two).
+    node_segments: Vec<Vec<usize>>,
+    /// Reference tributary length of each node [m].
+    tributary_m: Vec<f64>,
+    segment_length_m: Vec<f64>,
+    stiffness_pa_m: f64,
+    min_depth_m: f64,
+}
+
+impl Side {
+    fn from_tag(model: &SolidModel, tag: &str) -> Result<Side> {
+        let mesh = model.mesh();
+        let edges = mesh.edges_with_tag(tag)?;
+        if edges.is_empty() {
+            return Err(ContactError::InvalidInput(format!(
+                "contact surface '{tag}' has no edges"
+            )));
+        }
+        let mut segments = Vec::with_capacity(edges.len());
+        let mut k_sum = 0.0;
+        let mut min_depth = f64::INFINITY;
+        let mut segment_length_m = Vec::new();
+        for e in &edges {
+            let cell = mesh.cell(e.cell);
+            let c = cell.iter().fold([0.0, 0.0], |acc, &n| {
+                let p = mesh.node(n);
+                [acc[0] + p[0], acc[1] + p[1]]
+            });
+            let c = [c[0] / cell.len() as f64, c[1] / cell.len() as f64];
+            let (a, b) = (mesh.node(e.nodes[0]), mesh.node(e.nodes[1]));
+            // body (cell centroid) on the left of a -> b
+            let left = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+            let seg = if left >= 0.0 {
+                e.nodes
+            } else {
+                [e.nodes[1], e.nodes[0]]
+            };
+            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+            if len <= 0.0 {
+                return Err(ContactError::InvalidInput(format!(
+                    "contact surface '{tag}': edge {:?} has zero length",
+                    e.nodes
+                )));
+            }
+            let m = model.cell_material(e.cell);
+            let e_star = m.youngs_modulus_pa / (1.0 - m.poisson_ratio * m.poisson_ratio);
+            let depth = model.cell_geometry(e.cell).area() / len;
+            k_sum += e_star / depth;
+            min_depth = min_depth.min(depth);
+            segments.push(seg);
+            segment_length_m.push(len);
+        }
+        let mut nodes: Vec<usize> = segments.iter().flatten().copied().collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        let mut node_segments = vec![Vec::new(); nodes.len()];
+        let mut tributary_m = vec![0.0; nodes.len()];
+        for (s, seg) in segments.iter().enumerate() {
+            for &n in seg {
+                let k = nodes.binary_search(&n).unwrap_or(0);
+                node_segments[k].push(s);
+                tributary_m[k] += 0.5 * segment_length_m[s];
+            }
+        }
+        Ok(Side {
+            tag: tag.to_string(),
+            stiffness_pa_m: k_sum / segments.len() as f64,
+            segments,
+            nodes,
+            node_segments,
+            tributary_m,
+            segment_length_m,
+            min_depth_m: min_depth,
+        })
+    }
+
+    /// Outward unit normal of segment `s` at positions `x`.
+    fn normal(&self, s: usize, x: &dyn Fn(usize) -> [f64; 2]) -> [f64; 2] {
+        let [a, b] = self.segments[s];
+        let (pa, pb) = (x(a), x(b));
+        let t = [pb[0] - pa[0], pb[1] - pa[1]];
+        let l = t[0].hypot(t[1]).max(f64::MIN_POSITIVE);
+        [t[1] / l, -t[0] / l]
+    }
+}
+
+/// A rigid obstacle: the half-plane behind a line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidLine {
+    /// A point of the line [m].
+    pub point_m: [f64; 2],
+    /// Unit normal pointing out of the obstacle (towards the body).
+    pub normal: [f64; 2],
+}
+
+/// Per slave node: multiplier and friction history.
+#[derive(Debug, Clone, Copy, Default)]
+struct NodeState {
+    lambda_pa: f64,
+    /// Master segment and parameter at the last commit (deformable master).
+    prev_segment: Option<(usize, f64)>,
+    /// Projection point at the last commit (rigid master).
+    prev_point: Option<[f64; 2]>,
+    traction_pa: f64,
+}
+
+/// Per slave node: the last evaluation.
+#[derive(Debug, Clone, Copy, Default)]
+struct NodeEval {
+    out: KernelOut,
+    segment: Option<usize>,
+    point: [f64; 2],
+    /// The node had a projection (the gap is defined).
+    projected: bool,
+}
+
+#[derive(Debug, Clone)]
+struct Pass {
+    slave: usize,
+    /// Master side, `None` for the rigid line.
+    master: Option<usize>,
+    weight: f64,
+    state: Vec<NodeState>,
+    eval: Vec<NodeEval>,
+}
+
+/// A contact pair. See the module documentation.
+#[derive(Debug, Clone)]
+pub struct ContactPair {
+    sides: Vec<Side>,
+    rigid: Option<RigidLine>,
+    options: ContactOptions,
+    eps_n: f64,
+    eps_t: f64,
+    gap_tolerance_m: f64,
+    radius_m: f64,
+    passes: Vec<Pass>,
+    grid: SegmentGrid,
+    ends: Vec<([f64; 2], [f64; 2])>,
+    augmentations: usize,
+    frictional_work_j_per_m: f64,
+    side_force: Vec<[f64; 2]>,
+}
+
+/// Results of one surface of a pair at the last evaluation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceResults {
+    /// The surface's tag.
+    pub tag: String,
+    /// Its nodes (mesh indices, ascending).
+    pub nodes: Vec<usize>,
+    /// Normal gap of each node to the other surface [m] (`NaN` where it projects on none).
+    pub gap_m: Vec<f64>,
+    /// Contact pressure of each node [Pa] (0 where open).
+    pub pressure_pa: Vec<f64>,
+    /// Tangential (friction) traction of each node [Pa], along its master segment.
+    pub friction_traction_pa: Vec<f64>,
+    /// Status of each node.
+    pub status: Vec<ContactStatus>,
+    /// Its segments (node pairs, body on the left).
+    pub segments: Vec<[usize; 2]>,
+    /// Mean pressure of the two nodes of each segment [Pa].
+    pub segment_pressure_pa: Vec<f64>,
+    /// A segment is closed if one of its nodes is (slip if one slips).
+    pub segment_status: Vec<ContactStatus>,
+    /// Segments (surface elements) in contact.
+    pub contact_elements: usize,
+    /// Length in contact [m]: each segment's reference length times the fraction of
+    /// its two nodes in contact.
+    pub contact_length_m: f64,
+    /// Resultant of the contact forces on this surface [N/m] (per unit depth).
+    pub force_n_per_m: [f64; 2],
+}
+
+/// Results of a pair at the last evaluation (after a step: at the accepted state).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactResults {
+    /// One entry per deformable surface (two, or one against a rigid line).
+    pub surfaces: Vec<SurfaceResults>,
+    /// Largest penetration over all slave nodes [m] (0 if none).
+    pub max_penetration_m: f64,
+    /// Energy dissipated by friction since the pair was made [J/m].
+    pub frictional_work_j_per_m: f64,
+}
+
+impl ContactPair {
+    /// A pair of two tagged surfaces of the model's mesh (the same or different bodies).
+    pub fn surfaces(
+        model: &SolidModel,
+        tag_a: &str,
+        tag_b: &str,
+        options: ContactOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        if tag_a == tag_b {
+            return Err(ContactError::InvalidInput(format!(
+                "a contact pair needs two different surfaces, got '{tag_a}' twice \
+                 (self-contact is not supported)"
+            )));
+        }
+        let a = Side::from_tag(model, tag_a)?;
+        let b = Side::from_tag(model, tag_b)?;
+        if let Some(n) = a.nodes.iter().find(|n| b.nodes.binary_search(n).is_ok()) {
+            return Err(ContactError::InvalidInput(format!(
+                "contact surfaces '{tag_a}' and '{tag_b}' share node {n} (they must be apart)"
+            )));
+        }
+        let k = a.stiffness_pa_m.min(b.stiffness_pa_m);
+        let depth = a.min_depth_m.min(b.min_depth_m);
+        let longest = a
+            .segment_length_m
+            .iter()
+            .chain(&b.segment_length_m)
+            .fold(0.0f64, |m, &l| m.max(l));
+        let passes = vec![
+            Self::pass(0, Some(1), 0.5, &a),
+            Self::pass(1, Some(0), 0.5, &b),
+        ];
+        Self::finish(vec![a, b], None, options, k, depth, longest, passes)
+    }
+
+    /// A tagged surface against a rigid line through `point_m` [m] with unit normal
+    /// `normal` pointing out of the obstacle (e.g. a symmetry plane of a half model).
+    pub fn rigid_line(
+        model: &SolidModel,
+        tag: &str,
+        point_m: [f64; 2],
+        normal: [f64; 2],
+        options: ContactOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        let nl = normal[0].hypot(normal[1]);
+        if !(nl > 0.0 && nl.is_finite() && point_m.iter().all(|v| v.is_finite())) {
+            return Err(ContactError::InvalidInput(format!(
+                "rigid line through {point_m:?} with normal {normal:?}: the point must be \
+                 finite and the normal finite and non-zero"
+            )));
+        }
+        let a = Side::from_tag(model, tag)?;
+        let (k, depth) = (a.stiffness_pa_m, a.min_depth_m);
+        let longest = a.segment_length_m.iter().fold(0.0f64, |m, &l| m.max(l));
+        let passes = vec![Self::pass(0, None, 1.0, &a)];
+        let rigid = RigidLine {
+            point_m,
+            normal: [normal[0] / nl, normal[1] / nl],
+        };
+        Self::finish(vec![a], Some(rigid), options, k, depth, longest, passes)
+    }
+
+    fn pass(slave: usize, master: Option<usize>, weight: f64, side: &Side) -> Pass {
+        Pass {
+            slave,
+            master,
+            weight,
+            state: vec![NodeState::default(); side.nodes.len()],
+            eval: vec![NodeEval::default(); side.nodes.len()],
+        }
+    }
+
+    fn finish(
+        sides: Vec<Side>,
+        rigid: Option<RigidLine>,
+        options: ContactOptions,
+        stiffness: f64,
+        depth: f64,
+        longest: f64,
+        passes: Vec<Pass>,
+    ) -> Result<Self> {
+        if !(stiffness > 0.0 && stiffness.is_finite()) {
+            return Err(ContactError::InvalidInput(format!(
+                "the contact surfaces' stiffness E*/h = {stiffness} Pa/m is not positive"
+            )));
+        }
+        let eps_n = options.penalty_factor * stiffness;
+        let n_sides = sides.len();
+        Ok(ContactPair {
+            sides,
+            rigid,
+            eps_n,
+            eps_t: options.tangential_ratio * eps_n,
+            gap_tolerance_m: options.gap_tolerance_m.unwrap_or(0.01 * depth),
+            radius_m: options.search_radius_m.unwrap_or(longest),
+            options,
+            passes,
+            grid: SegmentGrid::new(),
+            ends: Vec::new(),
+            augmentations: 0,
+            frictional_work_j_per_m: 0.0,
+            side_force: vec![[0.0; 2]; n_sides],
+        })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &ContactOptions {
+        &self.options
+    }
+    /// Normal penalty `eps_N` [Pa/m].
+    pub fn normal_penalty_pa_m(&self) -> f64 {
+        self.eps_n
+    }
+    /// Tangential penalty `eps_T` [Pa/m].
+    pub fn tangential_penalty_pa_m(&self) -> f64 {
+        self.eps_t
+    }
+    /// Penetration tolerance of the augmented Lagrangian [m].
+    pub fn gap_tolerance_m(&self) -> f64 {
+        self.gap_tolerance_m
+    }
+    /// Multiplier updates in the current step so far.
+    pub fn augmentations(&self) -> usize {
+        self.augmentations
+    }
+    /// Changes the friction coefficient (>= 0).
+    pub fn set_friction(&mut self, mu: f64) -> Result<()> {
+        let o = ContactOptions {
+            friction_coefficient: mu,
+            ..self.options
+        };
+        o.validate()?;
+        self.options = o;
+        Ok(())
+    }
+
+    /// Evaluates all passes at `u`: fills `eval`, the side resultants and, if given,
+    /// adds `-F` to `force` and `-dF/du` to `tangent`.
+    fn evaluate(
+        &mut self,
+        model: &SolidModel,
+        u: &[f64],
+        mut force: Option<&mut [f64]>,
+        mut tangent: Option<&mut [f64]>,
+    ) -> Result<()> {
+        let n_dofs = model.n_dofs();
+        if u.len() != n_dofs {
+            return Err(ContactError::InvalidInput(format!(
+                "displacement of length {} for a model with {n_dofs} dofs",
+                u.len()
+            )));
+        }
+        let mesh = model.mesh();
+        let x = |n: usize| {
+            let p = mesh.node(n);
+            [p[0] + u[2 * n], p[1] + u[2 * n + 1]]
+        };
+        let pattern = model.pattern().clone();
+        let mu = self.options.friction_coefficient;
+        self.side_force.iter_mut().for_each(|f| *f = [0.0; 2]);
+        for pi in 0..self.passes.len() {
+            let (slave, master, weight) = {
+                let p = &self.passes[pi];
+                (p.slave, p.master, p.weight)
+            };
+            if let Some(m) = master {
+                self.ends.clear();
+                for &[a, b] in &self.sides[m].segments {
+                    self.ends.push((x(a), x(b)));
+                }
+                self.grid.rebuild(&self.ends, self.radius_m);
+            }
+            let ss = &self.sides[slave];
+            for k in 0..ss.nodes.len() {
+                let node = ss.nodes[k];
+                let xs = x(node);
+                // slave normal: mean of its segments' normals
+                let mut ns = [0.0, 0.0];
+                for &s in &ss.node_segments[k] {
+                    let n = ss.normal(s, &x);
+                    ns = [ns[0] + n[0], ns[1] + n[1]];
+                }
+                // (master segment or None for rigid, x1, x2)
+                let found: Option<(Option<usize>, [f64; 2], [f64; 2])> = match master {
+                    None => {
+                        let r = self.rigid.as_ref().ok_or_else(|| {
+                            ContactError::InvalidInput("internal: rigid pass without line".into())
+                        })?;
+                        let n = r.normal;
+                        if ns[0] * n[0] + ns[1] * n[1] < 0.0 {
+                            let tau = [-n[1], n[0]];
+                            Some((
+                                None,
+                                r.point_m,
+                                [r.point_m[0] + tau[0], r.point_m[1] + tau[1]],
+                            ))
+                        } else {
+                            None
+                        }
+                    }
+                    Some(m) => {
+                        let ms = &self.sides[m];
+                        let mut best: Option<(usize, f64)> = None;
+                        for s in self.grid.candidates(xs) {
+                            let (a, b) = self.ends[s];
+                            let t = [b[0] - a[0], b[1] - a[1]];
+                            let l2 = t[0] * t[0] + t[1] * t[1];
+                            if l2 <= 0.0 {
+                                continue;
+                            }
+                            let d = [xs[0] - a[0], xs[1] - a[1]];
+                            let xi = (d[0] * t[0] + d[1] * t[1]) / l2;
+                            if !(-1e-9..=1.0 + 1e-9).contains(&xi) {
+                                continue;
+                            }
+                            let l = l2.sqrt();
+                            let nm = [t[1] / l, -t[0] / l];
+                            if ns[0] * nm[0] + ns[1] * nm[1] >= 0.0 {
+                                continue;
+                            }
+                            let g = d[0] * nm[0] + d[1] * nm[1];
+                            if g.abs() > self.radius_m {
+                                continue;
+                            }
+                            if best.map_or(true, |(_, gb)| g.abs() < gb.abs()) {
+                                best = Some((s, g));
+                            }
+                        }
+                        best.map(|(s, _)| {
+                            let [a, b] = ms.segments[s];
+                            (Some(s), x(a), x(b))
+                        })
+                    }
+                };
+                let pass = &self.passes[pi];
+                let st = pass.state[k];
+                let Some((seg, x1, x2)) = found else {
+                    self.passes[pi].eval[k] = NodeEval::default();
+                    continue;
+                };
+                let prev = match (seg, st.prev_segment, st.prev_point) {
+                    (None, _, Some(p)) => PrevPoint::Fixed(p),
+                    (Some(s), Some((ps, xi)), _) if ps == s => PrevPoint::SameSegment(xi),
+                    (Some(_), Some((ps, xi)), _) => {
+                        let m = master.unwrap_or(0);
+                        let [a, b] = self.sides[m].segments[ps];
+                        let (pa, pb) = (x(a), x(b));
+                        PrevPoint::Fixed([
+                            pa[0] + xi * (pb[0] - pa[0]),
+                            pa[1] + xi * (pb[1] - pa[1]),
+                        ])
+                    }
+                    _ => PrevPoint::None,
+                };
+                let params = KernelParams {
+                    weight_m: weight * ss.tributary_m[k],
+                    lambda_pa: st.lambda_pa,
+                    eps_n: self.eps_n,
+                    eps_t: self.eps_t,
+                    mu,
+                    prev,
+                    t_prev_pa: st.traction_pa,
+                };
+                let xk = [xs[0], xs[1], x1[0], x1[1], x2[0], x2[1]];
+                let mut jac = [[0.0; 6]; 6];
+                let out = node_segment(xk, &params, tangent.as_ref().map(|_| &mut jac));
+                let xi = out.xi;
+                let point = [x1[0] + xi * (x2[0] - x1[0]), x1[1] + xi * (x2[1] - x1[1])];
+                self.passes[pi].eval[k] = NodeEval {
+                    out,
+                    segment: seg,
+                    point,
+                    projected: true,
+                };
+                if !out.status.is_closed() {
+                    continue;
+                }
+                // dofs of the kernel's 6 unknowns (rigid: only the slave's 2)
+                let mut dofs = [usize::MAX; 6];
+                dofs[0] = 2 * node;
+                dofs[1] = 2 * node + 1;
+                if let (Some(m), Some(s)) = (master, seg) {
+                    let [a, b] = self.sides[m].segments[s];
+                    dofs[2..].copy_from_slice(&[2 * a, 2 * a + 1, 2 * b, 2 * b + 1]);
+                    let fs = &mut self.side_force[m];
+                    fs[0] += out.force[2] + out.force[4];
+                    fs[1] += out.force[3] + out.force[5];
+                }
+                let fs = &mut self.side_force[slave];
+                fs[0] += out.force[0];
+                fs[1] += out.force[1];
+                let nk = if master.is_some() { 6 } else { 2 };
+                if let Some(f) = force.as_deref_mut() {
+                    for i in 0..nk {
+                        f[dofs[i]] -= out.force[i];
+                    }
+                }
+                if let Some(t) = tangent.as_deref_mut() {
+                    for i in 0..nk {
+                        for j in 0..nk {
+                            let slot = pattern.find(dofs[i], dofs[j]).ok_or_else(|| {
+                                ContactError::InvalidInput(format!(
+                                    "node {node} of '{}' touches a segment whose coupling is not \
+                                     reserved (raise reach_m, or leave it unset)",
+                                    ss.tag
+                                ))
+                            })?;
+                            t[slot] -= jac[i][j];
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Largest penetration of the last evaluation [m].
+    fn max_penetration(&self) -> f64 {
+        self.passes
+            .iter()
+            .flat_map(|p| p.eval.iter())
+            .filter(|e| e.out.status.is_closed())
+            .map(|e| (-e.out.gap_m).max(0.0))
+            .fold(0.0, f64::max)
+    }
+
+    /// The results at the last evaluation (after a step: at its accepted state).
+    pub fn results(&self) -> ContactResults {
+        let surfaces = self
+            .sides
+            .iter()
+            .enumerate()
+            .map(|(si, side)| {
+                let pass = self.passes.iter().find(|p| p.slave == si);
+                let n = side.nodes.len();
+                let mut r = SurfaceResults {
+                    tag: side.tag.clone(),
+                    nodes: side.nodes.clone(),
+                    gap_m: vec![f64::NAN; n],
+                    pressure_pa: vec![0.0; n],
+                    friction_traction_pa: vec![0.0; n],
+                    status: vec![ContactStatus::Open; n],
+                    segments: side.segments.clone(),
+                    segment_pressure_pa: vec![0.0; side.segments.len()],
+                    segment_status: vec![ContactStatus::Open; side.segments.len()],
+                    contact_elements: 0,
+                    contact_length_m: 0.0,
+                    force_n_per_m: self.side_force[si],
+                };
+                if let Some(p) = pass {
+                    for (k, e) in p.eval.iter().enumerate() {
+                        if e.projected {
+                            r.gap_m[k] = e.out.gap_m;
+                        }
+                        r.pressure_pa[k] = e.out.pressure_pa;
+                        r.friction_traction_pa[k] = e.out.traction_pa;
+                        r.status[k] = e.out.status;
+                    }
+                }
+                for (s, seg) in side.segments.iter().enumerate() {
+                    let ks = seg.map(|nd| side.nodes.binary_search(&nd).unwrap_or(0));
+                    r.segment_pressure_pa[s] = 0.5 * (r.pressure_pa[ks[0]] + r.pressure_pa[ks[1]]);
+                    let st = [r.status[ks[0]], r.status[ks[1]]];
+                    let closed = st.iter().filter(|s| s.is_closed()).count();
+                    r.segment_status[s] = if st.contains(&ContactStatus::Slip) {
+                        ContactStatus::Slip
+                    } else if closed > 0 {
+                        ContactStatus::Stick
+                    } else {
+                        ContactStatus::Open
+                    };
+                    if closed > 0 {
+                        r.contact_elements += 1;
+                    }
+                    r.contact_length_m += side.segment_length_m[s] * closed as f64 / 2.0;
+                }
+                r
+            })
+            .collect();
+        ContactResults {
+            surfaces,
+            max_penetration_m: self.max_penetration(),
+            frictional_work_j_per_m: self.frictional_work_j_per_m,
+        }
+    }
+}
+
+impl SolidContribution for ContactPair {
+    fn couplings(&self, model: &SolidModel) -> voxrs_fem::Result<Vec<Vec<usize>>> {
+        let mesh = model.mesh();
+        let mut groups = Vec::new();
+        for p in &self.passes {
+            let Some(m) = p.master else { continue };
+            let (ss, ms) = (&self.sides[p.slave], &self.sides[m]);
+            for &n in &ss.nodes {
+                let xn = mesh.node(n);
+                for &[a, b] in &ms.segments {
+                    if let Some(reach) = self.options.reach_m {
+                        let (_, q) = crate::geometry::closest_point_on_segment(
+                            xn,
+                            mesh.node(a),
+                            mesh.node(b),
+                        );
+                        if (xn[0] - q[0]).hypot(xn[1] - q[1]) > reach {
+                            continue;
+                        }
+                    }
+                    groups.push(vec![2 * n, 2 * n + 1, 2 * a, 2 * a + 1, 2 * b, 2 * b + 1]);
+                }
+            }
+        }
+        Ok(groups)
+    }
+
+    fn add_force(
+        &mut self,
+        model: &SolidModel,
+        u: &[f64],
+        force: &mut [f64],
+        tangent: Option<&mut [f64]>,
+    ) -> voxrs_fem::Result<()> {
+        self.evaluate(model, u, Some(force), tangent)
+            .map_err(FemError::from)
+    }
+
+    fn augment(&mut self, model: &SolidModel, u: &[f64]) -> voxrs_fem::Result<bool> {
+        self.evaluate(model, u, None, None)?;
+        let pen = self.max_penetration();
+        if pen <= self.gap_tolerance_m {
+            return Ok(true);
+        }
+        if self.augmentations >= self.options.max_augmentations {
+            return Err(ContactError::Augmentation(format!(
+                "the penetration is still {pen:.3e} m after {} multiplier updates (tolerance \
+                 {:.3e} m); raise penalty_factor (now {}), max_augmentations, or gap_tolerance_m",
+                self.augmentations, self.gap_tolerance_m, self.options.penalty_factor
+            ))
+            .into());
+        }
+        for p in &mut self.passes {
+            for (st, e) in p.state.iter_mut().zip(&p.eval) {
+                st.lambda_pa = if e.out.status.is_closed() {
+                    e.out.pressure_pa
+                } else {
+                    0.0
+                };
+            }
+        }
+        self.augmentations += 1;
+        Ok(false)
+    }
+
+    fn commit(&mut self, model: &SolidModel, u: &[f64], _dt_s: f64) -> voxrs_fem::Result<()> {
+        self.evaluate(model, u, None, None)?;
+        let eps_t = self.eps_t;
+        let mut work = 0.0;
+        for p in &mut self.passes {
+            let ss = &self.sides[p.slave];
+            for (k, (st, e)) in p.state.iter_mut().zip(&p.eval).enumerate() {
+                let closed = e.out.status.is_closed();
+                if closed && self.options.friction_coefficient > 0.0 {
+                    // plastic slip = total slip - elastic part (t_n - t) / eps_T
+                    let dgp = e.out.slip_m + (e.out.traction_pa - st.traction_pa) / eps_t;
+                    work += p.weight * ss.tributary_m[k] * (-e.out.traction_pa * dgp);
+                }
+                st.traction_pa = if closed { e.out.traction_pa } else { 0.0 };
+                st.lambda_pa = if closed { e.out.pressure_pa } else { 0.0 };
+                st.prev_segment = match (e.projected, e.segment) {
+                    (true, Some(s)) => Some((s, e.out.xi)),
+                    _ => None,
+                };
+                st.prev_point = if e.projected && e.segment.is_none() {
+                    Some(e.point)
+                } else {
+                    None
+                };
+            }
+        }
+        self.frictional_work_j_per_m += work;
+        self.augmentations = 0;
+        Ok(())
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn Any {
+        self
+    }
+}
