@@ -266,6 +266,10 @@ pub struct ContactPair {
     augmentations: usize,
     frictional_work_j_per_m: f64,
     side_force: Vec<[f64; 2]>,
+    /// Total contact force on each node of each side (both passes) [N/m].
+    node_force: Vec<Vec<[f64; 2]>>,
+    /// Outward unit normal of each node of each side at the last evaluation.
+    node_normal: Vec<Vec<[f64; 2]>>,
 }
 
 /// Results of one surface of a pair at the last evaluation.
@@ -277,11 +281,16 @@ pub struct SurfaceResults {
     pub nodes: Vec<usize>,
     /// Normal gap of each node to the other surface [m] (`NaN` where it projects on none).
     pub gap_m: Vec<f64>,
-    /// Contact pressure of each node [Pa] (0 where open).
+    /// Contact pressure of each node [Pa] (0 where open): the normal component of the
+    /// total contact force on the node (from both passes, as slave and as master) over
+    /// its reference tributary length. (The multipliers of the two passes are not
+    /// unique one by one on non-matching meshes; their total force on a node is.)
     pub pressure_pa: Vec<f64>,
-    /// Tangential (friction) traction of each node [Pa], along its master segment.
+    /// Tangential (friction) traction of each node [Pa]: the tangential component of
+    /// the same force (along the surface with the body on the left) over the length.
     pub friction_traction_pa: Vec<f64>,
-    /// Status of each node.
+    /// Status of each node: open without force, stick while the tangential force is
+    /// below `mu` times the normal force, slip at the Coulomb limit (or frictionless).
     pub status: Vec<ContactStatus>,
     /// Its segments (node pairs, body on the left).
     pub segments: Vec<[usize; 2]>,
@@ -399,7 +408,14 @@ impl ContactPair {
         }
         let eps_n = options.penalty_factor * stiffness;
         let n_sides = sides.len();
+        let node_force: Vec<Vec<[f64; 2]>> = sides
+            .iter()
+            .map(|s| vec![[0.0; 2]; s.nodes.len()])
+            .collect();
+        let node_normal = node_force.clone();
         Ok(ContactPair {
+            node_force,
+            node_normal,
             sides,
             rigid,
             eps_n,
@@ -471,6 +487,9 @@ impl ContactPair {
         let pattern = model.pattern().clone();
         let mu = self.options.friction_coefficient;
         self.side_force.iter_mut().for_each(|f| *f = [0.0; 2]);
+        for nf in &mut self.node_force {
+            nf.iter_mut().for_each(|f| *f = [0.0; 2]);
+        }
         for pi in 0..self.passes.len() {
             let (slave, master, weight) = {
                 let p = &self.passes[pi];
@@ -493,6 +512,8 @@ impl ContactPair {
                     let n = ss.normal(s, &x);
                     ns = [ns[0] + n[0], ns[1] + n[1]];
                 }
+                let nl = ns[0].hypot(ns[1]).max(f64::MIN_POSITIVE);
+                self.node_normal[slave][k] = [ns[0] / nl, ns[1] / nl];
                 // (master segment or None for rigid, x1, x2)
                 let found: Option<(Option<usize>, [f64; 2], [f64; 2])> = match master {
                     None => {
@@ -598,10 +619,20 @@ impl ContactPair {
                     let fs = &mut self.side_force[m];
                     fs[0] += out.force[2] + out.force[4];
                     fs[1] += out.force[3] + out.force[5];
+                    for (j, nd) in [a, b].into_iter().enumerate() {
+                        if let Ok(km) = self.sides[m].nodes.binary_search(&nd) {
+                            let f = &mut self.node_force[m][km];
+                            f[0] += out.force[2 + 2 * j];
+                            f[1] += out.force[3 + 2 * j];
+                        }
+                    }
                 }
                 let fs = &mut self.side_force[slave];
                 fs[0] += out.force[0];
                 fs[1] += out.force[1];
+                let f = &mut self.node_force[slave][k];
+                f[0] += out.force[0];
+                f[1] += out.force[1];
                 let nk = if master.is_some() { 6 } else { 2 };
                 if let Some(f) = force.as_deref_mut() {
                     for i in 0..nk {
@@ -665,9 +696,22 @@ impl ContactPair {
                         if e.projected {
                             r.gap_m[k] = e.out.gap_m;
                         }
-                        r.pressure_pa[k] = e.out.pressure_pa;
-                        r.friction_traction_pa[k] = e.out.traction_pa;
-                        r.status[k] = e.out.status;
+                    }
+                }
+                let mu = self.options.friction_coefficient;
+                for k in 0..n {
+                    let f = self.node_force[si][k];
+                    let nn = self.node_normal[si][k];
+                    let fnorm = -(f[0] * nn[0] + f[1] * nn[1]);
+                    let ftan = f[0] * nn[1] - f[1] * nn[0];
+                    if fnorm > 0.0 {
+                        r.pressure_pa[k] = fnorm / side.tributary_m[k];
+                        r.friction_traction_pa[k] = ftan / side.tributary_m[k];
+                        r.status[k] = if ftan.abs() < mu * fnorm * (1.0 - 1e-6) {
+                            ContactStatus::Stick
+                        } else {
+                            ContactStatus::Slip
+                        };
                     }
                 }
                 for (s, seg) in side.segments.iter().enumerate() {

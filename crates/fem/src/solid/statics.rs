@@ -98,6 +98,10 @@ pub fn solve_static_with(
             u[d] = s + lambda * (g - s);
         }
         let mut solves = 0;
+        // Later solves of a step (after multiplier updates) start near the solution:
+        // they are held to the absolute accuracy of the first, not to `rtol` of their
+        // own small initial residual (unreachable below round-off).
+        newton.options.atol = options.atol;
         loop {
             let mut sys = StaticSystem {
                 model,
@@ -112,6 +116,10 @@ pub fn solve_static_with(
                 },
                 other => other,
             })?;
+            if solves == 0 {
+                let r0 = rep.residual_history.first().copied().unwrap_or(0.0);
+                newton.options.atol = options.atol.max(options.rtol * r0);
+            }
             steps.push(rep);
             solves += 1;
             if contribution::augment_all(contributions, model, u)? {
