@@ -270,6 +270,9 @@ pub struct ContactPair {
     node_force: Vec<Vec<[f64; 2]>>,
     /// Outward unit normal of each node of each side at the last evaluation.
     node_normal: Vec<Vec<[f64; 2]>>,
+    /// Status of the closed contact elements acting on each node as a master node
+    /// (slip if any slips).
+    node_master_status: Vec<Vec<ContactStatus>>,
 }
 
 /// Results of one surface of a pair at the last evaluation.
@@ -289,8 +292,9 @@ pub struct SurfaceResults {
     /// Tangential (friction) traction of each node [Pa]: the tangential component of
     /// the same force (along the surface with the body on the left) over the length.
     pub friction_traction_pa: Vec<f64>,
-    /// Status of each node: open without force, stick while the tangential force is
-    /// below `mu` times the normal force, slip at the Coulomb limit (or frictionless).
+    /// Status of each node: that of its own contact element (the node as slave), or
+    /// if that one is open, of the elements acting on it as a master node (slip if
+    /// any slips); frictionless contact is slip.
     pub status: Vec<ContactStatus>,
     /// Its segments (node pairs, body on the left).
     pub segments: Vec<[usize; 2]>,
@@ -413,7 +417,12 @@ impl ContactPair {
             .map(|s| vec![[0.0; 2]; s.nodes.len()])
             .collect();
         let node_normal = node_force.clone();
+        let node_master_status = sides
+            .iter()
+            .map(|s| vec![ContactStatus::Open; s.nodes.len()])
+            .collect();
         Ok(ContactPair {
+            node_master_status,
             node_force,
             node_normal,
             sides,
@@ -489,6 +498,9 @@ impl ContactPair {
         self.side_force.iter_mut().for_each(|f| *f = [0.0; 2]);
         for nf in &mut self.node_force {
             nf.iter_mut().for_each(|f| *f = [0.0; 2]);
+        }
+        for ns in &mut self.node_master_status {
+            ns.iter_mut().for_each(|s| *s = ContactStatus::Open);
         }
         for pi in 0..self.passes.len() {
             let (slave, master, weight) = {
@@ -624,6 +636,10 @@ impl ContactPair {
                             let f = &mut self.node_force[m][km];
                             f[0] += out.force[2 + 2 * j];
                             f[1] += out.force[3 + 2 * j];
+                            let ms = &mut self.node_master_status[m][km];
+                            if *ms != ContactStatus::Slip {
+                                *ms = out.status;
+                            }
                         }
                     }
                 }
@@ -696,9 +712,13 @@ impl ContactPair {
                         if e.projected {
                             r.gap_m[k] = e.out.gap_m;
                         }
+                        r.status[k] = if e.out.status.is_closed() {
+                            e.out.status
+                        } else {
+                            self.node_master_status[si][k]
+                        };
                     }
                 }
-                let mu = self.options.friction_coefficient;
                 for k in 0..n {
                     let f = self.node_force[si][k];
                     let nn = self.node_normal[si][k];
@@ -707,11 +727,6 @@ impl ContactPair {
                     if fnorm > 0.0 {
                         r.pressure_pa[k] = fnorm / side.tributary_m[k];
                         r.friction_traction_pa[k] = ftan / side.tributary_m[k];
-                        r.status[k] = if ftan.abs() < mu * fnorm * (1.0 - 1e-6) {
-                            ContactStatus::Stick
-                        } else {
-                            ContactStatus::Slip
-                        };
                     }
                 }
                 for (s, seg) in side.segments.iter().enumerate() {

@@ -23,7 +23,14 @@ fn block_sticks_below_mu_n_slides_at_mu_n_and_reverses() {
     let mut u = vec![0.0; m.n_dofs()];
     m.prescribe("top", 1, -0.01).unwrap();
     m.prescribe("top", 0, 0.0).unwrap();
-    solve_static_with(&mut m, &mut u, 1, NewtonOptions::default(), &mut [&mut pair]).unwrap();
+    solve_static_with(
+        &mut m,
+        &mut u,
+        1,
+        NewtonOptions::default(),
+        &mut [&mut pair],
+    )
+    .unwrap();
     // shear the top forward to 0.02 m, then back to -0.02 m
     let path: Vec<f64> = (1..=20)
         .map(|k| 0.001 * k as f64)
@@ -35,13 +42,24 @@ fn block_sticks_below_mu_n_slides_at_mu_n_and_reverses() {
     let mut last_all_slip_dir = 0.0;
     for &s in &path {
         m.prescribe("top", 0, s).unwrap();
-        solve_static_with(&mut m, &mut u, 1, NewtonOptions::default(), &mut [&mut pair]).unwrap();
+        solve_static_with(
+            &mut m,
+            &mut u,
+            1,
+            NewtonOptions::default(),
+            &mut [&mut pair],
+        )
+        .unwrap();
         let r = pair.results();
         let sr = &r.surfaces[0];
         let (ft, fn_) = (sr.force_n_per_m[0], sr.force_n_per_m[1]);
         assert!(fn_ > 0.0);
         // never beyond the Coulomb limit
-        assert!(ft.abs() <= mu * fn_ * (1.0 + 1e-9), "s = {s}: {ft} vs {}", mu * fn_);
+        assert!(
+            ft.abs() <= mu * fn_ * (1.0 + 1e-9),
+            "s = {s}: {ft} vs {}",
+            mu * fn_
+        );
         let closed: Vec<_> = sr.status.iter().filter(|s| s.is_closed()).collect();
         let all_slip = closed.iter().all(|s| **s == ContactStatus::Slip);
         if closed.iter().all(|s| **s == ContactStatus::Stick) {
@@ -97,16 +115,33 @@ fn stick_slip_transition_is_at_mu_n() {
     let mut u = vec![0.0; m.n_dofs()];
     m.prescribe("top", 1, -0.01).unwrap();
     m.prescribe("top", 0, 0.0).unwrap();
-    solve_static_with(&mut m, &mut u, 1, NewtonOptions::default(), &mut [&mut pair]).unwrap();
+    solve_static_with(
+        &mut m,
+        &mut u,
+        1,
+        NewtonOptions::default(),
+        &mut [&mut pair],
+    )
+    .unwrap();
     let mut ratio_at_break = None;
     let mut last_ratio = 0.0;
     for k in 1..=200 {
         m.prescribe("top", 0, 2e-4 * k as f64).unwrap();
-        solve_static_with(&mut m, &mut u, 1, NewtonOptions::default(), &mut [&mut pair]).unwrap();
+        solve_static_with(
+            &mut m,
+            &mut u,
+            1,
+            NewtonOptions::default(),
+            &mut [&mut pair],
+        )
+        .unwrap();
         let r = pair.results();
         let sr = &r.surfaces[0];
         let ratio = sr.force_n_per_m[0].abs() / (mu * sr.force_n_per_m[1]);
-        assert!(ratio >= last_ratio - 1e-9, "the friction force grows monotonically to the limit");
+        assert!(
+            ratio >= last_ratio - 1e-9,
+            "the friction force grows monotonically to the limit"
+        );
         last_ratio = ratio;
         if sr.status.iter().all(|s| *s == ContactStatus::Slip) {
             ratio_at_break = Some(ratio);
@@ -133,7 +168,9 @@ fn pair_tangent_matches_finite_differences() {
         // commit a state with the upper block sunk in by 1e-3 and tilted a little
         let up = mm.mesh().nodes_named("up_bottom").unwrap();
         let mut u0 = vec![0.0; n];
-        let all_up: Vec<usize> = (0..mm.mesh().n_nodes()).filter(|&i| mm.mesh().node(i)[1] > 0.4999).collect();
+        let all_up: Vec<usize> = (0..mm.mesh().n_nodes())
+            .filter(|&i| mm.mesh().node(i)[1] > 0.50005)
+            .collect();
         for &i in &all_up {
             let x = mm.mesh().node(i)[0];
             u0[2 * i + 1] = -1.1e-3 - 2e-4 * x;
@@ -149,9 +186,19 @@ fn pair_tangent_matches_finite_differences() {
         let mut f0 = vec![0.0; n];
         pair.add_force(&mm, &u, &mut f0, Some(&mut k)).unwrap();
         let status = pair.results().surfaces[0].status.clone();
-        let want = if mu > 0.0 && shift < 1e-4 { ContactStatus::Stick } else { ContactStatus::Slip };
-        assert!(status.iter().filter(|s| s.is_closed()).count() >= 3, "{status:?}");
-        assert!(status.iter().filter(|s| s.is_closed()).all(|s| *s == want), "{mu}: {status:?}");
+        let want = if mu > 0.0 && shift < 1e-4 {
+            ContactStatus::Stick
+        } else {
+            ContactStatus::Slip
+        };
+        assert!(
+            status.iter().filter(|s| s.is_closed()).count() >= 3,
+            "{status:?}"
+        );
+        assert!(
+            status.iter().filter(|s| s.is_closed()).all(|s| *s == want),
+            "{mu}: {status:?}"
+        );
         let h = 1e-8;
         let kmax = k.iter().fold(0.0f64, |a, b| a.max(b.abs()));
         for j in 0..n {
