@@ -15,7 +15,8 @@
 //!   (`t_T = t_tr`), slip otherwise (`t_T = mu p_N sign(t_tr)`);
 //! * force on the slave `F_s = W (p_N n + t_T tau)` and on the master nodes
 //!   `-(1 - xi) F_s`, `-xi F_s`, with `W` [m] the slave node's tributary length times
-//!   the pass weight.
+//!   the pass weight, times a taper that takes the force smoothly to zero over a
+//!   margin beyond the segment's ends (`xi < 0` or `xi > 1`).
 //!
 //! The structural residual gets `-F` (the contact force acts on the bodies) and the
 //! tangent `-dF/dx`, computed exactly by forward differentiation ([`crate::dual`]).
@@ -71,6 +72,8 @@ pub(crate) struct KernelParams {
     pub mu: f64,
     pub prev: PrevPoint,
     pub t_prev_pa: f64,
+    /// Width of the taper beyond the segment's ends (fraction of its length; 0 = none).
+    pub margin: f64,
 }
 
 /// What the kernel computes.
@@ -128,8 +131,24 @@ fn eval<T: Scalar>(x: [T; 6], p: &KernelParams) -> (KernelOut, [T; 6]) {
     out.status = status;
     out.pressure_pa = pn.val();
     out.traction_pa = tt.val();
-    let fsx = (pn * nx + tt * taux) * p.weight_m;
-    let fsy = (pn * ny + tt * tauy) * p.weight_m;
+    // beyond the segment's ends the force fades out smoothly over the margin
+    // (smoothstep of the distance into it), so that no force jumps when a node leaves
+    let taper = if p.margin > 0.0 && (xi.val() < 0.0 || xi.val() > 1.0) {
+        let t = if xi.val() < 0.0 {
+            (xi + p.margin) / T::cst(p.margin)
+        } else {
+            (-xi + (1.0 + p.margin)) / T::cst(p.margin)
+        };
+        if t.val() <= 0.0 {
+            return (out, zero);
+        }
+        t * t * (-(t * 2.0) + 3.0)
+    } else {
+        T::cst(1.0)
+    };
+    let w = taper * p.weight_m;
+    let fsx = (pn * nx + tt * taux) * w;
+    let fsy = (pn * ny + tt * tauy) * w;
     let one_m_xi = -xi + 1.0;
     let f = [
         fsx,
@@ -178,6 +197,7 @@ mod tests {
             mu,
             prev,
             t_prev_pa: t_prev,
+            margin: 0.05,
         }
     }
 
@@ -205,7 +225,18 @@ mod tests {
             ),
             (params(PrevPoint::None, 0.0, 1.0), ContactStatus::Slip),
         ];
-        for (p, want) in cases {
+        // and in the taper beyond the segment's first node
+        let mut xt = x0;
+        xt[0] = -0.03;
+        xt[1] = -0.002;
+        let mut all: Vec<_> = cases.into_iter().map(|(p, w)| (x0, p, w)).collect();
+        all.push((xt, params(PrevPoint::None, 0.0, 1.0), ContactStatus::Slip));
+        all.push((
+            xt,
+            params(PrevPoint::SameSegment(-0.0298), 0.0, 1.0),
+            ContactStatus::Stick,
+        ));
+        for (x0, p, want) in all {
             let mut jac = [[0.0; 6]; 6];
             let out = node_segment(x0, &p, Some(&mut jac));
             assert_eq!(out.status, want, "{p:?}");

@@ -12,15 +12,21 @@
 //! master segments are rebinned in a [`SegmentGrid`] at their current positions and
 //! each slave node takes, among the segments within the search radius onto which it
 //! projects (`0 <= xi <= 1`) and that face it (slave and master normals opposed),
-//! the one with the smallest `|g|`.
+//! the one with the smallest `|g|` (segments take nodes up to 5% of their length
+//! beyond their ends with a force that fades out there, so that no force jumps at
+//! a free end or a convex corner).
 //!
 //! **Penalty and tolerance from the model.** For each surface, `k = mean over its
 //! segments of E* / h` with `E* = E / (1 - nu^2)` (plane strain) of the cell behind
 //! the segment and `h` = that cell's area over the segment's length (its depth);
 //! `eps_N = penalty_factor * min(k_A, k_B)` [Pa/m], `eps_T = tangential_ratio *
-//! eps_N`. Uzawa updates `lambda <- p_N` after each converged Newton solve until the
-//! largest penetration is below `gap_tolerance_m` (default: 1% of the smallest cell
-//! depth on the surfaces).
+//! eps_N`. Uzawa updates `lambda <- p_N` after each converged Newton solve until
+//! every closed node has `|g| <= gap_tolerance_m` (default: 1% of the smallest cell
+//! depth on the surfaces): no penetration beyond it, and no node held closed by its
+//! multiplier beyond it either. Nodes in the margin beyond a master
+//! surface's end are held by the penalty alone (no multiplier, not counted). When
+//! an update does not cut the penetration to a quarter, the penalty of the step is
+//! doubled (up to 64 times; it returns to `eps_N` for the next step).
 //!
 //! **Pattern.** A slave node can touch any master segment: the couplings of every
 //! (slave node, master segment) pair within `reach_m` in the reference configuration
@@ -34,6 +40,13 @@ use crate::search::SegmentGrid;
 use std::any::Any;
 use voxrs_fem::solid::{SolidContribution, SolidModel};
 use voxrs_fem::FemError;
+
+/// How far beyond its ends [fraction of its length] a master segment still takes a
+/// slave node, with a force that fades to zero across this margin: without it, a
+/// node at the free end of the master surface (or at a convex corner) would drop
+/// out of contact when it moves by a round-off, and its force would jump between
+/// Newton iterates (which then cycle).
+const XI_MARGIN: f64 = 0.05;
 
 /// Options of a contact pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,6 +67,13 @@ pub struct ContactOptions {
     /// Only pairs closer than this [m] in the reference configuration may touch
     /// (their couplings are reserved); `None`: all pairs.
     pub reach_m: Option<f64>,
+    /// Multiplier updates within HHT time steps too (default off: the contact is then
+    /// the penalty alone in time steps, and `max_penetration_m` of the results says
+    /// whether it stayed within the tolerance). Enforcing the gap at `t_{n+1}` exactly
+    /// lets the Newmark update carry the large constraint force of the last closed
+    /// step into the step where the bodies separate, and impacts gain energy
+    /// (docs/contact.md).
+    pub augment_in_time_steps: bool,
 }
 
 impl Default for ContactOptions {
@@ -66,6 +86,7 @@ impl Default for ContactOptions {
             max_augmentations: 30,
             search_radius_m: None,
             reach_m: None,
+            augment_in_time_steps: false,
         }
     }
 }
@@ -240,6 +261,15 @@ struct NodeEval {
     projected: bool,
 }
 
+impl NodeEval {
+    /// Projects within its master segment (or on the rigid line), not in the margin
+    /// (a node on a master node, at `xi` = 1 of one segment and 0 of the next, must
+    /// not flip in and out with round-off).
+    fn in_segment(&self) -> bool {
+        self.segment.is_none() || (-1e-3..=1.0 + 1e-3).contains(&self.out.xi)
+    }
+}
+
 #[derive(Debug, Clone)]
 struct Pass {
     slave: usize,
@@ -264,6 +294,10 @@ pub struct ContactPair {
     grid: SegmentGrid,
     ends: Vec<([f64; 2], [f64; 2])>,
     augmentations: usize,
+    /// Penalty multiplier of the current step (see `augment`).
+    penalty_scale: f64,
+    /// Penetration at the previous update of the current step [m].
+    last_penetration_m: f64,
     frictional_work_j_per_m: f64,
     side_force: Vec<[f64; 2]>,
     /// Total contact force on each node of each side (both passes) [N/m].
@@ -436,6 +470,8 @@ impl ContactPair {
             grid: SegmentGrid::new(),
             ends: Vec::new(),
             augmentations: 0,
+            penalty_scale: 1.0,
+            last_penetration_m: f64::INFINITY,
             frictional_work_j_per_m: 0.0,
             side_force: vec![[0.0; 2]; n_sides],
         })
@@ -556,7 +592,7 @@ impl ContactPair {
                             }
                             let d = [xs[0] - a[0], xs[1] - a[1]];
                             let xi = (d[0] * t[0] + d[1] * t[1]) / l2;
-                            if !(-1e-9..=1.0 + 1e-9).contains(&xi) {
+                            if !(-XI_MARGIN..=1.0 + XI_MARGIN).contains(&xi) {
                                 continue;
                             }
                             let l = l2.sqrt();
@@ -601,11 +637,12 @@ impl ContactPair {
                 let params = KernelParams {
                     weight_m: weight * ss.tributary_m[k],
                     lambda_pa: st.lambda_pa,
-                    eps_n: self.eps_n,
+                    eps_n: self.eps_n * self.penalty_scale,
                     eps_t: self.eps_t,
                     mu,
                     prev,
                     t_prev_pa: st.traction_pa,
+                    margin: if master.is_some() { XI_MARGIN } else { 0.0 },
                 };
                 let xk = [xs[0], xs[1], x1[0], x1[1], x2[0], x2[1]];
                 let mut jac = [[0.0; 6]; 6];
@@ -674,12 +711,28 @@ impl ContactPair {
         Ok(())
     }
 
-    /// Largest penetration of the last evaluation [m].
+    /// Largest violation of the contact conditions at the last evaluation [m]: the
+    /// penetration of a closed node, or the gap at which its multiplier alone still
+    /// holds it closed (a force at a distance, which in dynamics pushes separating
+    /// bodies apart with energy they never had), over the nodes that project within
+    /// their master segment.
+    fn max_violation(&self) -> f64 {
+        self.passes
+            .iter()
+            .flat_map(|p| p.eval.iter())
+            .filter(|e| e.out.status.is_closed() && e.in_segment())
+            .map(|e| e.out.gap_m.abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Largest penetration of the last evaluation [m], over the closed nodes that
+    /// project within their master segment (a node beyond the end of the master
+    /// surface does not penetrate it).
     fn max_penetration(&self) -> f64 {
         self.passes
             .iter()
             .flat_map(|p| p.eval.iter())
-            .filter(|e| e.out.status.is_closed())
+            .filter(|e| e.out.status.is_closed() && e.in_segment())
             .map(|e| (-e.out.gap_m).max(0.0))
             .fold(0.0, f64::max)
     }
@@ -795,15 +848,18 @@ impl SolidContribution for ContactPair {
             .map_err(FemError::from)
     }
 
-    fn augment(&mut self, model: &SolidModel, u: &[f64]) -> voxrs_fem::Result<bool> {
+    fn augment(&mut self, model: &SolidModel, u: &[f64], dt_s: f64) -> voxrs_fem::Result<bool> {
         self.evaluate(model, u, None, None)?;
-        let pen = self.max_penetration();
+        if dt_s > 0.0 && !self.options.augment_in_time_steps {
+            return Ok(true);
+        }
+        let pen = self.max_violation();
         if pen <= self.gap_tolerance_m {
             return Ok(true);
         }
         if self.augmentations >= self.options.max_augmentations {
             return Err(ContactError::Augmentation(format!(
-                "the penetration is still {pen:.3e} m after {} multiplier updates (tolerance \
+                "the gap of a closed node is still {pen:.3e} m after {} multiplier updates (tolerance \
                  {:.3e} m); raise penalty_factor (now {}), max_augmentations, or gap_tolerance_m",
                 self.augmentations, self.gap_tolerance_m, self.options.penalty_factor
             ))
@@ -811,18 +867,30 @@ impl SolidContribution for ContactPair {
         }
         for p in &mut self.passes {
             for (st, e) in p.state.iter_mut().zip(&p.eval) {
-                st.lambda_pa = if e.out.status.is_closed() {
+                // Uzawa, except beyond the ends of the master segments (the margin),
+                // where the node is held by the penalty alone: there the two passes
+                // fight over a corner (one penetrating, the other apart) and the
+                // multipliers would drift by only eps_N g per update.
+                st.lambda_pa = if e.out.status.is_closed() && e.in_segment() {
                     e.out.pressure_pa
                 } else {
                     0.0
                 };
             }
         }
+        // Where the two passes disagree (faces not parallel over a cell), each update
+        // moves the multipliers by only eps_N g: if the penetration has not fallen to
+        // a quarter, the penalty of this step doubles (up to 64 times), the classic
+        // penalty update of augmented-Lagrangian methods.
+        if pen > 0.25 * self.last_penetration_m && self.penalty_scale < 64.0 {
+            self.penalty_scale *= 2.0;
+        }
+        self.last_penetration_m = pen;
         self.augmentations += 1;
         Ok(false)
     }
 
-    fn commit(&mut self, model: &SolidModel, u: &[f64], _dt_s: f64) -> voxrs_fem::Result<()> {
+    fn commit(&mut self, model: &SolidModel, u: &[f64], dt_s: f64) -> voxrs_fem::Result<()> {
         self.evaluate(model, u, None, None)?;
         let eps_t = self.eps_t;
         let mut work = 0.0;
@@ -836,7 +904,16 @@ impl SolidContribution for ContactPair {
                     work += p.weight * ss.tributary_m[k] * (-e.out.traction_pa * dgp);
                 }
                 st.traction_pa = if closed { e.out.traction_pa } else { 0.0 };
-                st.lambda_pa = if closed { e.out.pressure_pa } else { 0.0 };
+                // A static load step starts from the last multipliers (fewer updates).
+                // A time step starts from none: a multiplier carried into a step in
+                // which the bodies separate pushes them on until g = lambda / eps_N,
+                // doing work that no potential accounts for (energy gained at every
+                // impact); within the step the updates stop at the gap tolerance.
+                st.lambda_pa = if closed && dt_s == 0.0 {
+                    e.out.pressure_pa
+                } else {
+                    0.0
+                };
                 st.prev_segment = match (e.projected, e.segment) {
                     (true, Some(s)) => Some((s, e.out.xi)),
                     _ => None,
@@ -850,6 +927,8 @@ impl SolidContribution for ContactPair {
         }
         self.frictional_work_j_per_m += work;
         self.augmentations = 0;
+        self.penalty_scale = 1.0;
+        self.last_penetration_m = f64::INFINITY;
         Ok(())
     }
 

@@ -53,8 +53,8 @@ fn uniform_pressure(push: f64, gap: f64) -> f64 {
 
 /// Two-pass node-to-segment passes the patch test in the limit of the exact
 /// constraint: with the augmented Lagrangian the error in the uniform pressure and
-/// stress is proportional to the penetration tolerance (first order), and below
-/// 0.1% at a tolerance of 1e-5 of the shortening.
+/// stress falls with the gap tolerance (at least first order), and is below 0.1% at
+/// a tolerance of 1e-5 of the shortening.
 #[test]
 fn patch_test_across_non_matching_interface_both_ways() {
     let (gap, push) = (0.01, 0.03);
@@ -88,7 +88,8 @@ fn patch_test_across_non_matching_interface_both_ways() {
             errs.push(err);
         }
         let rate = (errs[0] / errs[1]).ln() / (tols[0] / tols[1]).ln();
-        assert!((rate - 1.0).abs() < 0.2, "rate {rate}");
+        eprintln!("error rate in the gap tolerance: {rate:.2}");
+        assert!(rate > 0.8, "rate {rate}");
         assert!(errs[1] < 1e-3, "{errs:?}");
     }
 }

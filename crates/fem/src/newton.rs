@@ -3,8 +3,11 @@
 //! The system supplies its residual and Jacobian values; [`Newton`] owns the
 //! linear solver (symbolic analysis once), decides when to refactor (every
 //! iteration, or every `refactor_every` iterations for modified Newton) and
-//! reports the residual history. Divergence (non-finite residual, stagnating
-//! line search, iteration limit) is an error that carries the history.
+//! reports the residual history. When the backtracking line search finds no
+//! decrease, the full step is taken anyway a few times in a row (non-monotone
+//! fallback, [`NewtonOptions::full_step_fallbacks`]). Divergence (non-finite
+//! residual, stagnating line search, iteration limit) is an error that carries the
+//! history and says what to try.
 
 use crate::error::{FemError, Result};
 use crate::linsolve::{LinearSolver, SolverKind};
@@ -40,6 +43,11 @@ pub struct NewtonOptions {
     pub max_backtracks: usize,
     /// Refactor the Jacobian every this many iterations (1 = full Newton).
     pub refactor_every: usize,
+    /// When the line search finds no decrease, take the full Newton step anyway, at
+    /// most this many times in a row (0 = never: fail there). Newton's iterates may
+    /// raise `|r|` on their way to a root (a slender structure turning through large
+    /// rotations, a contact active set settling), where a monotone line search stalls.
+    pub full_step_fallbacks: usize,
 }
 
 impl Default for NewtonOptions {
@@ -52,6 +60,7 @@ impl Default for NewtonOptions {
             line_search: true,
             max_backtracks: 8,
             refactor_every: 1,
+            full_step_fallbacks: 4,
         }
     }
 }
@@ -131,6 +140,8 @@ impl Newton {
             ));
         }
         let mut jac_fresh = true;
+        let mut fallbacks_in_a_row = 0;
+        let mut fallbacks = 0;
         for it in 0..o.max_iterations {
             if rnorm <= o.atol || rnorm <= o.rtol * r0 {
                 return Ok(NewtonReport {
@@ -179,13 +190,36 @@ impl Newton {
                 }
                 step *= 0.5;
             }
+            if !accepted && o.line_search && fallbacks_in_a_row < o.full_step_fallbacks {
+                // non-monotone fallback: the full step, if its residual is finite
+                for ((xt, xi), di) in self.x_trial.iter_mut().zip(x.iter()).zip(&self.dx) {
+                    *xt = xi + di;
+                }
+                if system
+                    .evaluate(&self.x_trial, &mut self.r_trial, None)
+                    .is_ok()
+                {
+                    let rt = norm2(&self.r_trial);
+                    if rt.is_finite() {
+                        accepted = true;
+                        rnorm = rt;
+                        step = 1.0;
+                        fallbacks_in_a_row += 1;
+                        fallbacks += 1;
+                    }
+                }
+            } else if accepted {
+                fallbacks_in_a_row = 0;
+            }
             if !accepted {
                 let why = match (&last_eval_error, o.line_search) {
                     (Some(e), _) => format!(
                         "iteration {it}: the residual could not be evaluated at the trial point(s), last error: {e}"
                     ),
                     (None, true) => format!(
-                        "iteration {it}: the line search found no decrease of the residual in {} halvings",
+                        "iteration {it}: the line search found no decrease of the residual in {} halvings \
+                         (after {fallbacks_in_a_row} full steps in a row without one); try more load \
+                         steps (or a smaller time step), or the line search off",
                         o.max_backtracks
                     ),
                     (None, false) => format!("iteration {it}: the residual became non-finite"),
@@ -213,7 +247,12 @@ impl Newton {
             }
         }
         Err(diverged(
-            format!("no convergence in {} iterations", o.max_iterations),
+            format!(
+                "no convergence in {} iterations ({fallbacks} full steps taken where the line \
+                 search found no decrease); try more load steps (or a smaller time step), more \
+                 iterations, or the line search off",
+                o.max_iterations
+            ),
             &history,
         ))
     }

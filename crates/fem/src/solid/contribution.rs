@@ -44,8 +44,9 @@ pub trait SolidContribution: Send {
 
     /// Called at a converged `u`: returns `true` if the contribution accepts it,
     /// `false` if it changed its own parameters (multipliers) so that Newton must
-    /// solve again. It must return an error rather than `false` forever.
-    fn augment(&mut self, _model: &SolidModel, _u: &[f64]) -> Result<bool> {
+    /// solve again. It must return an error rather than `false` forever. `dt_s` is
+    /// the time step [s] (0 for a static load step).
+    fn augment(&mut self, _model: &SolidModel, _u: &[f64], _dt_s: f64) -> Result<bool> {
         Ok(true)
     }
 
@@ -87,7 +88,7 @@ pub(crate) fn reserve_all(
     model.reserve_couplings(&groups)
 }
 
-/// Calls `augment` on every contribution; `true` if all accept `u`.
+/// Calls `augment` on every contribution (static step); `true` if all accept `u`.
 pub(crate) fn augment_all(
     contributions: &mut [&mut dyn SolidContribution],
     model: &SolidModel,
@@ -96,7 +97,7 @@ pub(crate) fn augment_all(
     let mut all = true;
     for c in contributions.iter_mut() {
         // every contribution updates, even after one has asked for another solve
-        all &= c.augment(model, u)?;
+        all &= c.augment(model, u, 0.0)?;
     }
     Ok(all)
 }

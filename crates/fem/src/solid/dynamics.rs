@@ -22,9 +22,12 @@
 //! residual history.
 //!
 //! Extra contributions (contact, [`super::SolidContribution`]) given to
-//! [`HhtIntegrator::with_contributions`] are part of `g` like the internal force;
-//! after Newton converges each is asked to `augment` (Newton solves again while one
-//! updates its multipliers) and then to `commit` the step.
+//! [`HhtIntegrator::with_contributions`] act at `t_{n+1}` in full, outside the alpha
+//! weighting: `M a_{n+1} + (1 + alpha) g_{n+1} - alpha g_n + f_c(u_{n+1}) = 0`. A
+//! contact force weighted like `g` would act on (`-alpha f_c(u_n)`) through the step
+//! after the bodies separate and push them apart with energy they never had.
+//! After Newton converges each contribution is asked to `augment` (Newton solves
+//! again while one updates its multipliers) and then to `commit` the step.
 
 // Index loops over several same-length vectors at once.
 #![allow(clippy::needless_range_loop)]
@@ -120,6 +123,8 @@ struct Work {
     fext: Vec<f64>,
     tmp: Vec<f64>,
     tmp2: Vec<f64>,
+    /// Force of the contributions at the last evaluation.
+    fc: Vec<f64>,
     last_x: Vec<f64>,
 }
 
@@ -175,13 +180,6 @@ impl NonlinearSystem for HhtSystem<'_> {
         }
         self.model
             .internal_force(x, Some(&mut w.fint), jac.as_deref_mut())?;
-        add_contributions(
-            self.contributions,
-            self.model,
-            x,
-            &mut w.fint,
-            jac.as_deref_mut(),
-        )?;
         self.model
             .external_force(x, 1.0, &mut w.fext, jac.as_deref_mut());
         w.last_x.copy_from_slice(x);
@@ -202,6 +200,19 @@ impl NonlinearSystem for HhtSystem<'_> {
             let cg = ap * self.gamma * self.c1;
             for k in 0..j.len() {
                 j[k] = ap * j[k] + self.c0 * m[k] + if self.damped { cg * c[k] } else { 0.0 };
+            }
+        }
+        if !self.contributions.is_empty() {
+            w.fc.iter_mut().for_each(|v| *v = 0.0);
+            add_contributions(
+                self.contributions,
+                self.model,
+                x,
+                &mut w.fc,
+                jac.as_deref_mut(),
+            )?;
+            for i in 0..x.len() {
+                r[i] += w.fc[i];
             }
         }
         self.model.apply_constraints(jac, Some(r));
@@ -247,6 +258,7 @@ impl HhtIntegrator {
             fext: vec![0.0; n],
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
+            fc: vec![0.0; n],
             last_x: vec![0.0; n],
         };
         let mut it = HhtIntegrator {
@@ -260,12 +272,20 @@ impl HhtIntegrator {
             contributions,
         };
         it.refresh_force()?;
-        // Consistent initial acceleration: M a_0 = -g_0 on the free dofs.
+        // Consistent initial acceleration: M a_0 = -g_0 - f_c(u_0) on the free dofs.
         let mut mvals = it.model.mass_matrix().values.clone();
         it.model.apply_constraints(Some(&mut mvals), None);
         let mut lu = SparseLu::new(it.model.pattern().clone())?;
         lu.factorize(&mvals)?;
-        let mut a0: Vec<f64> = it.g_prev.iter().map(|g| -g).collect();
+        let mut fc0 = vec![0.0; n];
+        add_contributions(
+            &mut it.contributions,
+            &it.model,
+            &it.state.u,
+            &mut fc0,
+            None,
+        )?;
+        let mut a0: Vec<f64> = it.g_prev.iter().zip(&fc0).map(|(g, f)| -g - f).collect();
         it.model.apply_constraints(None, Some(&mut a0));
         lu.solve_in_place(&mut a0)?;
         it.state.a = a0;
@@ -356,7 +376,7 @@ impl HhtIntegrator {
                 solves += 1;
                 let mut all = true;
                 for c in self.contributions.iter_mut() {
-                    match c.augment(&self.model, &self.x) {
+                    match c.augment(&self.model, &self.x, dt) {
                         Ok(done) => all &= done,
                         Err(e) => return Err(e),
                     }
@@ -385,13 +405,6 @@ impl HhtIntegrator {
             let w = &mut self.work;
             self.model
                 .internal_force(&self.x, Some(&mut w.fint), None)?;
-            add_contributions(
-                &mut self.contributions,
-                &self.model,
-                &self.x,
-                &mut w.fint,
-                None,
-            )?;
             self.model.external_force(&self.x, 1.0, &mut w.fext, None);
         }
         for c in self.contributions.iter_mut() {
