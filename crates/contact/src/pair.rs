@@ -62,7 +62,9 @@ pub struct ContactOptions {
     pub gap_tolerance_m: Option<f64>,
     /// Largest number of multiplier updates per step.
     pub max_augmentations: usize,
-    /// Search radius [m]; `None`: the longest segment of the surfaces.
+    /// Search radius [m]; `None`: four times the longest segment of the surfaces (a
+    /// Newton iterate may overshoot into the other body by more than one segment,
+    /// and a node beyond the radius would drop out of contact).
     pub search_radius_m: Option<f64>,
     /// Only pairs closer than this [m] in the reference configuration may touch
     /// (their couplings are reserved); `None`: all pairs.
@@ -464,7 +466,7 @@ impl ContactPair {
             eps_n,
             eps_t: options.tangential_ratio * eps_n,
             gap_tolerance_m: options.gap_tolerance_m.unwrap_or(0.01 * depth),
-            radius_m: options.search_radius_m.unwrap_or(longest),
+            radius_m: options.search_radius_m.unwrap_or(4.0 * longest),
             options,
             passes,
             grid: SegmentGrid::new(),

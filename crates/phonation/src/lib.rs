@@ -15,4 +15,5 @@ pub mod area_function;
 pub mod case;
 pub mod modal;
 pub mod model;
+pub mod preadduction;
 pub mod tube1d;
