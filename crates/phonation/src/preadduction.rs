@@ -83,6 +83,14 @@ pub fn preadduction(case: &Case, load_steps: usize) -> Result<Preadduction> {
             "pre-adduction load_steps = 0 is not allowed (must be >= 1)".into(),
         )));
     }
+    if case.geometry.mesh_files.is_some() {
+        return Err(PhonationError::field(
+            "geometry.mesh_files",
+            "the pre-adduction uses the built-in fold geometry",
+            "a [geometry.mesh_files] table",
+            "a case without [geometry.mesh_files]",
+        ));
+    }
     let outline = M5Outline::new(case.m5_params())?;
     let (mesh, left) = fold_pair(&outline, &case.layers(), case.fold_counts())?;
     let medial_elements = left.mesh.edges_with_tag("left_contact")?.len();

@@ -1,6 +1,7 @@
 //! The `voxrs._core` extension module. It converts types and errors and holds no
 //! numerics: everything it exposes is implemented in the numeric crates.
 
+mod contact;
 mod errors;
 mod flow;
 mod mesh;
@@ -74,5 +75,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bench_fem_core, m)?)?;
     solid::register(m)?;
     phonation::register(m)?;
+    contact::register(m)?;
     Ok(())
 }

@@ -127,9 +127,9 @@ fn stress_dict<'py>(
 /// ``formulation`` is ``"fbar"`` (default, locking-free) or ``"standard"``.
 #[pyclass(name = "SolidModel", module = "voxrs._core")]
 pub struct PySolidModel {
-    inner: SolidModel,
+    pub(crate) inner: SolidModel,
     mesh: Py<PyMesh>,
-    displacement: Vec<f64>,
+    pub(crate) displacement: Vec<f64>,
 }
 
 #[pymethods]
@@ -384,8 +384,8 @@ impl PySolidModel {
 /// HHT-alpha time stepping of a solid model (create with ``SolidModel.transient``).
 #[pyclass(name = "SolidTransient", module = "voxrs._core")]
 pub struct PySolidTransient {
-    inner: HhtIntegrator,
-    last_iterations: usize,
+    pub(crate) inner: HhtIntegrator,
+    pub(crate) last_iterations: usize,
 }
 
 #[pymethods]

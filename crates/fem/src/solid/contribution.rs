@@ -26,7 +26,7 @@ use crate::error::Result;
 use std::any::Any;
 
 /// A force `f_c(u)` added to the internal force of a [`SolidModel`]. See the module docs.
-pub trait SolidContribution: Send {
+pub trait SolidContribution: Send + Sync {
     /// Groups of dofs whose mutual couplings the tangent may fill (each group is
     /// coupled all-to-all in the pattern).
     fn couplings(&self, model: &SolidModel) -> Result<Vec<Vec<usize>>>;
