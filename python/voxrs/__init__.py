@@ -4,7 +4,7 @@ The numerics live in Rust (``voxrs._core``); this package adds what Python users
 expect: plotting, case loading, the command line.
 """
 
-from voxrs import flow  # noqa: F401
+from voxrs import contact, flow  # noqa: F401
 from voxrs._core import (  # noqa: F401
     CaseError,
     ConvergenceError,
@@ -21,6 +21,7 @@ from voxrs._core import (  # noqa: F401
     set_num_threads,
 )
 from voxrs.case import Case, load_case, read_gmsh  # noqa: F401
+from voxrs.contact import ContactPair, plot_contact_pressure  # noqa: F401
 from voxrs.flow import plot_flow_field  # noqa: F401
 from voxrs.plotting import plot_mesh  # noqa: F401
 from voxrs.solid import damping_ratio, plot_deformed, plot_modes, rayleigh_coefficients  # noqa: F401
@@ -43,6 +44,9 @@ __all__ = [
     "damping_ratio",
     "plot_deformed",
     "plot_modes",
+    "contact",
+    "ContactPair",
+    "plot_contact_pressure",
     "Case",
     "load_case",
     "read_gmsh",

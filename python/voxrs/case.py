@@ -166,6 +166,23 @@ class Case:
         n = n or self.data.modal_counts[1]
         return list(_core.tract_formants(self.air_mesh(), self.data, n))
 
+    def preadduction(self, load_steps: int = 4) -> dict:
+        """The pre-adduction (paper, 2.5): both folds, ``glottal_gap_mm`` apart and
+        free (no symmetry plane), pushed together by the prescribed medial displacement
+        ``adduction.lateral_displacement_mm`` of their lateral ends in a static step with
+        the medial contact pair (Coulomb ``boundary.contact_friction``).
+
+        Returns ``contact_elements`` (medial elements of one fold in contact, of
+        ``medial_elements``), ``contact_length_mm``, ``max_contact_pressure_pa``,
+        ``left_force_n`` and ``right_force_n`` (magnitudes of the contact resultant on
+        each fold per unit depth, N/m; ``*_force_vector_n_per_m`` and
+        ``*_clamp_reaction_n_per_m`` give the vectors), ``newton_iterations`` (per
+        Newton solve), and the state: ``displacement_m`` (n_nodes, 2) on
+        ``fold_mesh()``, ``cell_cauchy_stress_pa`` (n_cells, 4: xx, yy, xy, zz) and
+        ``contact`` (per-node results, see ``voxrs.contact``).
+        """
+        return dict(_core.preadduction(self.data, load_steps))
+
     def __repr__(self) -> str:
         return f"Case(name={self.name!r}, path={self.path!r})"
 

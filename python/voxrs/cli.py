@@ -71,6 +71,9 @@ def build_parser() -> argparse.ArgumentParser:
     figure.add_argument("case", help="case file (TOML)")
     figure.add_argument("--out", default="model.png", help="output image (PNG, PDF, SVG)")
     figure.set_defaults(func=_cmd_figure)
+    from voxrs.contact import add_preadduct_parser
+
+    add_preadduct_parser(sub)
     return p
 
 

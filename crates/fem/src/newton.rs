@@ -43,10 +43,12 @@ pub struct NewtonOptions {
     pub max_backtracks: usize,
     /// Refactor the Jacobian every this many iterations (1 = full Newton).
     pub refactor_every: usize,
-    /// When the line search finds no decrease, take the full Newton step anyway, at
-    /// most this many times in a row (0 = never: fail there). Newton's iterates may
+    /// Full Newton steps taken against the line search: when it finds no decrease (at
+    /// most this many times in a row), and after three damped steps in a row (a
+    /// watchdog, at most this many times per solve); 0 = never. Newton's iterates may
     /// raise `|r|` on their way to a root (a slender structure turning through large
-    /// rotations, a contact active set settling), where a monotone line search stalls.
+    /// rotations, a contact active set settling), where a monotone line search stalls
+    /// or crawls.
     pub full_step_fallbacks: usize,
 }
 
@@ -142,6 +144,7 @@ impl Newton {
         let mut jac_fresh = true;
         let mut fallbacks_in_a_row = 0;
         let mut fallbacks = 0;
+        let mut damped_in_a_row = 0;
         for it in 0..o.max_iterations {
             if rnorm <= o.atol || rnorm <= o.rtol * r0 {
                 return Ok(NewtonReport {
@@ -171,7 +174,32 @@ impl Newton {
             let mut accepted = false;
             let mut last_eval_error: Option<FemError> = None;
             let tries = if o.line_search { o.max_backtracks } else { 0 };
-            for _ in 0..=tries {
+            // After three damped steps in a row, one full step (watchdog): a residual
+            // that falls only by tiny steps is the sign of a path Newton takes in a few
+            // full steps (large rotations of a slender body).
+            let watchdog =
+                o.line_search && damped_in_a_row >= 3 && fallbacks < o.full_step_fallbacks;
+            if watchdog {
+                for ((xt, xi), di) in self.x_trial.iter_mut().zip(x.iter()).zip(&self.dx) {
+                    *xt = xi + di;
+                }
+                if system
+                    .evaluate(&self.x_trial, &mut self.r_trial, None)
+                    .is_ok()
+                {
+                    let rt = norm2(&self.r_trial);
+                    if rt.is_finite() {
+                        accepted = true;
+                        rnorm = rt;
+                        fallbacks += 1;
+                        damped_in_a_row = 0;
+                    }
+                }
+            }
+            for _ in 0..=(if accepted { 0 } else { tries }) {
+                if accepted {
+                    break;
+                }
                 for ((xt, xi), di) in self.x_trial.iter_mut().zip(x.iter()).zip(&self.dx) {
                     *xt = xi + step * di;
                 }
@@ -210,6 +238,11 @@ impl Newton {
                 }
             } else if accepted {
                 fallbacks_in_a_row = 0;
+            }
+            if accepted && step < 1.0 {
+                damped_in_a_row += 1;
+            } else if accepted {
+                damped_in_a_row = 0;
             }
             if !accepted {
                 let why = match (&last_eval_error, o.line_search) {
