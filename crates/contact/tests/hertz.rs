@@ -88,6 +88,12 @@ fn hertz(nx: usize, ny: usize) -> (f64, f64, f64, usize) {
         rep.total_iterations(),
         rep.steps.len()
     );
+    let hist: Vec<String> = rep.steps[0]
+        .residual_history
+        .iter()
+        .map(|r| format!("{r:.1e}"))
+        .collect();
+    eprintln!("residual history: {}", hist.join(" "));
     (ea, ep, h_centre, rep.total_iterations())
 }
 

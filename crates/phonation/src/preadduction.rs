@@ -4,9 +4,12 @@
 //! a static step.
 //!
 //! Both folds are free (no symmetry plane): each is clamped at its lateral end
-//! (`left_clamped`, `right_clamped`: x prescribed, y fixed), and their medial walls
-//! (`left_contact`, `right_contact`, the 24 medial epithelium edges each) form one
-//! symmetric [`ContactPair`] with the case's Coulomb coefficient. The folds first
+//! (`left_clamped`, `right_clamped`: x prescribed, y fixed), and their surfaces
+//! (`left_fold_surface`, `right_fold_surface`, within [`CONTACT_REACH_M`] of each
+//! other) form one symmetric [`ContactPair`] with the case's Coulomb coefficient:
+//! compressed by the adduction, the folds touch on the medial wall and on the
+//! rounded edges beside it. The paper's count is over the medial wall
+//! (`left_contact`, 24 epithelium edges). The folds first
 //! move rigidly until they touch (half the gap each: no stress, no contact); the
 //! rest of the lateral displacement is applied in load steps (Newton with the
 //! contact's consistent tangent, augmented-Lagrangian updates at each). The
@@ -22,12 +25,18 @@ use voxrs_fem::newton::NewtonOptions;
 use voxrs_fem::solid::{solve_static_with, CellStress, MaterialModel, SolidMaterial, SolidModel};
 use voxrs_fem::FemError;
 
+/// Only parts of the two fold surfaces closer than this in the reference
+/// configuration may touch (their couplings are reserved in the pattern): the
+/// glottal region, well beyond the 0.2 mm gap and the amplitudes of phonation, but not
+/// the inferior and superior surfaces, millimetres apart.
+pub const CONTACT_REACH_M: f64 = 2e-3;
+
 /// The state after the pre-adduction and what it reports.
 #[derive(Debug, Clone)]
 pub struct Preadduction {
     /// The model of both folds (materials, lateral ends prescribed at the adduction).
     pub model: SolidModel,
-    /// The contact pair of the medial walls, with its committed state.
+    /// The contact pair of the fold surfaces, with its committed state.
     pub pair: ContactPair,
     /// Displacement [m] (dof `2 n + c`).
     pub displacement_m: Vec<f64>,
@@ -39,7 +48,7 @@ pub struct Preadduction {
     pub contact_elements: usize,
     /// Medial elements of one fold (24 for the paper's mesh).
     pub medial_elements: usize,
-    /// Contact length [m], mean of the two medial walls.
+    /// Contact length [m] along the fold surfaces, mean of the two folds.
     pub contact_length_m: f64,
     /// Largest nodal contact pressure [Pa].
     pub max_contact_pressure_pa: f64,
@@ -112,8 +121,11 @@ pub fn preadduction(case: &Case, load_steps: usize) -> Result<Preadduction> {
     model.prescribe("right_clamped", 0, -towards_right * d)?;
     model.fix("left_clamped", &[1])?;
     model.fix("right_clamped", &[1])?;
-    let opts = ContactOptions::with_friction(case.boundary.contact_friction);
-    let mut pair = ContactPair::surfaces(&model, "left_contact", "right_contact", opts)
+    let opts = ContactOptions {
+        reach_m: Some(CONTACT_REACH_M),
+        ..ContactOptions::with_friction(case.boundary.contact_friction)
+    };
+    let mut pair = ContactPair::surfaces(&model, "left_fold_surface", "right_fold_surface", opts)
         .map_err(FemError::from)?;
     // Up to touching, the folds move rigidly (no stress, no contact): start from
     // there, so that the load steps carry only the compression.
@@ -133,6 +145,37 @@ pub fn preadduction(case: &Case, load_steps: usize) -> Result<Preadduction> {
     )?;
     let contact = pair.results();
     let (l, r) = (&contact.surfaces[0], &contact.surfaces[1]);
+    let medial = |side: &str, s: &voxrs_contact::SurfaceResults| -> Result<(usize, f64)> {
+        let edges = model.mesh().edges_with_tag(&format!("{side}_contact"))?;
+        let is_medial = |seg: &[usize; 2]| {
+            edges
+                .iter()
+                .any(|e| e.nodes == *seg || e.nodes == [seg[1], seg[0]])
+        };
+        let mut count = 0;
+        let mut length = 0.0;
+        for (k, seg) in s.segments.iter().enumerate() {
+            if is_medial(seg) && s.segment_status[k].is_closed() {
+                count += 1;
+            }
+        }
+        for (k, seg) in s.segments.iter().enumerate() {
+            let closed = seg
+                .iter()
+                .filter(|n| {
+                    s.nodes
+                        .binary_search(n)
+                        .is_ok_and(|i| s.status[i].is_closed())
+                })
+                .count();
+            let (a, b) = (model.mesh().node(seg[0]), model.mesh().node(seg[1]));
+            length += (b[0] - a[0]).hypot(b[1] - a[1]) * closed as f64 / 2.0;
+            let _ = k;
+        }
+        Ok((count, length))
+    };
+    let (left_medial, left_length) = medial("left", l)?;
+    let (_, right_length) = medial("right", r)?;
     // reactions: the internal force at the clamped dofs (the contact acts on the
     // medial walls only, so it does not enter there)
     let mut fint = vec![0.0; model.n_dofs()];
@@ -153,9 +196,9 @@ pub fn preadduction(case: &Case, load_steps: usize) -> Result<Preadduction> {
     Ok(Preadduction {
         displacement_m: u.clone(),
         cell_stress: model.cell_stresses(&u)?,
-        contact_elements: l.contact_elements,
+        contact_elements: left_medial,
         medial_elements,
-        contact_length_m: 0.5 * (l.contact_length_m + r.contact_length_m),
+        contact_length_m: 0.5 * (left_length + right_length),
         max_contact_pressure_pa: max_p,
         left_force_n_per_m: l.force_n_per_m,
         right_force_n_per_m: r.force_n_per_m,

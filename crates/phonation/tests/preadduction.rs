@@ -30,6 +30,12 @@ fn shipped_vowel_i_folds_come_into_contact_in_equilibrium() {
         rr,
         p.newton_iterations
     );
+    let pr: Vec<String> = p.contact.surfaces[0]
+        .pressure_pa
+        .iter()
+        .map(|v| format!("{v:.0}"))
+        .collect();
+    eprintln!("left medial nodal pressures [Pa]: {}", pr.join(" "));
     assert_eq!(p.medial_elements, 24);
     assert!(p.contact_elements > 0 && p.contact_elements <= 24);
     assert!(p.contact_length_m > 0.0 && p.contact_length_m <= 3.5e-3);
