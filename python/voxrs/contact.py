@@ -76,8 +76,8 @@ def preadduction(case, load_steps: int = 4) -> dict:
 def plot_contact_pressure(results: dict, path: Optional[str] = None, ax=None, axis: int = 1):
     """Contact pressure [kPa] along each surface of ``results`` (a pair's results, or
     a pre-adduction dict), against the reference coordinate ``axis`` (1 = y, the
-    vertical position along the medial wall) in mm. Saves to ``path`` if given;
-    returns the axes."""
+    vertical position along the medial wall) in mm, over the contact zone and half a
+    millimetre around it. Saves to ``path`` if given; returns the axes."""
     import matplotlib
 
     if path is not None and ax is None:
@@ -89,10 +89,12 @@ def plot_contact_pressure(results: dict, path: Optional[str] = None, ax=None, ax
     if ax is None:
         _, ax = plt.subplots(figsize=(5.0, 3.4))
     markers = ["o", "s", "^", "v"]
+    closed = []
     for k, s in enumerate(results["surfaces"]):
         xy = np.asarray(s["reference_xy_m"])
         order = np.argsort(xy[:, axis])
         p = np.asarray(s["pressure_pa"])[order] * 1e-3
+        closed.extend(xy[order, axis][p > 0] * 1e3)
         ax.plot(
             xy[order, axis] * 1e3,
             p,
@@ -101,7 +103,10 @@ def plot_contact_pressure(results: dict, path: Optional[str] = None, ax=None, ax
             lw=1.0,
             label=s["tag"],
         )
-    ax.set_xlabel(("x", "y")[axis] + " [mm]")
+    if closed:
+        # the contact zone and half a millimetre around it
+        ax.set_xlim(min(closed) - 0.5, max(closed) + 0.5)
+    ax.set_xlabel(("x", "y")[axis] + " (reference) [mm]")
     ax.set_ylabel("contact pressure [kPa]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
