@@ -25,7 +25,7 @@ def fold_model(case):
     """Both folds with the case's layer materials, lateral ends at the adduction."""
     import voxrs
 
-    cfg = case.config()
+    cfg = case.config
     mats = {}
     for rid, name in enumerate(LAYERS, start=1):
         m = cfg["materials"][name]
@@ -74,8 +74,13 @@ def main() -> None:
     model, cfg = fold_model(case)
     model.displacement = pre["displacement_m"]
     model.add_pressure("fold_surface", cfg["boundary"]["lung_pressure_pa"])
+    # the pair of the pre-adduction: the fold surfaces within 2 mm of each other
     pair = voxrs.ContactPair(
-        model, "left_contact", "right_contact", friction=cfg["boundary"]["contact_friction"]
+        model,
+        "left_fold_surface",
+        "right_fold_surface",
+        friction=cfg["boundary"]["contact_friction"],
+        reach=2e-3,
     )
     # settle the pair on the pre-adducted state (its multipliers and friction history)
     contact.static_solve(model, [pair])
@@ -97,7 +102,7 @@ def main() -> None:
         }
         if pairs:
             r = contact.transient_results(tr)
-            entry["contact_elements_at_end"] = r["surfaces"][0]["contact_elements"]
+            entry["fold_surface_elements_in_contact_at_end"] = r["surfaces"][0]["contact_elements"]
             entry["max_penetration_m"] = r["max_penetration_m"]
         results[label] = entry
     w, c = results["without_contact"], results["with_contact"]

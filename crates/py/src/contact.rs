@@ -29,7 +29,9 @@ fn contact_err(e: voxrs_contact::ContactError) -> PyErr {
 /// normal penalty ``E*/h`` of the surfaces (> 0); ``gap_tolerance`` [m] is the
 /// largest penetration the multiplier updates accept (default: 1% of the smallest
 /// cell depth on the surfaces); ``augment_in_time_steps`` turns the multiplier
-/// updates on in transient steps too (off by default: see docs/contact.md).
+/// updates on in transient steps too (off by default: see docs/contact.md);
+/// ``reach`` [m] limits the node-segment pairs that may touch (and whose couplings
+/// are reserved) to those that close in the reference configuration (default: all).
 #[pyclass(name = "ContactPair", module = "voxrs._core")]
 pub struct PyContactPair {
     pub(crate) inner: ContactPair,
@@ -40,7 +42,7 @@ impl PyContactPair {
     #[new]
     #[pyo3(signature = (model, surface, other=None, *, rigid_point=None, rigid_normal=None,
         friction=0.0, penalty_factor=10.0, gap_tolerance=None, max_augmentations=30,
-        augment_in_time_steps=false))]
+        augment_in_time_steps=false, reach=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySolidModel,
@@ -53,6 +55,7 @@ impl PyContactPair {
         gap_tolerance: Option<f64>,
         max_augmentations: usize,
         augment_in_time_steps: bool,
+        reach: Option<f64>,
     ) -> PyResult<Self> {
         let opts = ContactOptions {
             friction_coefficient: friction,
@@ -60,6 +63,7 @@ impl PyContactPair {
             gap_tolerance_m: gap_tolerance,
             max_augmentations,
             augment_in_time_steps,
+            reach_m: reach,
             ..Default::default()
         };
         let m = &model.inner;
