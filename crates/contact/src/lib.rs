@@ -12,6 +12,10 @@
 //! of contact. [`geometry`] holds the projections, [`search`] the bucket grid,
 //! [`egg`] the simulated electroglottogram. See `docs/contact.md`.
 
+// Index loops over the six kernel unknowns mirror the index notation of the
+// derivatives; iterator rewrites would obscure them.
+#![allow(clippy::needless_range_loop)]
+
 pub(crate) mod dual;
 pub mod egg;
 pub mod error;

@@ -606,7 +606,11 @@ impl ContactPair {
                             if g.abs() > self.radius_m {
                                 continue;
                             }
-                            if best.map_or(true, |(_, gb)| g.abs() < gb.abs()) {
+                            let closer = match best {
+                                None => true,
+                                Some((_, gb)) => g.abs() < gb.abs(),
+                            };
+                            if closer {
                                 best = Some((s, g));
                             }
                         }

@@ -1,5 +1,6 @@
 //! The slender cantilever of issue 10: a bar 0.35 x 0.02 m (SVK, nu = 0.4) under its
-//! own weight, tip deflection about three heights. With the default Newton options
+//! own weight (a body force: its consistent nodal forces sum to the weight), tip
+//! deflection about 2.3 heights. With the default Newton options
 //! (line search on) the static solve converges: where the monotone line search
 //! finds no decrease, the full Newton step is taken (non-monotone fallback).
 
@@ -15,15 +16,18 @@ fn gravity_loaded_slender_cantilever_converges_with_the_default_line_search() {
     let mat = SolidMaterial::undamped(MaterialModel::StVenantKirchhoff, e, 0.4, rho).unwrap();
     let mut m = SolidModel::new(mesh, &[(0, mat)]).unwrap();
     m.fix("left", &[0, 1]).unwrap();
-    // the weight as consistent nodal forces: f = M [0, -g] (mass row sums)
+    // the weight as a body force: its consistent nodal forces sum to the weight
     let n = m.n_dofs();
-    let mut ones_y = vec![0.0; n];
-    for i in 0..n / 2 {
-        ones_y[2 * i + 1] = -g;
-    }
-    let mut f = vec![0.0; n];
-    m.mass_matrix().mul_vec(&ones_y, &mut f);
-    m.set_nodal_forces(&f).unwrap();
+    m.add_body_force(None, [0.0, -g]).unwrap();
+    let fy: f64 = m.body_forces().iter().skip(1).step_by(2).sum();
+    assert!(
+        (fy + rho * g * l * h).abs() < 1e-12 * rho * g * l * h,
+        "{fy}"
+    );
+    let fx: f64 = m.body_forces().iter().step_by(2).sum();
+    assert!(fx.abs() < 1e-12 * rho * g * l * h);
+    assert!(m.add_body_force(Some(7), [0.0, -g]).is_err());
+    assert!(m.add_body_force(None, [f64::NAN, 0.0]).is_err());
     // the reference: the same solve with the line search off
     let mut u_off = vec![0.0; n];
     let off = NewtonOptions {

@@ -51,6 +51,8 @@ pub struct SolidModel {
     pressure_slots: Vec<[usize; 16]>,
     tractions: Vec<TractionLoad>,
     nodal_forces: Vec<f64>,
+    /// Consistent nodal forces of the body forces [N/m] (see [`SolidModel::add_body_force`]).
+    body_forces: Vec<f64>,
     /// Extra coupling groups reserved in the pattern (see [`SolidModel::reserve_couplings`]).
     reserved: Vec<Vec<usize>>,
 }
@@ -127,6 +129,7 @@ impl SolidModel {
             pressure_slots: vec![],
             tractions: vec![],
             nodal_forces: vec![0.0; n],
+            body_forces: vec![0.0; n],
             reserved: vec![],
         };
         model.assemble_constant_matrices()?;
@@ -543,7 +546,68 @@ impl SolidModel {
         &self.nodal_forces
     }
 
-    /// Writes `f_ext(u) = scale (pressures(u) + tractions + nodal forces)` into `out`
+    /// Adds a constant body force per unit mass `acceleration_m_s2` [m/s^2] (gravity:
+    /// `[0, -9.81]`) on the cells of `region` (all cells if `None`), as the consistent
+    /// nodal forces `f_a = int rho N_a b dA` [N/m], i.e. the region's consistent mass
+    /// matrix times the repeated `b` (exact, since the shape functions sum to one).
+    /// A dead load: scaled by the load factor in static steps like the other loads.
+    pub fn add_body_force(
+        &mut self,
+        region: Option<u32>,
+        acceleration_m_s2: [f64; 2],
+    ) -> Result<()> {
+        if !(acceleration_m_s2[0].is_finite() && acceleration_m_s2[1].is_finite()) {
+            return Err(FemError::InvalidInput(format!(
+                "body force {acceleration_m_s2:?} m/s^2 is not finite"
+            )));
+        }
+        if let Some(r) = region {
+            if !self.mesh.region_ids().contains(&r) {
+                return Err(FemError::InvalidInput(format!(
+                    "body force on region {r}: no such region (regions {:?})",
+                    self.mesh.region_ids()
+                )));
+            }
+        }
+        let mut m = CscMatrix::zeros(self.assembler.pattern().clone());
+        let (geom, mats, cm, mesh) = (
+            &self.geometry,
+            &self.materials,
+            &self.cell_material,
+            &self.mesh,
+        );
+        self.assembler.assemble(
+            Some(&mut m.values),
+            None,
+            || (),
+            |_, ls| {
+                let e = ls.element;
+                let in_region = match region {
+                    None => true,
+                    Some(r) => mesh.region(e) == r,
+                };
+                if in_region {
+                    element::mass(&geom[e], mats[cm[e]].1.density_kg_m3, ls.matrix);
+                }
+                Ok(())
+            },
+        )?;
+        let n = self.n_dofs();
+        let b: Vec<f64> = (0..n).map(|i| acceleration_m_s2[i % 2]).collect();
+        let mut f = vec![0.0; n];
+        m.mul_vec(&b, &mut f);
+        for (a, x) in self.body_forces.iter_mut().zip(&f) {
+            *a += x;
+        }
+        Ok(())
+    }
+
+    /// The consistent nodal forces of the body forces added so far [N/m].
+    pub fn body_forces(&self) -> &[f64] {
+        &self.body_forces
+    }
+
+    /// Writes `f_ext(u) = scale (pressures(u) + tractions + nodal forces + body forces)` into `out`
     /// and, if given, subtracts `scale d f_ext / d u` (the follower-pressure stiffness)
     /// from `jacobian`.
     pub fn external_force(
@@ -553,8 +617,12 @@ impl SolidModel {
         out: &mut [f64],
         jacobian: Option<&mut [f64]>,
     ) {
-        for (o, f) in out.iter_mut().zip(&self.nodal_forces) {
-            *o = scale * f;
+        for ((o, f), b) in out
+            .iter_mut()
+            .zip(&self.nodal_forces)
+            .zip(&self.body_forces)
+        {
+            *o = scale * (f + b);
         }
         let x = |n: usize| {
             let p = self.mesh.node(n);
