@@ -221,3 +221,58 @@ def tract_formants(mesh: Mesh, case: CaseData, n: int) -> List[float]: ...
 def tube_resonances(
     lengths_m: List[float], areas: List[float], sound_speed_m_s: float, f_max_hz: float = ...
 ) -> List[float]: ...
+
+# --- contact (crates/py/src/contact.rs) ---
+
+class ContactPair:
+    """A contact pair of two tagged surfaces of a SolidModel, or one surface against a
+    rigid line (see ``voxrs.contact``)."""
+
+    def __init__(
+        self,
+        model: SolidModel,
+        surface: str,
+        other: Optional[str] = ...,
+        *,
+        rigid_point: Optional[Tuple[float, float]] = ...,
+        rigid_normal: Optional[Tuple[float, float]] = ...,
+        friction: float = ...,
+        penalty_factor: float = ...,
+        gap_tolerance: Optional[float] = ...,
+        max_augmentations: int = ...,
+        augment_in_time_steps: bool = ...,
+        reach: Optional[float] = ...,
+    ) -> None: ...
+    @property
+    def normal_penalty(self) -> float: ...
+    @property
+    def gap_tolerance(self) -> float: ...
+    def results(self, model: SolidModel) -> Dict[str, object]: ...
+
+def static_solve_with_contact(
+    model: SolidModel,
+    pairs: List[ContactPair],
+    load_steps: int = ...,
+    max_iterations: int = ...,
+    rtol: float = ...,
+    line_search: bool = ...,
+) -> Dict[str, List[int]]: ...
+def transient_with_contact(
+    model: SolidModel,
+    pairs: List[ContactPair],
+    dt: float,
+    alpha: float = ...,
+    u0: Optional[np.ndarray] = ...,
+    v0: Optional[np.ndarray] = ...,
+    max_iterations: int = ...,
+    rtol: float = ...,
+    line_search: bool = ...,
+) -> SolidTransient: ...
+def transient_contact_results(transient: SolidTransient, k: int = ...) -> Dict[str, object]: ...
+def preadduction(case: CaseData, load_steps: int = ...) -> Dict[str, object]: ...
+def egg_signal(
+    elements_in_contact: List[int],
+    total_elements: int = ...,
+    dt_s: float = ...,
+    sigma_s: float = ...,
+) -> np.ndarray: ...
