@@ -6,6 +6,8 @@
 //!   internal force, consistent tangent, mass.
 //! * [`loads`]: follower pressure (with its tangent), dead tractions, nodal forces.
 //! * [`model`]: [`SolidModel`], the assembled model with constraints and loads.
+//! * [`contribution`]: [`SolidContribution`], extra forces with their tangent (contact)
+//!   that the static and HHT solves take without knowing what they are;
 //! * [`statics`]: load stepping with Newton; [`dynamics`]: HHT-alpha with Newton;
 //!   [`modal`]: natural frequencies and mass-normalized shapes; [`rayleigh`]:
 //!   Rayleigh coefficients from two damping ratios.
