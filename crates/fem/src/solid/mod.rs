@@ -6,6 +6,8 @@
 //!   internal force, consistent tangent, mass.
 //! * [`loads`]: follower pressure (with its tangent), dead tractions, nodal forces.
 //! * [`model`]: [`SolidModel`], the assembled model with constraints and loads.
+//! * [`contribution`]: [`SolidContribution`], extra forces with their tangent (contact)
+//!   that the static and HHT solves take without knowing what they are;
 //! * [`statics`]: load stepping with Newton; [`dynamics`]: HHT-alpha with Newton;
 //!   [`modal`]: natural frequencies and mass-normalized shapes; [`rayleigh`]:
 //!   Rayleigh coefficients from two damping ratios.
@@ -21,6 +23,7 @@
 //! println!("f1 = {} Hz", modes.freq_hz[0]);
 //! ```
 
+pub mod contribution;
 pub mod dynamics;
 pub mod element;
 pub mod loads;
@@ -30,10 +33,11 @@ pub mod model;
 pub mod rayleigh;
 pub mod statics;
 
+pub use contribution::SolidContribution;
 pub use dynamics::{HhtIntegrator, HhtOptions, SolidState, StepReport};
 pub use element::QuadFormulation;
 pub use material::{MaterialModel, SolidMaterial};
 pub use modal::{natural_frequencies, natural_frequencies_at, Modes};
 pub use model::{CellStress, SolidModel};
 pub use rayleigh::{damping_ratio, rayleigh_coefficients};
-pub use statics::{solve_static, StaticReport};
+pub use statics::{solve_static, solve_static_with, StaticReport};

@@ -51,6 +51,10 @@ pub struct SolidModel {
     pressure_slots: Vec<[usize; 16]>,
     tractions: Vec<TractionLoad>,
     nodal_forces: Vec<f64>,
+    /// Consistent nodal forces of the body forces [N/m] (see [`SolidModel::add_body_force`]).
+    body_forces: Vec<f64>,
+    /// Extra coupling groups reserved in the pattern (see [`SolidModel::reserve_couplings`]).
+    reserved: Vec<Vec<usize>>,
 }
 
 impl SolidModel {
@@ -125,6 +129,8 @@ impl SolidModel {
             pressure_slots: vec![],
             tractions: vec![],
             nodal_forces: vec![0.0; n],
+            body_forces: vec![0.0; n],
+            reserved: vec![],
         };
         model.assemble_constant_matrices()?;
         Ok(model)
@@ -186,6 +192,71 @@ impl SolidModel {
             },
         )?;
         Ok(())
+    }
+
+    /// Adds the all-to-all couplings of each dof group in `groups` to the sparsity
+    /// pattern (e.g. the node pairs that may come into contact), so that a
+    /// [`super::SolidContribution`] can fill them. If they are all there already
+    /// nothing changes; otherwise the pattern is rebuilt and the constant matrices
+    /// reassembled, and solvers built on the old pattern must be rebuilt.
+    pub fn reserve_couplings(&mut self, groups: &[Vec<usize>]) -> Result<()> {
+        let n = self.n_dofs();
+        if let Some(&d) = groups.iter().flatten().find(|&&d| d >= n) {
+            return Err(FemError::InvalidInput(format!(
+                "coupling dof {d} out of range (model has {n} dofs)"
+            )));
+        }
+        let pattern = self.assembler.pattern().clone();
+        let missing: Vec<Vec<usize>> = groups
+            .iter()
+            .filter(|g| {
+                g.iter()
+                    .any(|&r| g.iter().any(|&c| pattern.find(r, c).is_none()))
+            })
+            .cloned()
+            .collect();
+        if missing.is_empty() {
+            return Ok(());
+        }
+        self.reserved.extend(missing);
+        let (flat, offsets) = self.dofmap.cell_dofs(&self.mesh);
+        self.assembler = Assembler::new(n, &flat, &offsets, &self.reserved)?;
+        let pattern = self.assembler.pattern().clone();
+        self.mass = CscMatrix::zeros(pattern.clone());
+        self.stiffness0 = CscMatrix::zeros(pattern.clone());
+        self.damping = CscMatrix::zeros(pattern.clone());
+        self.assemble_constant_matrices()?;
+        self.pressure_slots = Self::edge_slots(&pattern, self.pressures.iter())?;
+        self.rebuild_bc()
+    }
+
+    fn edge_slots<'a>(
+        pattern: &SparsityPattern,
+        loads: impl Iterator<Item = &'a PressureLoad>,
+    ) -> Result<Vec<[usize; 16]>> {
+        let mut out = Vec::new();
+        for load in loads {
+            for e in &load.edges {
+                out.push(Self::one_edge_slots(pattern, e, &load.tag)?);
+            }
+        }
+        Ok(out)
+    }
+
+    fn one_edge_slots(pattern: &SparsityPattern, e: &[usize; 2], tag: &str) -> Result<[usize; 16]> {
+        let d = [2 * e[0], 2 * e[0] + 1, 2 * e[1], 2 * e[1] + 1];
+        let mut slots = [0; 16];
+        for r in 0..4 {
+            for c in 0..4 {
+                slots[r * 4 + c] = pattern.find(d[r], d[c]).ok_or_else(|| {
+                    FemError::InvalidInput(format!(
+                        "edge {:?} of tag '{tag}' is not an edge of a cell",
+                        e
+                    ))
+                })?;
+            }
+        }
+        Ok(slots)
     }
 
     // ----- accessors -----
@@ -407,18 +478,7 @@ impl SolidModel {
         let edges = self.tag_edges(tag)?;
         let pattern = self.assembler.pattern().clone();
         for e in &edges {
-            let d = [2 * e[0], 2 * e[0] + 1, 2 * e[1], 2 * e[1] + 1];
-            let mut slots = [0; 16];
-            for r in 0..4 {
-                for c in 0..4 {
-                    slots[r * 4 + c] = pattern.find(d[r], d[c]).ok_or_else(|| {
-                        FemError::InvalidInput(format!(
-                            "edge {:?} of tag '{tag}' is not an edge of a cell",
-                            e
-                        ))
-                    })?;
-                }
-            }
+            let slots = Self::one_edge_slots(&pattern, e, tag)?;
             self.pressure_slots.push(slots);
         }
         self.pressures.push(PressureLoad {
@@ -486,7 +546,68 @@ impl SolidModel {
         &self.nodal_forces
     }
 
-    /// Writes `f_ext(u) = scale (pressures(u) + tractions + nodal forces)` into `out`
+    /// Adds a constant body force per unit mass `acceleration_m_s2` [m/s^2] (gravity:
+    /// `[0, -9.81]`) on the cells of `region` (all cells if `None`), as the consistent
+    /// nodal forces `f_a = int rho N_a b dA` [N/m], i.e. the region's consistent mass
+    /// matrix times the repeated `b` (exact, since the shape functions sum to one).
+    /// A dead load: scaled by the load factor in static steps like the other loads.
+    pub fn add_body_force(
+        &mut self,
+        region: Option<u32>,
+        acceleration_m_s2: [f64; 2],
+    ) -> Result<()> {
+        if !(acceleration_m_s2[0].is_finite() && acceleration_m_s2[1].is_finite()) {
+            return Err(FemError::InvalidInput(format!(
+                "body force {acceleration_m_s2:?} m/s^2 is not finite"
+            )));
+        }
+        if let Some(r) = region {
+            if !self.mesh.region_ids().contains(&r) {
+                return Err(FemError::InvalidInput(format!(
+                    "body force on region {r}: no such region (regions {:?})",
+                    self.mesh.region_ids()
+                )));
+            }
+        }
+        let mut m = CscMatrix::zeros(self.assembler.pattern().clone());
+        let (geom, mats, cm, mesh) = (
+            &self.geometry,
+            &self.materials,
+            &self.cell_material,
+            &self.mesh,
+        );
+        self.assembler.assemble(
+            Some(&mut m.values),
+            None,
+            || (),
+            |_, ls| {
+                let e = ls.element;
+                let in_region = match region {
+                    None => true,
+                    Some(r) => mesh.region(e) == r,
+                };
+                if in_region {
+                    element::mass(&geom[e], mats[cm[e]].1.density_kg_m3, ls.matrix);
+                }
+                Ok(())
+            },
+        )?;
+        let n = self.n_dofs();
+        let b: Vec<f64> = (0..n).map(|i| acceleration_m_s2[i % 2]).collect();
+        let mut f = vec![0.0; n];
+        m.mul_vec(&b, &mut f);
+        for (a, x) in self.body_forces.iter_mut().zip(&f) {
+            *a += x;
+        }
+        Ok(())
+    }
+
+    /// The consistent nodal forces of the body forces added so far [N/m].
+    pub fn body_forces(&self) -> &[f64] {
+        &self.body_forces
+    }
+
+    /// Writes `f_ext(u) = scale (pressures(u) + tractions + nodal forces + body forces)` into `out`
     /// and, if given, subtracts `scale d f_ext / d u` (the follower-pressure stiffness)
     /// from `jacobian`.
     pub fn external_force(
@@ -496,8 +617,12 @@ impl SolidModel {
         out: &mut [f64],
         jacobian: Option<&mut [f64]>,
     ) {
-        for (o, f) in out.iter_mut().zip(&self.nodal_forces) {
-            *o = scale * f;
+        for ((o, f), b) in out
+            .iter_mut()
+            .zip(&self.nodal_forces)
+            .zip(&self.body_forces)
+        {
+            *o = scale * (f + b);
         }
         let x = |n: usize| {
             let p = self.mesh.node(n);
