@@ -87,7 +87,10 @@ def test_airway_at_defaults_for_50_ms(model):
     ps = probes["s"]
     # Settled: the last 10 ms of the subglottal pressure within 10% of the lung pressure.
     assert np.all(np.abs(ps[-100:] - lung) < 0.1 * lung)
-    assert nyquist_share(ps[10:]) < 0.3
+    # The jet's own unsteadiness keeps a small 2-step part in the end-of-step pressure
+    # (measured 0.6 Pa incompressible, 0.2 Pa compressible; 243 Pa under the undamped
+    # scheme): bounded in Pa, not relative to the nearly constant signal's spread.
+    assert two_step_amplitude(ps[100:]) < 0.01 * lung
     substeps = sum(r["substeps"] for r in reports)
     print(
         f"{model}: 500 steps, {substeps} sub-steps, "

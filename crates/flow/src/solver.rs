@@ -1178,6 +1178,10 @@ impl FlowSolver {
                 self.steps = steps;
                 self.start_pending = start_pending;
                 self.factorized = false;
+                if !is_step_failure(&e) {
+                    // Not a convergence failure (an interrupt, a bad mesh): as it is.
+                    return Err(e);
+                }
                 let history = match &first_error {
                     FlowError::Fem(FemError::NewtonDiverged { history, .. }) => history.clone(),
                     _ => Vec::new(),
