@@ -156,6 +156,7 @@ impl Assembler {
                 "element offsets must start at 0".into(),
             ));
         }
+        crate::interrupt::check()?;
         let n_elem = elem_offsets.len() - 1;
         let dofs = Lists {
             offsets: elem_offsets.to_vec(),
@@ -181,6 +182,9 @@ impl Assembler {
         let mut mat_slot_of = vec![usize::MAX; n_elem * mat_stride];
         let mut vec_slot_of = vec![usize::MAX; n_elem * vec_stride];
         for e in 0..n_elem {
+            if e % 65536 == 0 {
+                crate::interrupt::check()?;
+            }
             let d = dofs.get(e);
             let n = d.len();
             for (i, &r) in d.iter().enumerate() {
@@ -253,6 +257,7 @@ impl Assembler {
         I: Fn() -> S + Sync + Send,
         K: Fn(&mut S, &mut LocalSystem<'_>) -> Result<()> + Sync + Send,
     {
+        crate::interrupt::check()?;
         self.run_kernels(true, init, kernel)?;
         self.gather(matrix, vector);
         Ok(())
@@ -271,6 +276,7 @@ impl Assembler {
         I: Fn() -> S + Sync + Send,
         K: Fn(&mut S, &mut LocalSystem<'_>) -> Result<()> + Sync + Send,
     {
+        crate::interrupt::check()?;
         self.run_kernels(false, init, kernel)?;
         let n_elem = self.n_elements();
         if let Some(m) = matrix {
@@ -356,6 +362,11 @@ impl Assembler {
 ///
 /// Must be called before any parallel work; later calls fail (the pool is global).
 pub fn init_thread_pool(n_threads: usize) -> Result<()> {
+    if n_threads == 0 {
+        return Err(FemError::InvalidInput(
+            "number of threads is 0; allowed: at least 1".into(),
+        ));
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(n_threads)
         .build_global()

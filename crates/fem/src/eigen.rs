@@ -160,6 +160,7 @@ fn lanczos(
     basis.push(q);
     mbasis.push(mq);
     for j in 0..steps {
+        crate::interrupt::check()?;
         w.copy_from_slice(&mbasis[j]);
         lu.solve_in_place(&mut w)?;
         // Full re-orthogonalization in the M inner product, twice.

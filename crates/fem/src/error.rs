@@ -37,6 +37,10 @@ pub enum FemError {
     /// An eigen solve did not converge.
     #[error("eigen solver failed: {0}")]
     Eigen(String),
+    /// The computation stopped at a check of [`crate::interrupt::check`] because the user
+    /// asked it to (Ctrl-C).
+    #[error("interrupted")]
+    Interrupted,
 }
 
 fn newton_message(reason: &str, history: &[f64]) -> String {

@@ -21,6 +21,7 @@ pub mod dofmap;
 pub mod eigen;
 pub mod element;
 pub mod error;
+pub mod interrupt;
 pub mod kernels;
 pub mod krylov;
 pub mod linsolve;

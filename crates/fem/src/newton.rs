@@ -132,6 +132,7 @@ impl Newton {
         }
         let mut jac_fresh = true;
         for it in 0..o.max_iterations {
+            crate::interrupt::check()?;
             if rnorm <= o.atol || rnorm <= o.rtol * r0 {
                 return Ok(NewtonReport {
                     iterations: it,

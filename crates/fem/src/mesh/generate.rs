@@ -5,6 +5,9 @@
 use super::{CellKind, Mesh};
 use crate::error::{FemError, Result};
 
+/// The most cells [`structured_rectangle`] builds (about 4 GB of mesh data as quads).
+pub const MAX_RECTANGLE_CELLS: usize = 20_000_000;
+
 /// A structured `nx` x `ny` mesh of the rectangle `[x0, x0+lx] x [y0, y0+ly]`.
 ///
 /// With `CellKind::Tri3` each quad is split along alternating diagonals. The sides are
@@ -20,6 +23,14 @@ pub fn structured_rectangle(
     if nx == 0 || ny == 0 {
         return Err(FemError::InvalidInput(format!(
             "structured rectangle needs at least one cell each way, got {nx} x {ny}"
+        )));
+    }
+    // Refuse sizes whose arrays could not be allocated before allocating them (an
+    // allocation failure aborts the process, it cannot be caught).
+    let cells = nx.checked_mul(ny).filter(|&c| c <= MAX_RECTANGLE_CELLS);
+    if cells.is_none() {
+        return Err(FemError::InvalidInput(format!(
+            "structured rectangle of {nx} x {ny} cells is too large; allowed: at most {MAX_RECTANGLE_CELLS} cells"
         )));
     }
     if !(size[0] > 0.0 && size[1] > 0.0) {
@@ -43,6 +54,7 @@ pub fn structured_rectangle(
     }
     let mut cells = Vec::new();
     for j in 0..ny {
+        crate::interrupt::check()?;
         for i in 0..nx {
             let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
             if !kind.is_triangle() {

@@ -14,7 +14,7 @@
 
 mod generate;
 
-pub use generate::{distort_interior, structured_rectangle};
+pub use generate::{distort_interior, structured_rectangle, MAX_RECTANGLE_CELLS};
 
 use crate::error::{FemError, Result};
 use std::collections::{BTreeMap, HashMap};
