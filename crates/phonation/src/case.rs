@@ -304,6 +304,21 @@ fn parse_error(src: &str, origin: &str, e: toml::de::Error) -> PhonationError {
     }
 }
 
+/// The allowed numbers of fold modes and formants (`output.fold_modes`,
+/// `output.formants`; the CLI's `--fold-modes` and `--formants` use the same range).
+pub const MODAL_COUNT_RANGE: (i64, i64) = (1, 50);
+
+/// A number as a reader writes it: `1e300` and `1e-12` in exponent form, not as the
+/// 301 digits or the zeros that `f64`'s `Display` gives.
+pub fn fmt_number(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && a.is_finite() && !(1e-4..1e15).contains(&a) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
 struct Check<'a> {
     errors: Vec<PhonationError>,
     _p: std::marker::PhantomData<&'a ()>,
@@ -314,16 +329,22 @@ impl Check<'_> {
         let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
         if !ok {
             let allowed = format!(
-                "{} {lo} and <= {hi}{}",
+                "{} {} and <= {}{}",
                 if lo_open { ">" } else { ">=" },
+                fmt_number(lo),
+                fmt_number(hi),
                 if unit.is_empty() {
                     String::new()
                 } else {
                     format!(" {unit}")
                 }
             );
-            self.errors
-                .push(PhonationError::field(field, "out of range", v, allowed));
+            self.errors.push(PhonationError::field(
+                field,
+                "out of range",
+                fmt_number(v),
+                allowed,
+            ));
         }
     }
     fn int(&mut self, field: &str, v: i64, lo: i64, hi: i64) {
@@ -714,8 +735,9 @@ impl Case {
         }
         c.int("output.snapshot_every", o.snapshot_every, 0, i64::MAX);
         c.int("output.psd_window", o.psd_window, 16, 1 << 20);
-        c.int("output.fold_modes", o.fold_modes, 1, 50);
-        c.int("output.formants", o.formants, 1, 50);
+        let (lo, hi) = MODAL_COUNT_RANGE;
+        c.int("output.fold_modes", o.fold_modes, lo, hi);
+        c.int("output.formants", o.formants, lo, hi);
         if self.case.name.trim().is_empty() {
             c.errors.push(PhonationError::field(
                 "case.name",
@@ -803,11 +825,25 @@ impl Case {
             AreaFunction::shipped(&t.area_function)?
         } else {
             let p = Path::new(&t.area_function);
+            // A bare word (no directory, no extension) that names no file is meant as a
+            // shipped table's name: say which names exist rather than "no such file".
+            let bare = p.components().count() == 1 && p.extension().is_none();
             let full = if p.is_absolute() || self.base_dir.is_empty() {
                 p.to_path_buf()
             } else {
                 Path::new(&self.base_dir).join(p)
             };
+            if bare && !full.exists() {
+                return Err(PhonationError::field(
+                    "geometry.tract.area_function",
+                    "not a shipped area function (and no file of that name)",
+                    format!("'{}'", t.area_function),
+                    format!(
+                        "one of {}, or a path to a file of 'length_cm area_cm2' lines",
+                        crate::area_function::SHIPPED.join(", ")
+                    ),
+                ));
+            }
             AreaFunction::from_file(&full.to_string_lossy()).map_err(|e| match e {
                 PhonationError::Io { message, .. } => PhonationError::field(
                     "geometry.tract.area_function",

@@ -268,3 +268,31 @@ fn model_builds_over_a_range_of_parameters() {
         }
     }
 }
+
+#[test]
+fn unknown_shipped_name_is_reported_as_a_name_with_the_known_ones() {
+    // Not as "cannot read the table (No such file ...)", which suggests a path problem.
+    let msg = error_of(&replace("area_function", "area_function = \"story2008_x\""));
+    assert_names(
+        &msg,
+        &[
+            "geometry.tract.area_function",
+            "'story2008_x'",
+            "not a shipped area function",
+            "story2008_i, story2008_a, story2008_u",
+        ],
+    );
+    assert!(!msg.contains("No such file"), "{msg}");
+}
+
+#[test]
+fn huge_and_tiny_values_are_printed_in_exponent_form() {
+    let msg = error_of(&replace("glottal_gap_mm", "glottal_gap_mm = 1e300"));
+    assert_names(&msg, &["geometry.fold.glottal_gap_mm", "got 1e300;"]);
+    assert!(msg.len() < 300, "{msg}");
+    let msg = error_of(&replace("glottal_gap_mm", "glottal_gap_mm = -1e-30"));
+    assert_names(&msg, &["got -1e-30;"]);
+    assert_eq!(voxrs_phonation::case::fmt_number(0.2), "0.2");
+    assert_eq!(voxrs_phonation::case::fmt_number(0.0), "0");
+    assert_eq!(voxrs_phonation::case::fmt_number(1.5e20), "1.5e20");
+}
