@@ -55,9 +55,9 @@ def test_exception_hierarchy():
     assert issubclass(voxrs.InputError, voxrs.VoxrsError)
     assert issubclass(voxrs.ConvergenceError, voxrs.SolverError)
     assert issubclass(voxrs.SolverError, voxrs.VoxrsError)
-    with pytest.raises(voxrs.InputError, match="kind must be"):
+    with pytest.raises(voxrs.InputError, match="kind: got 'hex'; allowed: 'quad'"):
         voxrs.Mesh.rectangle(2, 2, kind="hex")
-    with pytest.raises(voxrs.InputError, match="at least one cell"):
+    with pytest.raises(voxrs.InputError, match="nx: got 0; allowed: an integer from 1"):
         voxrs.Mesh.rectangle(0, 2)
 
 

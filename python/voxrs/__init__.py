@@ -2,28 +2,43 @@
 
 The numerics live in Rust (``voxrs._core``); this package adds what Python users
 expect: plotting, case loading, the command line.
+
+Names are imported on first use (PEP 562), so ``import voxrs`` and the ``voxrs``
+command start without loading numpy and the extension until they are needed; a Ctrl-C
+in that time is then handled by the command like any other.
 """
 
-from voxrs import flow  # noqa: F401
-from voxrs._core import (  # noqa: F401
-    CaseError,
-    ConvergenceError,
-    FlowSimulation,
-    InputError,
-    Mesh,
-    MeshError,
-    SolidModel,
-    SolidTransient,
-    SolverError,
-    VoxrsError,
-    __version__,
-    num_threads,
-    set_num_threads,
-)
-from voxrs.case import Case, load_case, read_gmsh  # noqa: F401
-from voxrs.flow import plot_flow_field  # noqa: F401
-from voxrs.plotting import plot_mesh  # noqa: F401
-from voxrs.solid import damping_ratio, plot_deformed, plot_modes, rayleigh_coefficients  # noqa: F401
+from __future__ import annotations
+
+import importlib
+
+# name -> module that defines it
+_EXPORTS = {
+    "CaseError": "voxrs._core",
+    "ConvergenceError": "voxrs._core",
+    "FlowSimulation": "voxrs._core",
+    "InputError": "voxrs._core",
+    "Mesh": "voxrs._core",
+    "MeshError": "voxrs._core",
+    "SolidModel": "voxrs._core",
+    "SolidTransient": "voxrs._core",
+    "SolverError": "voxrs._core",
+    "VoxrsError": "voxrs._core",
+    "__version__": "voxrs._core",
+    "num_threads": "voxrs._core",
+    "set_num_threads": "voxrs._core",
+    "Case": "voxrs.case",
+    "load_case": "voxrs.case",
+    "read_gmsh": "voxrs.case",
+    "plot_flow_field": "voxrs.flow",
+    "plot_mesh": "voxrs.plotting",
+    "damping_ratio": "voxrs.solid",
+    "plot_deformed": "voxrs.solid",
+    "plot_modes": "voxrs.solid",
+    "rayleigh_coefficients": "voxrs.solid",
+}
+
+_SUBMODULES = ("_core", "case", "cli", "figures", "flow", "plotting", "solid")
 
 __all__ = [
     "Mesh",
@@ -50,3 +65,23 @@ __all__ = [
     "set_num_threads",
     "__version__",
 ]
+
+
+def __getattr__(name: str):
+    if name in _SUBMODULES:
+        if name == "_core":
+            importlib.import_module("numpy")
+        return importlib.import_module(f"voxrs.{name}")
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'voxrs' has no attribute {name!r}")
+    if module == "voxrs._core":
+        # numpy first: the extension loads numpy's C API while it initializes.
+        importlib.import_module("numpy")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -6,6 +6,8 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+# Allowed numbers of fold modes and formants (case fields output.*, CLI options).
+MODAL_COUNT_RANGE: Tuple[int, int]
 
 class VoxrsError(Exception): ...
 class InputError(VoxrsError): ...

@@ -158,12 +158,12 @@ class Case:
 
     def fold_frequencies(self, n: Optional[int] = None) -> List[float]:
         """Lowest natural frequencies of one fold (Hz), ascending."""
-        n = n or self.data.modal_counts[0]
+        n = self.data.modal_counts[0] if n is None else n
         return list(_core.fold_frequencies(self.left_fold_mesh(), self.data, n))
 
     def formants(self, n: Optional[int] = None) -> List[float]:
         """Lowest resonances of the tract (Hz), ascending: closed glottis, open lips."""
-        n = n or self.data.modal_counts[1]
+        n = self.data.modal_counts[1] if n is None else n
         return list(_core.tract_formants(self.air_mesh(), self.data, n))
 
     def __repr__(self) -> str:

@@ -1,10 +1,55 @@
-"""The ``voxrs`` command line."""
+"""The ``voxrs`` command line.
+
+Every failure a user can cause ends in one line on stderr and exit status 2, naming the
+argument, the value and what is allowed (like the case-file errors); Ctrl-C ends in
+``voxrs: interrupted`` and status 130. Arguments and output paths are checked before
+any work starts. ``VOXRS_DEBUG=1`` shows the Python traceback of an internal error.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class UsageError(Exception):
+    """A bad command-line argument (reported as one line, exit 2)."""
+
+
+def _modal_count(option: str, value):
+    """``value`` of ``option`` (``--fold-modes``, ``--formants``) in the case fields' range."""
+    from voxrs import _core
+
+    lo, hi = _core.MODAL_COUNT_RANGE
+    if value is not None and not lo <= value <= hi:
+        raise UsageError(f"{option}: got {value}; allowed: an integer from {lo} to {hi}")
+    return value
+
+
+def _check_output(option: str, path: str) -> str:
+    """Refuses an output path that could not be written, before any work."""
+    from voxrs.plotting import supported_formats
+
+    ext = os.path.splitext(path)[1].lower().lstrip(".")
+    formats = supported_formats()
+    if ext not in formats:
+        raise UsageError(
+            f"{option}: got '{path}' (format '{ext or 'none'}'); "
+            f"allowed: a file name ending in {', '.join('.' + f for f in formats)}"
+        )
+    parent = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(parent):
+        raise UsageError(f"{option}: got '{path}'; its directory {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise UsageError(f"{option}: got '{path}'; its directory {parent} is not writable")
+    if os.path.isdir(path):
+        raise UsageError(f"{option}: got '{path}', which is a directory; allowed: a file name")
+    return path
 
 
 def _cmd_info(args) -> int:
@@ -22,9 +67,11 @@ def _cmd_info(args) -> int:
 def _cmd_modal(args) -> int:
     import voxrs
 
+    fold_modes = _modal_count("--fold-modes", args.fold_modes)
+    formants = _modal_count("--formants", args.formants)
     case = voxrs.load_case(args.case)
-    fold_hz = sorted(case.fold_frequencies(args.fold_modes))
-    tract_hz = sorted(case.formants(args.formants))
+    fold_hz = sorted(case.fold_frequencies(fold_modes))
+    tract_hz = sorted(case.formants(formants))
     if args.json:
         print(json.dumps({"case": case.name, "fold_hz": fold_hz, "tract_hz": tract_hz}))
     else:
@@ -38,16 +85,35 @@ def _cmd_figure(args) -> int:
     import voxrs
     from voxrs.figures import model_figure
 
+    out = _check_output("--out", args.out)
     case = voxrs.load_case(args.case)
-    model_figure(case, path=args.out)
-    print(f"wrote {args.out}")
+    model_figure(case, path=out)
+    print(f"wrote {out}")
     return 0
+
+
+def _version() -> str:
+    from voxrs import _core
+
+    return _core.__version__
+
+
+class _VersionAction(argparse.Action):
+    """``--version``, importing the extension only when asked."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kw):
+        super().__init__(option_strings, dest=dest, nargs=0, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"voxrs {_version()}")
+        parser.exit(0)
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="voxrs", description="Finite-element simulation of voice production."
     )
+    p.add_argument("--version", action=_VersionAction, help="print the version and exit")
     sub = p.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="version and thread count")
     info.add_argument("--json", action="store_true", help="print one JSON object")
@@ -58,10 +124,16 @@ def build_parser() -> argparse.ArgumentParser:
     modal.add_argument("case", help="case file (TOML)")
     modal.add_argument("--json", action="store_true", help="print one JSON object")
     modal.add_argument(
-        "--fold-modes", type=int, default=None, help="number of fold modes (default: the case's)"
+        "--fold-modes",
+        type=int,
+        default=None,
+        help="number of fold modes, 1 to 50 (default: the case's output.fold_modes)",
     )
     modal.add_argument(
-        "--formants", type=int, default=None, help="number of formants (default: the case's)"
+        "--formants",
+        type=int,
+        default=None,
+        help="number of formants, 1 to 50 (default: the case's output.formants)",
     )
     modal.set_defaults(func=_cmd_modal)
     figure = sub.add_parser(
@@ -69,21 +141,57 @@ def build_parser() -> argparse.ArgumentParser:
         help="figure of the whole model and of the glottal region (like the paper's Fig. 1)",
     )
     figure.add_argument("case", help="case file (TOML)")
-    figure.add_argument("--out", default="model.png", help="output image (PNG, PDF, SVG)")
+    figure.add_argument("--out", default="model.png", help="output image (.png, .pdf, .svg, ...)")
     figure.set_defaults(func=_cmd_figure)
     return p
 
 
-def main(argv=None) -> int:
-    from voxrs import VoxrsError
+def _error(msg: str) -> None:
+    # One line: a message with line breaks (a multi-error case report) is joined.
+    print("voxrs: error: " + " ".join(str(msg).split("\n")), file=sys.stderr)
 
-    parser = build_parser()
-    args = parser.parse_args(argv)
+
+def main(argv=None) -> int:
     try:
-        return int(args.func(args) or 0)
-    except VoxrsError as e:
-        print(f"voxrs: error: {e}", file=sys.stderr)
-        return 2
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        from voxrs import VoxrsError
+
+        try:
+            return int(args.func(args) or 0)
+        except (UsageError, VoxrsError) as e:
+            _error(str(e))
+            return EXIT_USAGE
+        except OSError as e:
+            # Writing an output that passed the checks can still fail (disk full).
+            _error(f"{e.strerror or e}: {e.filename or ''}".rstrip(": "))
+            return EXIT_USAGE
+    except KeyboardInterrupt:
+        _ignore_further_interrupts()
+        print("voxrs: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except SystemExit:
+        raise
+    except BaseException as e:  # a bug (PanicException is a BaseException)
+        if os.environ.get("VOXRS_DEBUG"):
+            raise
+        msg = " ".join(str(e).split("\n"))
+        print(
+            f"voxrs: internal error: {type(e).__name__}: {msg} "
+            "(please report it; VOXRS_DEBUG=1 shows the traceback)",
+            file=sys.stderr,
+        )
+        return 1
+
+
+def _ignore_further_interrupts() -> None:
+    """A second Ctrl-C while exiting must not print a traceback."""
+    import signal
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except (ValueError, OSError):  # not the main thread
+        pass
 
 
 if __name__ == "__main__":

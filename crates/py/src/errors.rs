@@ -55,6 +55,7 @@ pub fn fem_err(e: FemError) -> PyErr {
         FemError::InvalidInput(_) => InputError::new_err(msg),
         FemError::LinearSolver(_) => SolverError::new_err(msg),
         FemError::NewtonDiverged { .. } | FemError::Eigen(_) => ConvergenceError::new_err(msg),
+        FemError::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(msg),
     }
 }
 
@@ -67,5 +68,42 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CaseError", py.get_type::<CaseError>())?;
     m.add("SolverError", py.get_type::<SolverError>())?;
     m.add("ConvergenceError", py.get_type::<ConvergenceError>())?;
+    let code = PyModule::from_code(
+        py,
+        NAMED_DICT,
+        c"voxrs/_named_dict.py",
+        c"voxrs._named_dict",
+    )?;
+    let class = code.getattr("make")?.call1((py.get_type::<MeshError>(),))?;
+    m.add("_NamedDict", class)?;
     Ok(())
+}
+
+/// A dict of a mesh's named things (tags, node sets, regions) whose missing keys raise
+/// `voxrs.MeshError` with the known names, like `Mesh.tag_nodes` does, not `KeyError`.
+const NAMED_DICT: &std::ffi::CStr = c"
+def make(MeshError):
+    class NamedDict(dict):
+        def __init__(self, what, items):
+            super().__init__(items)
+            self.what = what
+
+        def __missing__(self, key):
+            known = ', '.join(repr(k) for k in self) or 'none'
+            raise MeshError(f'no {self.what} {key!r} in the mesh; known: {known}')
+
+    NamedDict.__module__ = 'voxrs'
+    NamedDict.__qualname__ = 'NamedDict'
+    return NamedDict
+";
+
+/// `{name: value}` as a dict whose missing keys raise `voxrs.MeshError` (see `NAMED_DICT`).
+pub fn named_dict<'py>(
+    d: Bound<'py, pyo3::types::PyDict>,
+    what: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let py = d.py();
+    py.import("voxrs._core")?
+        .getattr("_NamedDict")?
+        .call1((what, d))
 }

@@ -3,9 +3,12 @@
 //! Conversion only: options and boundary conditions from Python values, fields to
 //! numpy arrays, errors to the voxrs exception hierarchy. Stepping releases the GIL.
 
+use crate::convert::{check_shape, count_i64, f64_array, i64_array};
 use crate::errors::{fem_err, InputError, MeshError};
+use crate::interrupt::interruptible;
 use crate::mesh::PyMesh;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::ndarray::Ix2;
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::Arc;
@@ -218,17 +221,17 @@ impl PyFlowSimulation {
 
     /// Advances ``n`` time steps (the GIL is released); returns the last step's report.
     #[pyo3(signature = (n=1))]
-    fn step<'py>(&mut self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyDict>> {
+    fn step<'py>(&mut self, py: Python<'py>, n: i64) -> PyResult<Bound<'py, PyDict>> {
+        let n = count_i64(n, "FlowSimulation.step: n", 1, 100_000_000)?;
         let inner = &mut self.inner;
-        let rep = py
-            .detach(|| {
-                let mut last = StepReport::default();
-                for _ in 0..n {
-                    last = inner.step()?;
-                }
-                Ok::<_, FlowError>(last)
-            })
-            .map_err(flow_err)?;
+        let rep = interruptible(py, "the flow steps", || {
+            let mut last = StepReport::default();
+            for _ in 0..n {
+                voxrs_fem::interrupt::check().map_err(fem_err)?;
+                last = inner.step().map_err(flow_err)?;
+            }
+            Ok(last)
+        })?;
         report_dict(py, &rep)
     }
 
@@ -325,26 +328,32 @@ impl PyFlowSimulation {
         array2(py, f, 2)
     }
     /// Forces v = 0 on these nodes from the next step on (glottal closure).
-    fn set_zero_velocity_nodes(&mut self, nodes: PyReadonlyArray1<'_, i64>) -> PyResult<()> {
+    fn set_zero_velocity_nodes(&mut self, nodes: &Bound<'_, PyAny>) -> PyResult<()> {
+        let what = "set_zero_velocity_nodes: nodes";
+        let nodes = i64_array(nodes, what)?;
+        check_shape(&nodes, what, "(k,)", 1, None)?;
         let v: Vec<usize> = nodes
-            .as_slice()?
+            .as_array()
             .iter()
             .map(|&i| {
-                usize::try_from(i)
-                    .map_err(|_| InputError::new_err(format!("node index {i} is negative")))
+                usize::try_from(i).map_err(|_| {
+                    InputError::new_err(format!(
+                        "{what}: got node index {i}; allowed: indices >= 0"
+                    ))
+                })
             })
             .collect::<PyResult<_>>()?;
         self.inner.set_zero_velocity_nodes(&v).map_err(flow_err)
     }
     /// Node positions [m] at the end of the next step (mesh motion), shape (n_nodes, 2).
-    fn set_next_coordinates(&mut self, coords: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
-        let a = coords.as_array();
-        if a.ncols() != 2 {
-            return Err(InputError::new_err(format!(
-                "coordinates must have 2 columns, got {}",
-                a.ncols()
-            )));
-        }
+    fn set_next_coordinates(&mut self, coords: &Bound<'_, PyAny>) -> PyResult<()> {
+        let what = "set_next_coordinates: coords";
+        let coords = f64_array(coords, what)?;
+        check_shape(&coords, what, "(n_nodes, 2)", 2, Some(&[2]))?;
+        let a = coords
+            .as_array()
+            .into_dimensionality::<Ix2>()
+            .map_err(|e| InputError::new_err(e.to_string()))?;
         let c: Vec<[f64; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
         self.inner.set_next_coordinates(&c).map_err(flow_err)
     }

@@ -1,8 +1,10 @@
 //! The `voxrs._core` extension module. It converts types and errors and holds no
 //! numerics: everything it exposes is implemented in the numeric crates.
 
+mod convert;
 mod errors;
 mod flow;
+mod interrupt;
 mod mesh;
 mod phonation;
 mod solid;
@@ -17,7 +19,8 @@ fn num_threads() -> usize {
 
 /// Sets the number of threads once, before any parallel work.
 #[pyfunction]
-fn set_num_threads(n: usize) -> PyResult<()> {
+fn set_num_threads(n: &Bound<'_, PyAny>) -> PyResult<()> {
+    let n = convert::count(n, "set_num_threads: n", 1, 1024)?;
     voxrs_fem::assembly::init_thread_pool(n).map_err(errors::fem_err)
 }
 
@@ -38,9 +41,9 @@ fn bench_fem_core<'py>(
     Bound<'py, numpy::PyArray1<f64>>,
     Bound<'py, numpy::PyArray1<f64>>,
 )> {
-    let (t, a, rhs) = py
-        .detach(|| voxrs_fem::bench::fluid_like_system(nx, ny, repeats))
-        .map_err(errors::fem_err)?;
+    let (t, a, rhs) = interrupt::interruptible(py, "the core benchmark", || {
+        voxrs_fem::bench::fluid_like_system(nx, ny, repeats).map_err(errors::fem_err)
+    })?;
     let d = pyo3::types::PyDict::new(py);
     d.set_item("n_cells", t.n_cells)?;
     d.set_item("n_dofs", t.n_dofs)?;
@@ -66,6 +69,9 @@ fn bench_fem_core<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // Load numpy's C API now, inside the import: loaded lazily on the first array, an
+    // import interrupted by Ctrl-C there would surface as a panic of rust-numpy.
+    let _ = numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
     errors::register(m)?;
     m.add_class::<mesh::PyMesh>()?;
     flow::register(m)?;

@@ -1,7 +1,10 @@
 //! `voxrs.Mesh`: a validated mesh with cached read-only numpy arrays.
 
-use crate::errors::{fem_err, InputError};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use crate::convert::{check_shape, count, f64_array, i64_array};
+use crate::errors::{fem_err, named_dict, InputError};
+use crate::interrupt::interruptible;
+use numpy::ndarray::Ix2;
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::Arc;
@@ -73,31 +76,43 @@ impl PyMesh {
     #[pyo3(signature = (nodes, cells, regions=None))]
     fn new(
         py: Python<'_>,
-        nodes: PyReadonlyArray2<'_, f64>,
-        cells: PyReadonlyArray2<'_, i64>,
-        regions: Option<PyReadonlyArray1<'_, i64>>,
+        nodes: &Bound<'_, PyAny>,
+        cells: &Bound<'_, PyAny>,
+        regions: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let na = nodes.as_array();
-        if na.ncols() != 2 {
+        let nodes = f64_array(nodes, "Mesh: nodes")?;
+        check_shape(&nodes, "Mesh: nodes", "(n_nodes, 2)", 2, Some(&[2]))?;
+        let na = nodes
+            .as_array()
+            .into_dimensionality::<Ix2>()
+            .map_err(|e| InputError::new_err(e.to_string()))?;
+        if let Some(bad) = na.iter().position(|v| !v.is_finite()) {
             return Err(InputError::new_err(format!(
-                "nodes must have shape (n, 2), got (n, {})",
-                na.ncols()
+                "Mesh: nodes: coordinate {} of node {} is {}; allowed: finite numbers",
+                bad % 2,
+                bad / 2,
+                na.iter().nth(bad).copied().unwrap_or(f64::NAN)
             )));
         }
         let pts: Vec<[f64; 2]> = na.rows().into_iter().map(|r| [r[0], r[1]]).collect();
-        let ca = cells.as_array();
-        if ![3, 4, 6, 9].contains(&ca.ncols()) {
-            return Err(InputError::new_err(format!(
-                "cells must have 3, 4, 6 or 9 columns, got {}",
-                ca.ncols()
-            )));
-        }
-        let mut list = Vec::with_capacity(ca.nrows());
+        let cells = i64_array(cells, "Mesh: cells")?;
+        check_shape(
+            &cells,
+            "Mesh: cells",
+            "(n_cells, 3, 4, 6 or 9), -1 padded",
+            2,
+            Some(&[3, 4, 6, 9]),
+        )?;
+        let ca = cells
+            .as_array()
+            .into_dimensionality::<Ix2>()
+            .map_err(|e| InputError::new_err(e.to_string()))?;
+        let mut list = Vec::with_capacity(ca.shape()[0]);
         for (i, r) in ca.rows().into_iter().enumerate() {
             let v: Vec<i64> = r.iter().copied().filter(|&x| x >= 0).collect();
             if v.len() != r.len() && r.iter().take(v.len()).any(|&x| x < 0) {
                 return Err(InputError::new_err(format!(
-                    "cell {i}: -1 padding only at the end"
+                    "Mesh: cells: row {i} has -1 padding before a node index; allowed: -1 only at the end of a row"
                 )));
             }
             let kind = match v.len() {
@@ -107,7 +122,7 @@ impl PyMesh {
                 9 => CellKind::Quad9,
                 k => {
                     return Err(InputError::new_err(format!(
-                        "cell {i} has {k} nodes (3, 4, 6 or 9 allowed)"
+                        "Mesh: cells: row {i} has {k} node indices; allowed: 3, 4, 6 or 9 (tri3, quad4, tri6, quad9)"
                     )))
                 }
             };
@@ -115,12 +130,15 @@ impl PyMesh {
         }
         let regs: Vec<u32> = match regions {
             Some(r) => {
+                let r = i64_array(r, "Mesh: regions")?;
+                check_shape(&r, "Mesh: regions", "(n_cells,)", 1, None)?;
                 let r = r.as_array();
                 let mut out = Vec::with_capacity(r.len());
                 for (i, &x) in r.iter().enumerate() {
                     if x < 0 || x > u32::MAX as i64 {
                         return Err(InputError::new_err(format!(
-                            "region id {x} of cell {i} out of range"
+                            "Mesh: regions: got {x} for cell {i}; allowed: integers from 0 to {}",
+                            u32::MAX
                         )));
                     }
                     out.push(x as u32);
@@ -140,8 +158,8 @@ impl PyMesh {
     #[pyo3(signature = (nx, ny, origin=(0.0, 0.0), size=(1.0, 1.0), kind="quad"))]
     fn rectangle(
         py: Python<'_>,
-        nx: usize,
-        ny: usize,
+        nx: &Bound<'_, PyAny>,
+        ny: &Bound<'_, PyAny>,
         origin: (f64, f64),
         size: (f64, f64),
         kind: &str,
@@ -153,12 +171,16 @@ impl PyMesh {
             "tri6" => CellKind::Tri6,
             other => {
                 return Err(InputError::new_err(format!(
-                    "kind must be 'quad', 'tri', 'quad9' or 'tri6', got '{other}'"
+                    "Mesh.rectangle: kind: got '{other}'; allowed: 'quad', 'tri', 'quad9', 'tri6'"
                 )))
             }
         };
-        let m = structured_rectangle(nx, ny, [origin.0, origin.1], [size.0, size.1], k)
-            .map_err(fem_err)?;
+        let max = voxrs_fem::mesh::MAX_RECTANGLE_CELLS;
+        let nx = count(nx, "Mesh.rectangle: nx", 1, max)?;
+        let ny = count(ny, "Mesh.rectangle: ny", 1, max)?;
+        let m = interruptible(py, "Mesh.rectangle", || {
+            structured_rectangle(nx, ny, [origin.0, origin.1], [size.0, size.1], k).map_err(fem_err)
+        })?;
         PyMesh::from_mesh(py, m)
     }
 
@@ -185,12 +207,12 @@ impl PyMesh {
     }
     /// Region names by id.
     #[getter]
-    fn region_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn region_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let d = PyDict::new(py);
         for (k, v) in self.inner.region_names() {
             d.set_item(*k, v)?;
         }
-        Ok(d)
+        named_dict(d, "region id")
     }
     /// Boundary tag names.
     #[getter]
@@ -200,7 +222,7 @@ impl PyMesh {
     /// Tagged boundary edges by tag: ``{name: array (k, 2) of node pairs}``, oriented with
     /// the domain on the left.
     #[getter]
-    fn tags<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn tags<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let d = PyDict::new(py);
         for name in self.inner.tag_names() {
             let e = self.inner.edges_with_tag(name).map_err(fem_err)?;
@@ -211,7 +233,7 @@ impl PyMesh {
             let arr = readonly(PyArray1::from_vec(py, flat).reshape([e.len(), 2])?)?;
             d.set_item(name, arr)?;
         }
-        Ok(d)
+        named_dict(d, "boundary tag")
     }
     /// Nodes on the edges of boundary tag ``name`` (sorted).
     fn tag_nodes<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<i64>>> {
@@ -223,7 +245,7 @@ impl PyMesh {
     }
     /// Named node sets: ``{name: array of node indices}``.
     #[getter]
-    fn node_sets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn node_sets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let d = PyDict::new(py);
         for (k, v) in self.inner.node_sets() {
             d.set_item(
@@ -231,7 +253,7 @@ impl PyMesh {
                 PyArray1::from_vec(py, v.iter().map(|&x| x as i64).collect()),
             )?;
         }
-        Ok(d)
+        named_dict(d, "node set")
     }
     /// Number of nodes.
     #[getter]

@@ -2,11 +2,13 @@
 //! `voxrs.CaseError`), the built-in meshes as `voxrs.Mesh`, probes, and the modal
 //! analyses of fold and tract. Conversion only; the numerics are in Rust crates.
 
-use crate::errors::{fem_err, CaseError, InputError, MeshError, VoxrsError};
+use crate::convert::count;
+use crate::errors::{fem_err, CaseError, InputError, MeshError};
+use crate::interrupt::interruptible_owned;
 use crate::mesh::PyMesh;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use voxrs_phonation::case::Case;
+use voxrs_phonation::case::{Case, MODAL_COUNT_RANGE};
 use voxrs_phonation::modal::{fold_frequencies_of_mesh, tract_formants_of_mesh};
 use voxrs_phonation::model::PhonationModel;
 use voxrs_phonation::PhonationError;
@@ -23,22 +25,14 @@ pub fn phon_err(e: PhonationError) -> PyErr {
     }
 }
 
-/// Runs `f`, turning a panic (a bug, never expected) into `voxrs.VoxrsError`, so none
-/// crosses into Python.
-fn guarded<T>(what: &str, f: impl FnOnce() -> Result<T, PhonationError>) -> PyResult<T> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
-        Ok(r) => r.map_err(phon_err),
-        Err(p) => {
-            let msg = p
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| p.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            Err(VoxrsError::new_err(format!(
-                "internal error in {what}: {msg}"
-            )))
-        }
-    }
+/// Runs `f` on its own data so that Ctrl-C stops it within about a second and no panic
+/// crosses into Python (`what` names it in the message of a panic).
+fn guarded<T: Send + 'static>(
+    py: Python<'_>,
+    what: &str,
+    f: impl FnOnce() -> Result<T, PhonationError> + Send + 'static,
+) -> PyResult<T> {
+    interruptible_owned(py, what, f, phon_err)
 }
 
 /// A validated case file (the Rust side of ``voxrs.load_case``).
@@ -102,7 +96,8 @@ impl PyCase {
 /// ``air`` (``voxrs.Mesh`` each) and ``probes`` (``{name: (x, y)}`` in metres).
 #[pyfunction]
 fn build_phonation_meshes<'py>(py: Python<'py>, case: &PyCase) -> PyResult<Bound<'py, PyDict>> {
-    let model = py.detach(|| guarded("meshing", || PhonationModel::build(&case.inner)))?;
+    let case = case.inner.clone();
+    let model = guarded(py, "meshing", move || PhonationModel::build(&case))?;
     let d = PyDict::new(py);
     let probes = PyDict::new(py);
     for p in &model.air.probes {
@@ -122,32 +117,41 @@ fn build_phonation_meshes<'py>(py: Python<'py>, case: &PyCase) -> PyResult<Bound
 /// epithelium, SLP, ligament, muscle; a tag ending in ``clamped``) with the case's
 /// layer materials.
 #[pyfunction]
-fn fold_frequencies(py: Python<'_>, mesh: &PyMesh, case: &PyCase, n: usize) -> PyResult<Vec<f64>> {
-    if n == 0 {
-        return Err(InputError::new_err("n must be >= 1"));
-    }
+fn fold_frequencies(
+    py: Python<'_>,
+    mesh: &PyMesh,
+    case: &PyCase,
+    n: &Bound<'_, PyAny>,
+) -> PyResult<Vec<f64>> {
+    let (lo, hi) = MODAL_COUNT_RANGE;
+    let n = count(
+        n,
+        "fold_frequencies: n (fold modes)",
+        lo as usize,
+        hi as usize,
+    )?;
     let mats = case.inner.layer_materials();
     let m = mesh.inner.clone();
-    py.detach(|| {
-        guarded("the fold modal analysis", || {
-            fold_frequencies_of_mesh(&m, &mats, n)
-        })
+    guarded(py, "the fold modal analysis", move || {
+        fold_frequencies_of_mesh(&m, &mats, n)
     })
 }
 
 /// The lowest ``n`` formants (Hz) of an air mesh (its ``supraglottal`` region if it
 /// has one; ``p = 0`` on the ``outlet`` tag) at the case's sound speed.
 #[pyfunction]
-fn tract_formants(py: Python<'_>, mesh: &PyMesh, case: &PyCase, n: usize) -> PyResult<Vec<f64>> {
-    if n == 0 {
-        return Err(InputError::new_err("n must be >= 1"));
-    }
+fn tract_formants(
+    py: Python<'_>,
+    mesh: &PyMesh,
+    case: &PyCase,
+    n: &Bound<'_, PyAny>,
+) -> PyResult<Vec<f64>> {
+    let (lo, hi) = MODAL_COUNT_RANGE;
+    let n = count(n, "tract_formants: n (formants)", lo as usize, hi as usize)?;
     let c = case.inner.air.sound_speed_m_s;
     let m = mesh.inner.clone();
-    py.detach(|| {
-        guarded("the tract modal analysis", || {
-            tract_formants_of_mesh(&m, c, n)
-        })
+    guarded(py, "the tract modal analysis", move || {
+        tract_formants_of_mesh(&m, c, n)
     })
 }
 
@@ -190,6 +194,7 @@ fn tube_resonances(
 /// Registers the phonation classes and functions.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCase>()?;
+    m.add("MODAL_COUNT_RANGE", MODAL_COUNT_RANGE)?;
     m.add_function(wrap_pyfunction!(build_phonation_meshes, m)?)?;
     m.add_function(wrap_pyfunction!(fold_frequencies, m)?)?;
     m.add_function(wrap_pyfunction!(tract_formants, m)?)?;

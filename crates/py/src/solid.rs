@@ -3,11 +3,11 @@
 //! only: dicts and numpy arrays in, numpy arrays out, errors through `fem_err`; the GIL
 //! is released while Rust computes.
 
+use crate::convert::{count, count_i64, f64_array, fmt_shape};
 use crate::errors::{fem_err, InputError};
+use crate::interrupt::interruptible;
 use crate::mesh::PyMesh;
-use numpy::{
-    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use voxrs_fem::newton::NewtonOptions;
@@ -24,19 +24,32 @@ fn nodal_array<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyArray2<
     PyArray1::from_vec(py, v.to_vec()).reshape([v.len() / 2, 2])
 }
 
-/// Array (n_nodes, 2) or (2 n_nodes,) -> interleaved dof vector.
-fn dof_vector(a: PyReadonlyArrayDyn<'_, f64>, n_dofs: usize, what: &str) -> PyResult<Vec<f64>> {
+/// Array (n_nodes, 2) or (2 n_nodes,) -> interleaved dof vector (converted to float64
+/// when lossless; see `convert`).
+fn dof_vector(obj: &Bound<'_, PyAny>, n_dofs: usize, what: &str) -> PyResult<Vec<f64>> {
+    let a = f64_array(obj, what)?;
     let shape = a.shape().to_vec();
     let ok = (shape.len() == 2 && shape[0] * 2 == n_dofs && shape[1] == 2)
         || (shape.len() == 1 && shape[0] == n_dofs);
     if !ok {
         return Err(InputError::new_err(format!(
-            "{what} must have shape ({}, 2) or ({n_dofs},), got {shape:?}",
+            "{what}: got an array of shape {}; allowed: shape ({}, 2) or ({n_dofs},)",
+            fmt_shape(&shape),
             n_dofs / 2
         )));
     }
-    Ok(a.as_array().iter().copied().collect())
+    let v: Vec<f64> = a.as_array().iter().copied().collect();
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(InputError::new_err(format!(
+            "{what}: entry {i} is {}; allowed: finite numbers",
+            v[i]
+        )));
+    }
+    Ok(v)
 }
+
+/// The most Newton iterations, load steps or time steps one call accepts.
+const MAX_STEPS: usize = 100_000_000;
 
 fn components(obj: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
     if let Ok(s) = obj.extract::<String>() {
@@ -245,8 +258,8 @@ impl PySolidModel {
             .map_err(fem_err)
     }
     /// Sets external nodal forces [N/m], shape (n_nodes, 2) or (2 n_nodes,).
-    fn set_nodal_forces(&mut self, forces: PyReadonlyArrayDyn<'_, f64>) -> PyResult<()> {
-        let f = dof_vector(forces, self.inner.n_dofs(), "nodal forces")?;
+    fn set_nodal_forces(&mut self, forces: &Bound<'_, PyAny>) -> PyResult<()> {
+        let f = dof_vector(forces, self.inner.n_dofs(), "set_nodal_forces: forces")?;
         self.inner.set_nodal_forces(&f).map_err(fem_err)
     }
 
@@ -258,15 +271,19 @@ impl PySolidModel {
     fn static_solve<'py>(
         &mut self,
         py: Python<'py>,
-        load_steps: usize,
-        max_iterations: usize,
+        load_steps: i64,
+        max_iterations: i64,
         rtol: f64,
         line_search: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let load_steps = count_i64(load_steps, "static_solve: load_steps", 1, MAX_STEPS)?;
+        let max_iterations =
+            count_i64(max_iterations, "static_solve: max_iterations", 1, MAX_STEPS)?;
         let opts = newton_options(max_iterations, rtol, line_search);
         let (inner, u) = (&mut self.inner, &mut self.displacement);
-        py.detach(|| solve_static(inner, u, load_steps, opts))
-            .map_err(fem_err)?;
+        interruptible(py, "the static solve", || {
+            solve_static(inner, u, load_steps, opts).map_err(fem_err)
+        })?;
         nodal_array(py, &self.displacement)
     }
 
@@ -279,7 +296,7 @@ impl PySolidModel {
     /// Sets the displacement state (n_nodes, 2) [m] (start of a static solve, or the
     /// state about which ``modal(prestressed=True)`` linearizes).
     #[setter]
-    fn set_displacement(&mut self, u: PyReadonlyArrayDyn<'_, f64>) -> PyResult<()> {
+    fn set_displacement(&mut self, u: &Bound<'_, PyAny>) -> PyResult<()> {
         self.displacement = dof_vector(u, self.inner.n_dofs(), "displacement")?;
         Ok(())
     }
@@ -291,19 +308,19 @@ impl PySolidModel {
     fn modal<'py>(
         &mut self,
         py: Python<'py>,
-        n_modes: usize,
+        n_modes: &Bound<'_, PyAny>,
         prestressed: bool,
     ) -> PyResult<ModalArrays<'py>> {
+        let n_modes = count(n_modes, "modal: n_modes", 1, self.inner.n_dofs().max(1))?;
         let (inner, u) = (&mut self.inner, &self.displacement);
-        let modes = py
-            .detach(|| {
-                if prestressed {
-                    modal::natural_frequencies_at(inner, u, n_modes)
-                } else {
-                    modal::natural_frequencies(inner, n_modes)
-                }
-            })
-            .map_err(fem_err)?;
+        let modes = interruptible(py, "the modal analysis", || {
+            if prestressed {
+                modal::natural_frequencies_at(inner, u, n_modes)
+            } else {
+                modal::natural_frequencies(inner, n_modes)
+            }
+            .map_err(fem_err)
+        })?;
         let nn = modes.n_dofs / 2;
         let k = modes.n_modes();
         let shapes = PyArray1::from_vec(py, modes.shapes).reshape([k, nn, 2])?;
@@ -317,7 +334,7 @@ impl PySolidModel {
     fn stresses<'py>(
         &self,
         py: Python<'py>,
-        u: Option<PyReadonlyArrayDyn<'_, f64>>,
+        u: Option<&Bound<'_, PyAny>>,
         at: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
         let u = match u {
@@ -347,12 +364,13 @@ impl PySolidModel {
         py: Python<'_>,
         dt: f64,
         alpha: f64,
-        u0: Option<PyReadonlyArrayDyn<'_, f64>>,
-        v0: Option<PyReadonlyArrayDyn<'_, f64>>,
-        max_iterations: usize,
+        u0: Option<&Bound<'_, PyAny>>,
+        v0: Option<&Bound<'_, PyAny>>,
+        max_iterations: i64,
         rtol: f64,
         line_search: bool,
     ) -> PyResult<PySolidTransient> {
+        let max_iterations = count_i64(max_iterations, "transient: max_iterations", 1, MAX_STEPS)?;
         let n = self.inner.n_dofs();
         let u = match u0 {
             Some(a) => dof_vector(a, n, "u0")?,
@@ -393,7 +411,7 @@ impl PySolidTransient {
     /// Advances one step; returns ``{"newton_iterations", "residual_history"}``.
     fn step<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let inner = &mut self.inner;
-        let rep = py.detach(|| inner.step()).map_err(fem_err)?;
+        let rep = interruptible(py, "the time step", || inner.step().map_err(fem_err))?;
         self.last_iterations = rep.newton_iterations;
         let d = PyDict::new(py);
         d.set_item("newton_iterations", rep.newton_iterations)?;
@@ -402,14 +420,15 @@ impl PySolidTransient {
     }
 
     /// Advances ``n_steps`` steps in Rust; returns the Newton iterations of each step.
-    fn run(&mut self, py: Python<'_>, n_steps: usize) -> PyResult<Vec<usize>> {
+    fn run(&mut self, py: Python<'_>, n_steps: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+        let n_steps = count(n_steps, "run: n_steps", 0, MAX_STEPS)?;
         let inner = &mut self.inner;
-        py.detach(|| {
+        interruptible(py, "the time steps", || {
             (0..n_steps)
                 .map(|_| inner.step().map(|r| r.newton_iterations))
                 .collect::<voxrs_fem::Result<Vec<usize>>>()
+                .map_err(fem_err)
         })
-        .map_err(fem_err)
     }
 
     /// Time [s].
@@ -458,9 +477,9 @@ impl PySolidTransient {
         stress_dict(py, &s)
     }
     /// Sets the external nodal forces [N/m] acting at the end of the next step.
-    fn set_nodal_forces(&mut self, forces: PyReadonlyArrayDyn<'_, f64>) -> PyResult<()> {
+    fn set_nodal_forces(&mut self, forces: &Bound<'_, PyAny>) -> PyResult<()> {
         let n = self.inner.model().n_dofs();
-        let f = dof_vector(forces, n, "nodal forces")?;
+        let f = dof_vector(forces, n, "set_nodal_forces: forces")?;
         self.inner.model_mut().set_nodal_forces(&f).map_err(fem_err)
     }
     /// Changes pressure load ``index`` [Pa] for the next step.
@@ -498,7 +517,7 @@ impl PySolidTransient {
             let v = state
                 .get_item(k)?
                 .ok_or_else(|| InputError::new_err(format!("state has no '{k}'")))?;
-            dof_vector(v.extract::<PyReadonlyArrayDyn<'_, f64>>()?, n, k)
+            dof_vector(&v, n, &format!("restore_state: state['{k}']"))
         };
         let t: f64 = state
             .get_item("t")?
