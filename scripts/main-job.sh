@@ -3,16 +3,40 @@
 # shipped [i:] case on its defaults. Until the coupled simulation exists, that is what the
 # project can compute for the case: the vocal fold's natural frequencies and the vocal
 # tract's formants (`voxrs modal`), and the figure of the model. Output goes to ./out.
+#
+# It says what it is doing: a line per stage, and the build's own progress (cargo's
+# "Compiling ..." lines; the first build takes several minutes on 2 cores).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+root=$(pwd)
+start=$(date +%s)
+stage() { echo "== [main job +$(( $(date +%s) - start ))s] $*"; }
+
+stage "1/5 Python environment in $root/.venv"
 python3 -m venv .venv
 # shellcheck disable=SC1091
 . .venv/bin/activate
 python -m pip install -q --upgrade pip
-python -m pip install -q .
+stage "2/5 installing the build tool and the runtime dependencies (maturin, numpy, matplotlib)"
+python -m pip install -q "maturin>=1.5,<2" "numpy>=1.22" "matplotlib>=3.5"
+stage "3/5 building voxrs (Rust, release profile; cargo's progress follows)"
+rm -rf "$root/dist"
+maturin build --release --locked -o "$root/dist"
+stage "4/5 installing the wheel"
+python -m pip install -q --force-reinstall --no-deps "$root"/dist/voxrs-*.whl
+stage "5/5 running cases/vowel_i.toml (the coupled simulation is not implemented yet: modal analysis and the model figure)"
 mkdir -p out
-echo "voxrs: the coupled simulation is not implemented yet; running the modal analysis of cases/vowel_i.toml"
 voxrs modal cases/vowel_i.toml
 voxrs modal cases/vowel_i.toml --json > out/vowel_i_modal.json
 voxrs figure cases/vowel_i.toml --out out/vowel_i_model.png
-echo "wrote out/vowel_i_modal.json and out/vowel_i_model.png"
+stage "done: wrote out/vowel_i_modal.json and out/vowel_i_model.png"
+cat <<EOF
+
+To run voxrs yourself, activate the environment it was installed into:
+
+    . $root/.venv/bin/activate
+    voxrs --help
+    voxrs modal cases/vowel_i.toml
+
+or call it without activating: $root/.venv/bin/voxrs modal cases/vowel_i.toml
+EOF
