@@ -277,7 +277,7 @@ mod tests {
         assert_eq!(i.areas_m2.len(), 44);
         assert!((i.length() - 44.0 * 0.384e-2).abs() < 1e-12);
         assert!((i.max_area() - 5.26e-4).abs() < 1e-12);
-        // w_max for /i/ (REFERENCE-DATA 3: 22.09 mm).
+        // w_max for /i/ (docs/references.md R3: 22.09 mm).
         assert!((i.default_max_width() - 22.09e-3).abs() < 0.01e-3);
         assert!(AreaFunction::shipped("story2008_o").is_err());
     }

@@ -51,7 +51,7 @@ pub struct LayerThickness {
 
 impl Default for LayerThickness {
     /// Epithelium 0.05 mm and SLP 1.00 mm (paper, Table 1); ligament 0.55 mm, our
-    /// choice (unpublished; REFERENCE-DATA 2: 0.5-0.6 mm is what 70.65/142.54 Hz imply).
+    /// choice (unpublished; docs/references.md R2: 0.5-0.6 mm is what 70.65/142.54 Hz imply).
     fn default() -> Self {
         LayerThickness {
             epithelium_m: 0.05e-3,

@@ -41,7 +41,7 @@ pub struct M5Params {
 }
 
 impl Default for M5Params {
-    /// The paper's fold (Table 1 and REFERENCE-DATA 2): T = 3 mm, R_o = 0.987 mm,
+    /// The paper's fold (Table 1 and docs/references.md R2): T = 3 mm, R_o = 0.987 mm,
     /// psi = 0, theta = 40 deg, D_VF = 9 mm, glottal gap 0.2 mm.
     fn default() -> Self {
         M5Params {

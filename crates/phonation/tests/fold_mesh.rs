@@ -66,7 +66,7 @@ fn fold_dimensions_and_layer_thicknesses_match_the_parameters() {
     );
     assert!((depth - params.depth_m).abs() / params.depth_m < 0.01);
     assert!((height - outline.height()).abs() / outline.height() < 0.01);
-    // The outline height of M5 with T = 3 mm, theta = 40 deg, D = 9 mm (REFERENCE-DATA 2).
+    // The outline height of M5 with T = 3 mm, theta = 40 deg, D = 9 mm (docs/references.md R2).
     assert!((outline.height() - 11.25e-3).abs() < 0.02e-3);
     assert!(
         (2400..=3000).contains(&mesh.n_cells()),

@@ -55,7 +55,7 @@ fn one_d(width: impl Fn(f64) -> f64, length: f64, c: f64) -> Vec<f64> {
 
 #[test]
 fn chain_matrix_reproduces_the_published_1d_resonances() {
-    // REFERENCE-DATA 3 (Story 2008 tables, lossless, c = 350 m/s, native length).
+    // docs/references.md R3 (Story 2008 tables, lossless, c = 350 m/s, native length).
     let cases = [
         ("story2008_i", [266.0, 2152.0, 3057.0]),
         ("story2008_a", [686.0, 1058.0, 3068.0]),
