@@ -45,6 +45,17 @@ def _solid():
     return model
 
 
+def _flow():
+    mesh = voxrs.Mesh.rectangle(4, 2, size=(4e-3, 1e-3))
+    conds = [
+        voxrs.flow.pressure("left", 0.01),
+        voxrs.flow.pressure("right", 0.0),
+        voxrs.flow.no_slip("top"),
+        voxrs.flow.no_slip("bottom"),
+    ]
+    return voxrs.FlowSimulation(mesh, conds, dt=1.0), mesh
+
+
 def _case():
     return voxrs.load_case(str(CASE))
 
@@ -370,6 +381,34 @@ PYTHON_API = [
         lambda: voxrs.load_case("nope.toml"),
         voxrs.CaseError,
         ["nope.toml", "cannot read"],
+    ),
+    (
+        "plot-flow-field",
+        "plot_flow_field(sim, mesh, field='colour')",
+        lambda: voxrs.plot_flow_field(*_flow(), field="colour"),
+        voxrs.InputError,
+        ["field: got 'colour'", "'pressure'"],
+    ),
+    (
+        "flow-steps-zero",
+        "sim.step(0)",
+        lambda: _flow()[0].step(0),
+        voxrs.InputError,
+        ["step: n: got 0", "from 1"],
+    ),
+    (
+        "flow-coordinates-shape",
+        "sim.set_next_coordinates(zeros((4, 3)))",
+        lambda: _flow()[0].set_next_coordinates(np.zeros((4, 3))),
+        voxrs.InputError,
+        ["coords", "shape (4, 3)", "(n_nodes, 2)"],
+    ),
+    (
+        "flow-zero-velocity-float",
+        "sim.set_zero_velocity_nodes([0.5])",
+        lambda: _flow()[0].set_zero_velocity_nodes([0.5]),
+        voxrs.InputError,
+        ["nodes", "float64", "integers"],
     ),
     (
         "plot-color-by",

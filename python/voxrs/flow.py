@@ -80,7 +80,9 @@ def plot_flow_field(
         "speed": lambda: np.linalg.norm(np.asarray(sim.velocity), axis=1),
     }
     if field not in values:
-        raise ValueError(f"field {field!r}; allowed: {sorted(values)}")
+        from voxrs._core import InputError
+
+        raise InputError(f"plot_flow_field: field: got {field!r}; allowed: {sorted(values)}")
     c = values[field]()
     tris: list[Sequence[int]] = []
     for cell, kind in zip(np.asarray(mesh.cells), np.asarray(mesh.cell_types)):
