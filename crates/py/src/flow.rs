@@ -129,6 +129,7 @@ impl PyFlowSimulation {
     #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=1.0, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14, gmres_guess_steps=2, split_factorization=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         mesh: &PyMesh,
         conditions: &Bound<'_, PyList>,
         model: &str,
@@ -215,7 +216,10 @@ impl PyFlowSimulation {
             })?;
             bcs.push(parse_condition(d)?);
         }
-        let inner = FlowSolver::new(mesh.inner.clone(), opts, bcs).map_err(flow_err)?;
+        let m = mesh.inner.clone();
+        let inner = interruptible(py, "building the flow solver", || {
+            FlowSolver::new(m, opts, bcs).map_err(flow_err)
+        })?;
         Ok(PyFlowSimulation { inner })
     }
 

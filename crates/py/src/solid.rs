@@ -187,9 +187,9 @@ impl PySolidModel {
             }
         };
         let py = mesh.py();
-        let inner = py
-            .detach(|| SolidModel::with_formulation(m, &mats, form))
-            .map_err(fem_err)?;
+        let inner = interruptible(py, "building the solid model", || {
+            SolidModel::with_formulation(m, &mats, form).map_err(fem_err)
+        })?;
         let n = inner.n_dofs();
         Ok(PySolidModel {
             inner,
@@ -341,16 +341,20 @@ impl PySolidModel {
             Some(a) => dof_vector(a, self.inner.n_dofs(), "u")?,
             None => self.displacement.clone(),
         };
+        let inner = &self.inner;
         let s = match at {
-            "cells" => py.detach(|| self.inner.cell_stresses(&u)),
-            "nodes" => py.detach(|| self.inner.nodal_stresses(&u)),
+            "cells" => interruptible(py, "the stresses", || {
+                inner.cell_stresses(&u).map_err(fem_err)
+            }),
+            "nodes" => interruptible(py, "the stresses", || {
+                inner.nodal_stresses(&u).map_err(fem_err)
+            }),
             other => {
                 return Err(InputError::new_err(format!(
                     "at = '{other}' is not allowed ('cells' or 'nodes')"
                 )))
             }
-        }
-        .map_err(fem_err)?;
+        }?;
         stress_dict(py, &s)
     }
 
@@ -389,9 +393,9 @@ impl PySolidModel {
             a: vec![0.0; n],
             t_s: 0.0,
         };
-        let inner = py
-            .detach(|| HhtIntegrator::new(model, state, opts))
-            .map_err(fem_err)?;
+        let inner = interruptible(py, "the transient integrator", || {
+            HhtIntegrator::new(model, state, opts).map_err(fem_err)
+        })?;
         Ok(PySolidTransient {
             inner,
             last_iterations: 0,
