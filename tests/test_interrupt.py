@@ -20,6 +20,13 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def _default_sigint():
+    # A shell without job control starts background jobs (and so this test run, when it
+    # is one) with SIGINT ignored, and Python keeps an ignored SIGINT ignored: give the
+    # child the default disposition, as a terminal's foreground command has.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.fixture(scope="module")
 def dense_case(tmp_path_factory):
     src = (ROOT / "cases" / "vowel_i.toml").read_text()
@@ -36,6 +43,7 @@ def test_sigint_ends_the_command_with_130_and_one_line(dense_case, delay_s):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_default_sigint,
     )
     time.sleep(delay_s)
     p.send_signal(signal.SIGINT)
@@ -63,7 +71,13 @@ except KeyboardInterrupt:
 small = voxrs.load_case({str(ROOT / "cases" / "vowel_i.toml")!r})
 print("after:", ["%.2f" % f for f in small.fold_frequencies()])
 """
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=_default_sigint,
+    )
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr and "Panic" not in r.stderr, r.stderr
     lines = r.stdout.splitlines()
