@@ -83,3 +83,47 @@ print("after:", ["%.2f" % f for f in small.fold_frequencies()])
     lines = r.stdout.splitlines()
     assert lines[0] == "interrupted", r.stdout
     assert lines[1] == "after: ['70.19', '147.16']", r.stdout
+
+
+def test_keyboard_interrupt_stops_flow_and_solid_time_stepping():
+    # Both loops would run for minutes; each Newton iteration's assembly checks the flag.
+    code = """
+import os, signal, threading, time
+import voxrs
+from voxrs import flow
+
+def interrupt_in(s):
+    threading.Timer(s, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+
+mesh = voxrs.Mesh.rectangle(60, 15, size=(4e-2, 1e-2))
+conds = [flow.pressure("left", 10.0), flow.pressure("right", 0.0),
+         flow.no_slip("top"), flow.no_slip("bottom")]
+sim = voxrs.FlowSimulation(mesh, conds, dt=1e-5)
+interrupt_in(0.5)
+try:
+    sim.step(1_000_000)
+    print("flow not interrupted")
+except KeyboardInterrupt:
+    done = sim.steps
+    sim.step(1)
+    print("flow interrupted", sim.steps == done + 1)
+solid = voxrs.SolidModel(voxrs.Mesh.rectangle(40, 8, size=(0.05, 0.01)),
+                         {0: {"E": 1e5, "nu": 0.3, "rho": 1000.0}})
+solid.fix("left")
+stepper = solid.transient(dt=1e-4)
+interrupt_in(0.5)
+try:
+    stepper.run(10_000_000)
+    print("solid not interrupted")
+except KeyboardInterrupt:
+    print("solid interrupted", len(stepper.run(2)) == 2)
+"""
+    r = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=_default_sigint,
+    )
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines() == ["flow interrupted True", "solid interrupted True"], r.stdout
