@@ -146,6 +146,7 @@ impl Newton {
         let mut fallbacks = 0;
         let mut damped_in_a_row = 0;
         for it in 0..o.max_iterations {
+            crate::interrupt::check()?;
             if rnorm <= o.atol || rnorm <= o.rtol * r0 {
                 return Ok(NewtonReport {
                     iterations: it,

@@ -1338,6 +1338,9 @@ impl FlowSolver {
         let mut halvings = 0;
         rep.substeps = 1;
         for it in 0..=self.opts.max_iterations {
+            // Ctrl-C from the caller: stop here; the state stays at the start of the
+            // step (the next step starts from y_n again).
+            voxrs_fem::interrupt::check().map_err(fem)?;
             let backtracking = mode != LinearSolverMode::ModifiedNewton || full_newton;
             self.update_levels();
             let ta = Instant::now();

@@ -3,10 +3,11 @@
 //! pre-adduction of a case. Conversion only: the numerics are in `voxrs_contact`,
 //! `voxrs_fem::solid` and `voxrs_phonation::preadduction`.
 
-use crate::errors::{fem_err, InputError, VoxrsError};
+use crate::errors::{fem_err, InputError};
+use crate::interrupt::interruptible;
 use crate::phonation::{phon_err, PyCase};
 use crate::solid::{PySolidModel, PySolidTransient};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use voxrs_contact::{ContactOptions, ContactPair, ContactResults, ContactStatus};
@@ -179,15 +180,13 @@ fn static_solve_with_contact<'py>(
     let opts = newton(max_iterations, rtol, line_search);
     let mut refs: Vec<&mut ContactPair> = pairs.iter_mut().map(|p| &mut p.inner).collect();
     let (inner, u) = (&mut model.inner, &mut model.displacement);
-    let rep = py
-        .detach(|| {
-            let mut dyns: Vec<&mut dyn SolidContribution> = refs
-                .iter_mut()
-                .map(|p| &mut **p as &mut dyn SolidContribution)
-                .collect();
-            solve_static_with(inner, u, load_steps, opts, &mut dyns)
-        })
-        .map_err(fem_err)?;
+    let rep = interruptible(py, "static_solve_with_contact", move || {
+        let mut dyns: Vec<&mut dyn SolidContribution> = refs
+            .iter_mut()
+            .map(|p| &mut **p as &mut dyn SolidContribution)
+            .collect();
+        solve_static_with(inner, u, load_steps, opts, &mut dyns).map_err(fem_err)
+    })?;
     let d = PyDict::new(py);
     let its: Vec<usize> = rep.steps.iter().map(|s| s.iterations).collect();
     d.set_item("newton_iterations", its)?;
@@ -209,16 +208,17 @@ fn transient_with_contact(
     pairs: Vec<PyRef<'_, PyContactPair>>,
     dt: f64,
     alpha: f64,
-    u0: Option<PyReadonlyArrayDyn<'_, f64>>,
-    v0: Option<PyReadonlyArrayDyn<'_, f64>>,
+    u0: Option<&Bound<'_, PyAny>>,
+    v0: Option<&Bound<'_, PyAny>>,
     max_iterations: usize,
     rtol: f64,
     line_search: bool,
 ) -> PyResult<PySolidTransient> {
     let n = model.inner.n_dofs();
-    let vec_of = |a: Option<PyReadonlyArrayDyn<'_, f64>>, what: &str, default: &[f64]| match a {
+    let vec_of = |a: Option<&Bound<'_, PyAny>>, what: &str, default: &[f64]| match a {
         None => Ok(default.to_vec()),
-        Some(a) => {
+        Some(obj) => {
+            let a = crate::convert::f64_array(obj, what)?;
             let shape = a.shape().to_vec();
             let ok = (shape.len() == 2 && shape[0] * 2 == n && shape[1] == 2)
                 || (shape.len() == 1 && shape[0] == n);
@@ -247,9 +247,9 @@ fn transient_with_contact(
         a: vec![0.0; n],
         t_s: 0.0,
     };
-    let inner = py
-        .detach(|| HhtIntegrator::with_contributions(m, state, opts, contributions))
-        .map_err(fem_err)?;
+    let inner = interruptible(py, "transient_with_contact", move || {
+        HhtIntegrator::with_contributions(m, state, opts, contributions).map_err(fem_err)
+    })?;
     Ok(PySolidTransient::from_integrator(inner))
 }
 
@@ -286,12 +286,9 @@ fn preadduction<'py>(
     load_steps: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let c = case.inner.clone();
-    let p = py
-        .detach(|| {
-            std::panic::catch_unwind(|| voxrs_phonation::preadduction::preadduction(&c, load_steps))
-        })
-        .map_err(|_| VoxrsError::new_err("internal error in the pre-adduction"))?
-        .map_err(phon_err)?;
+    let p = interruptible(py, "the pre-adduction", move || {
+        voxrs_phonation::preadduction::preadduction(&c, load_steps).map_err(phon_err)
+    })?;
     let d = PyDict::new(py);
     let norm = |f: [f64; 2]| f[0].hypot(f[1]);
     d.set_item("contact_elements", p.contact_elements)?;

@@ -4,24 +4,27 @@
 //! Conversion only: displacements in, node positions out, errors to the voxrs
 //! exception hierarchy.
 
+use crate::convert::{f64_array, fmt_shape, i64_array};
+use crate::errors::InputError;
 use crate::flow::flow_err;
+use crate::interrupt::interruptible;
 use crate::mesh::PyMesh;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use voxrs_flow::mesh_motion::{MeshMotion, MeshMotionOptions};
 
-use crate::errors::InputError;
-
-fn rows2(a: &PyReadonlyArray2<'_, f64>, what: &str, n: usize) -> PyResult<Vec<[f64; 2]>> {
-    let a = a.as_array();
-    if a.ncols() != 2 || a.nrows() != n {
+/// `obj` as one `[x, y]` per mesh node (any lossless numeric array or list).
+fn rows2(obj: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Vec<[f64; 2]>> {
+    let a = f64_array(obj, what)?;
+    let shape = a.shape().to_vec();
+    if shape != [n, 2] {
         return Err(InputError::new_err(format!(
-            "{what} must have shape ({n}, 2) (one row per mesh node), got ({}, {})",
-            a.nrows(),
-            a.ncols()
+            "{what}: got an array of shape {}; allowed: shape ({n}, 2), one row per mesh node",
+            fmt_shape(&shape)
         )));
     }
-    Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
+    let v = a.as_array();
+    Ok((0..n).map(|i| [v[[i, 0]], v[[i, 1]]]).collect())
 }
 
 /// Pseudo-elastic motion of a fluid mesh: the mesh is a linear elastic solid on its
@@ -44,15 +47,23 @@ impl PyMeshMotion {
     fn new(
         py: Python<'_>,
         mesh: &PyMesh,
-        constrained_nodes: Option<Vec<i64>>,
+        constrained_nodes: Option<&Bound<'_, PyAny>>,
         stiffening_exponent: f64,
         poisson_ratio: f64,
         min_quality: f64,
     ) -> PyResult<Self> {
         let nodes = match constrained_nodes {
-            Some(v) => {
-                let mut out = Vec::with_capacity(v.len());
-                for n in v {
+            Some(obj) => {
+                let what = "MeshMotion: constrained_nodes";
+                let a = i64_array(obj, what)?;
+                if a.shape().len() != 1 {
+                    return Err(InputError::new_err(format!(
+                        "{what}: got an array of shape {}; allowed: a 1-D array of node indices",
+                        fmt_shape(a.shape())
+                    )));
+                }
+                let mut out = Vec::with_capacity(a.len());
+                for &n in a.as_array().iter() {
                     if n < 0 {
                         return Err(InputError::new_err(format!(
                             "constrained_nodes: node index {n} is negative"
@@ -71,9 +82,9 @@ impl PyMeshMotion {
         };
         let mesh = mesh.inner.clone();
         let n_nodes = mesh.n_nodes();
-        let inner = py
-            .detach(|| MeshMotion::new(mesh, opts, nodes.as_deref()))
-            .map_err(flow_err)?;
+        let inner = interruptible(py, "MeshMotion", move || {
+            MeshMotion::new(mesh, opts, nodes.as_deref()).map_err(flow_err)
+        })?;
         Ok(PyMeshMotion { inner, n_nodes })
     }
 
@@ -95,18 +106,20 @@ impl PyMeshMotion {
     fn positions<'py>(
         &mut self,
         py: Python<'py>,
-        u: PyReadonlyArray2<'_, f64>,
+        u: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let u = rows2(&u, "displacements", self.n_nodes)?;
+        let u = rows2(u, "MeshMotion.positions: u", self.n_nodes)?;
         let inner = &mut self.inner;
-        let pos = py.detach(|| inner.positions(&u)).map_err(flow_err)?;
+        let pos = interruptible(py, "MeshMotion.positions", move || {
+            inner.positions(&u).map_err(flow_err)
+        })?;
         let flat: Vec<f64> = pos.iter().flat_map(|p| [p[0], p[1]]).collect();
         PyArray1::from_vec(py, flat).reshape([self.n_nodes, 2])
     }
 
     /// ``(cell, quality)`` of the worst cell at node positions ``x`` (n_nodes, 2).
-    fn worst_cell(&self, x: PyReadonlyArray2<'_, f64>) -> PyResult<(usize, f64)> {
-        let x = rows2(&x, "positions", self.n_nodes)?;
+    fn worst_cell(&self, x: &Bound<'_, PyAny>) -> PyResult<(usize, f64)> {
+        let x = rows2(x, "MeshMotion.worst_cell: x", self.n_nodes)?;
         Ok(self.inner.worst_cell(&x))
     }
 }
