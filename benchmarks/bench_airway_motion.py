@@ -252,16 +252,31 @@ def main():
         help="also full Newton at rtol 1e-12 per model, and the deviations",
     )
     ap.add_argument("--models", default="compressible,incompressible")
+    ap.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a FlowSimulation option for the runs at the defaults (a study; repeatable), "
+        "e.g. linear_solver=gmres_stale_lu or gmres_refactor_iterations=30",
+    )
     ap.add_argument("--out", default=os.path.join(HERE, "results", "bench_airway_motion.json"))
     args = ap.parse_args()
     case = voxrs.load_case(args.case)
+    options = {}
+    for item in args.option:
+        key, _, value = item.partition("=")
+        try:
+            options[key] = json.loads(value)
+        except json.JSONDecodeError:
+            options[key] = value
     host_before = bench_flow.memory_probe()
     ticks_before = bench_flow.cpu_times()
     t_start = time.time()
     results, accuracy = {}, {}
     for model in args.models.split(","):
-        print(f"{model}: shipped defaults", flush=True)
-        results[model] = run_model(model, case, args)
+        print(f"{model}: shipped defaults {options or ''}", flush=True)
+        results[model] = run_model(model, case, args, **options)
         r = results[model]
         print(
             f"{model}: mean step {r['step_s']['mean'] * 1e3:.1f} ms (median "
@@ -302,6 +317,7 @@ def main():
             "settle_steps": args.settle,
             "cycles": args.cycles,
         },
+        "options": options,
         "accuracy_vs_full_newton_rtol_1e-12": accuracy or None,
         "threads": voxrs.num_threads(),
         "cpu_count": os.cpu_count(),

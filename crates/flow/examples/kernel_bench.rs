@@ -21,6 +21,7 @@ fn main() {
         lsic: 1.0,
         ideal_gas: None,
         pspg: 1.0,
+        linearized: false,
     };
     for kind in [
         CellKind::Tri3,
@@ -49,6 +50,7 @@ fn main() {
             rate: &rate,
             mesh_velocity: &w,
             tau_velocity: &vt,
+            tau_pressure: &[],
             sources: None,
         };
         let mut res = vec![0.0; 3 * nn];

@@ -110,6 +110,13 @@ pub struct KernelParams {
     pub ideal_gas: Option<IdealGas>,
     /// Extra scale of the PSPG term alone (the solver uses 1; for studies).
     pub pspg: f64,
+    /// Linearly implicit step: the advective velocity of the convective terms of both
+    /// strong residuals is `a~ = v~ - w` (the stabilization velocity, known before the
+    /// step) instead of `v - w`, and the density is `rho(p~)` with the known pressure
+    /// `p~` ([`CellInput::tau_pressure`]) instead of `rho(p)`. The residual is then
+    /// linear (affine) in the unknowns, and one exact linear solve completes the step.
+    /// The Jacobian below is its exact derivative in either case.
+    pub linearized: bool,
 }
 
 /// Nodal input of one cell.
@@ -127,6 +134,9 @@ pub struct CellInput<'a> {
     pub mesh_velocity: &'a [[f64; 2]],
     /// Nodal velocity used for the stabilization parameters (start of the step) [m/s].
     pub tau_velocity: &'a [[f64; 2]],
+    /// Nodal pressure known before the step, of the density in a linearized step
+    /// ([`KernelParams::linearized`]) [Pa]; read only then (may be empty otherwise).
+    pub tau_pressure: &'a [f64],
     /// Body force per volume at each quadrature point [N/m^3] and mass source [1/s],
     /// or `None`.
     pub sources: Option<&'a [[f64; 3]]>,
@@ -266,7 +276,14 @@ fn cell_residual_n<const NN: usize>(
             pr += nb[a] * s[2];
             pd += nb[a] * r[2];
         }
-        let adv = [v[0] - w[0], v[1] - w[1]];
+        // Linearized: the known advective velocity and density (see KernelParams).
+        let lin = p.linearized;
+        let adv = if lin { at } else { [v[0] - w[0], v[1] - w[1]] };
+        let p_rho = if lin {
+            (0..nn).map(|a| nb[a] * input.tau_pressure[a]).sum::<f64>()
+        } else {
+            pr
+        };
         let inv_k = match &p.ideal_gas {
             Some(gas) => {
                 let vt = [at[0] + w[0], at[1] + w[1]];
@@ -275,8 +292,11 @@ fn cell_residual_n<const NN: usize>(
             }
             None => inv_k_const,
         };
-        let beta = p.rho0 * inv_k; // d rho / d p
-        let rho = p.rho0 * (1.0 + pr * inv_k);
+        // d rho / d p (0 when the density is taken at the known pressure)
+        let beta = if lin { 0.0 } else { p.rho0 * inv_k };
+        let rho = p.rho0 * (1.0 + p_rho * inv_k);
+        // Whether the convective velocity depends on the unknowns.
+        let dconv = if lin { 0.0 } else { 1.0 };
         let (f, src) = match input.sources {
             Some(s) => ([s[q][0], s[q][1]], s[q][2]),
             None => ([0.0; 2], 0.0),
@@ -326,8 +346,8 @@ fn cell_residual_n<const NN: usize>(
             for i in 0..2 {
                 for j in 0..2 {
                     let delta = if i == j { 1.0 } else { 0.0 };
-                    din_dv[i][j] =
-                        rho * (cm * delta * nb[b] + cf * (nb[b] * gv[i][j] + delta * adv_gb));
+                    din_dv[i][j] = rho
+                        * (cm * delta * nb[b] + cf * (dconv * nb[b] * gv[i][j] + delta * adv_gb));
                     drm_dv[i][j] = din_dv[i][j] - delta * dlap;
                 }
             }
@@ -336,8 +356,8 @@ fn cell_residual_n<const NN: usize>(
             let drm_dp = [din_dp[0] + cfp * g[b][0], din_dp[1] + cfp * g[b][1]];
             // d r_C / d v_{b,j} and d r_C / d p_b
             let drc_dv = [
-                cf * (inv_k * nb[b] * gp[0] + g[b][0]),
-                cf * (inv_k * nb[b] * gp[1] + g[b][1]),
+                cf * (dconv * inv_k * nb[b] * gp[0] + g[b][0]),
+                cf * (dconv * inv_k * nb[b] * gp[1] + g[b][1]),
             ];
             let drc_dp = inv_k * (cm * nb[b] + cfp * adv_gb);
             let gab = |a: usize| g[a][0] * g[b][0] + g[a][1] * g[b][1];

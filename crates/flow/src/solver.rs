@@ -117,6 +117,35 @@ impl StabilizationVelocity {
     }
 }
 
+/// How the nonlinear terms of a step are treated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Linearization {
+    /// Fully implicit: the step's nonlinear equations solved by Newton (the default).
+    #[default]
+    Newton,
+    /// Linearly implicit: the advective velocity of the convective terms and the
+    /// density's pressure are the known extrapolations (`stabilization_velocity`, and
+    /// the same rule for the pressure), so each step is one linear system, solved to the
+    /// Newton tolerance (GMRES to `rtol`, not `gmres_rtol`). Second order with
+    /// `"alpha_levels"` or `"extrapolated"`; no nonlinear iteration that can fail.
+    Extrapolated,
+}
+
+impl Linearization {
+    /// Parses "newton" / "extrapolated".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "newton" => Ok(Linearization::Newton),
+            "extrapolated" => Ok(Linearization::Extrapolated),
+            other => Err(FlowError::InvalidParameter {
+                field: "linearization",
+                value: other.to_string(),
+                allowed: "\"newton\" or \"extrapolated\"".into(),
+            }),
+        }
+    }
+}
+
 /// How each Newton iteration solves `J dy = -r`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LinearSolverMode {
@@ -285,6 +314,8 @@ pub struct FlowOptions {
     pub max_step_cuts: usize,
     /// The velocity in the stabilization parameters and the SUPG weight.
     pub stabilization_velocity: StabilizationVelocity,
+    /// Fully implicit (Newton) or linearly implicit steps.
+    pub linearization: Linearization,
 }
 
 impl Default for FlowOptions {
@@ -316,6 +347,7 @@ impl Default for FlowOptions {
             split_factorization: true,
             max_step_cuts: 4,
             stabilization_velocity: StabilizationVelocity::AlphaLevels,
+            linearization: Linearization::Newton,
         }
     }
 }
@@ -431,6 +463,7 @@ struct Scratch {
     rate: Vec<f64>,
     w: Vec<[f64; 2]>,
     vt: Vec<[f64; 2]>,
+    pt: Vec<f64>,
     src: Vec<[f64; 3]>,
 }
 
@@ -476,6 +509,8 @@ pub struct FlowSolver {
     y_start: Vec<f64>,
     yd_am: Vec<f64>,
     v_tau: Vec<[f64; 2]>,
+    /// Known pressure of the density in a linearized step (same rule as `v_tau`).
+    p_tau: Vec<f64>,
     bcs: Vec<BoundaryCondition>,
     /// Edges (all their nodes: two ends, then the mid node of a quadratic edge) of
     /// each natural condition, by index into `bcs`.
@@ -504,7 +539,7 @@ pub struct FlowSolver {
     lu_dt: f64,
     /// Converged velocities at the alpha levels of the last two steps (most recent
     /// first), their times, and how many are valid (`StabilizationVelocity::AlphaLevels`).
-    alpha_history: [Vec<[f64; 2]>; 2],
+    alpha_history: [Vec<[f64; 3]>; 2],
     alpha_history_t: [f64; 2],
     alpha_history_len: usize,
 }
@@ -654,7 +689,8 @@ impl FlowSolver {
             steps: 0,
             last_report: StepReport::default(),
             lu_dt: 0.0,
-            alpha_history: [vec![[0.0; 2]; n], vec![[0.0; 2]; n]],
+            alpha_history: [vec![[0.0; 3]; n], vec![[0.0; 3]; n]],
+            p_tau: vec![0.0; n],
             alpha_history_t: [0.0; 2],
             alpha_history_len: 0,
             mesh,
@@ -1002,11 +1038,18 @@ impl FlowSolver {
             lsic: self.opts.lsic,
             ideal_gas: self.ideal_gas(),
             pspg: 1.0,
+            linearized: self.opts.linearization == Linearization::Extrapolated,
         };
         let closure_cells = &self.closure_cells;
         let mesh = &self.mesh;
-        let (x_af, w, y_af, yd_am, v_tau) =
-            (&self.x_af, &self.w, &self.y_af, &self.yd_am, &self.v_tau);
+        let (x_af, w, y_af, yd_am, v_tau, p_tau) = (
+            &self.x_af,
+            &self.w,
+            &self.y_af,
+            &self.yd_am,
+            &self.v_tau,
+            &self.p_tau,
+        );
         let source = self.source.clone();
         let jac = if with_jacobian {
             Some(self.jac.as_mut_slice())
@@ -1030,6 +1073,7 @@ impl FlowSolver {
                     rate: Vec::with_capacity(12),
                     w: Vec::with_capacity(4),
                     vt: Vec::with_capacity(4),
+                    pt: Vec::with_capacity(4),
                     src: Vec::new(),
                 },
                 |s, local| {
@@ -1044,12 +1088,14 @@ impl FlowSolver {
                     s.rate.clear();
                     s.w.clear();
                     s.vt.clear();
+                    s.pt.clear();
                     for &n in nodes {
                         s.coords.push(x_af[n]);
                         s.state.extend_from_slice(&y_af[3 * n..3 * n + 3]);
                         s.rate.extend_from_slice(&yd_am[3 * n..3 * n + 3]);
                         s.w.push(w[n]);
                         s.vt.push(v_tau[n]);
+                        s.pt.push(p_tau[n]);
                     }
                     let kind = mesh.cell_kind(e);
                     let cv = if kind.is_quadratic() {
@@ -1075,6 +1121,7 @@ impl FlowSolver {
                         rate: &s.rate,
                         mesh_velocity: &s.w,
                         tau_velocity: &s.vt,
+                        tau_pressure: &s.pt,
                         sources,
                     };
                     let jac = if with_jacobian {
@@ -1286,16 +1333,24 @@ impl FlowSolver {
             // Velocity of the stabilization parameters, from known data so that tau
             // stays constant during the Newton iterations (exact Jacobian); see
             // `StabilizationVelocity`.
-            self.v_tau[i] = match from_alpha_levels {
+            let (vt, pt) = match from_alpha_levels {
                 Some(s) => {
                     let (v1, v2) = (self.alpha_history[0][i], self.alpha_history[1][i]);
-                    [v1[0] + s * (v1[0] - v2[0]), v1[1] + s * (v1[1] - v2[1])]
+                    (
+                        [v1[0] + s * (v1[0] - v2[0]), v1[1] + s * (v1[1] - v2[1])],
+                        v1[2] + s * (v1[2] - v2[2]),
+                    )
                 }
-                None => [
-                    self.y_n[3 * i] + extrapolate * self.yd_n[3 * i],
-                    self.y_n[3 * i + 1] + extrapolate * self.yd_n[3 * i + 1],
-                ],
+                None => (
+                    [
+                        self.y_n[3 * i] + extrapolate * self.yd_n[3 * i],
+                        self.y_n[3 * i + 1] + extrapolate * self.yd_n[3 * i + 1],
+                    ],
+                    self.y_n[3 * i + 2] + extrapolate * self.yd_n[3 * i + 2],
+                ),
             };
+            self.v_tau[i] = vt;
+            self.p_tau[i] = pt;
         }
         // Predictor, then the prescribed values; the rates follow from y.
         match self.opts.predictor {
@@ -1337,6 +1392,7 @@ impl FlowSolver {
         let mut converged = false;
         let mut halvings = 0;
         rep.substeps = 1;
+        let linear_step = self.opts.linearization == Linearization::Extrapolated;
         for it in 0..=self.opts.max_iterations {
             // Ctrl-C from the caller: stop here; the state stays at the start of the
             // step (the next step starts from y_n again).
@@ -1433,9 +1489,13 @@ impl FlowSolver {
                 if !need_factor {
                     let ts = Instant::now();
                     let atol = 0.5 * self.opts.rtol * r0;
-                    self.gmres
-                        .set_tolerances(self.opts.gmres_rtol, atol)
-                        .map_err(fem)?;
+                    // A linear step is done by one solve to the Newton tolerance.
+                    let forcing = if linear_step && self.opts.rtol > 0.0 {
+                        (0.5 * self.opts.rtol).min(self.opts.gmres_rtol)
+                    } else {
+                        self.opts.gmres_rtol
+                    };
+                    self.gmres.set_tolerances(forcing, atol).map_err(fem)?;
                     for (b, r) in self.krylov_rhs.iter_mut().zip(&self.res) {
                         *b = -r;
                     }
@@ -1469,8 +1529,12 @@ impl FlowSolver {
                         Ok(g) => {
                             rep.gmres_iterations += g.iterations;
                             // Slow: the factors are too stale; refactor with the current
-                            // Jacobian for the next iterations and steps.
-                            need_factor = g.iterations > self.opts.gmres_refactor_iterations;
+                            // Jacobian for the next iterations and steps. (The limit is
+                            // for a solve to `gmres_rtol`; a deeper solve of a linear
+                            // step gets the same iterations per decade.)
+                            let limit = self.opts.gmres_refactor_iterations as f64
+                                * (forcing.ln() / self.opts.gmres_rtol.ln());
+                            need_factor = g.iterations as f64 > limit;
                         }
                         Err(FemError::LinearSolver(_)) => {
                             rep.gmres_iterations += self.opts.gmres_max_iterations;
@@ -1560,13 +1624,13 @@ impl FlowSolver {
             self.increments.insert(0, inc);
         }
         if self.opts.stabilization_velocity == StabilizationVelocity::AlphaLevels {
-            // The converged velocity at this step's alpha level joins the history.
+            // The converged state at this step's alpha level joins the history.
             self.alpha_history.swap(0, 1);
             for (v, y) in self.alpha_history[0]
                 .iter_mut()
                 .zip(self.y_af.chunks_exact(3))
             {
-                *v = [y[0], y[1]];
+                *v = [y[0], y[1], y[2]];
             }
             self.alpha_history_t = [t_af, self.alpha_history_t[0]];
             self.alpha_history_len = (self.alpha_history_len + 1).min(2);

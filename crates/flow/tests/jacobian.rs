@@ -15,6 +15,13 @@ fn lcg(seed: &mut u64) -> f64 {
 }
 
 fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool) {
+    check_mode(kind, coords, bulk, ideal, false);
+    // The linearly implicit step (known advective velocity and density): its residual is
+    // affine, and the Jacobian must still be its derivative.
+    check_mode(kind, coords, bulk, ideal, true);
+}
+
+fn check_mode(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool, linearized: bool) {
     let nn = coords.len();
     let nd = 3 * nn;
     let mut seed = 42u64;
@@ -45,7 +52,9 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool) {
         lsic: 1.0,
         ideal_gas: ideal.then(|| IdealGas::of(&Air::default())),
         pspg: 0.3,
+        linearized,
     };
+    let pt: Vec<f64> = (0..nn).map(|_| 40.0 * lcg(&mut seed)).collect();
     let mut cv: CellValues = cell_values_for(kind);
     cv.reinit(kind, coords).unwrap();
     let src = vec![[3.0, -2.0, 0.5]; cv.n_points()];
@@ -57,6 +66,7 @@ fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool) {
             rate: r,
             mesh_velocity: &w,
             tau_velocity: &vt,
+            tau_pressure: &pt,
             sources: Some(&src),
         };
         cell_residual(&cv, &p, &input, &mut res, jac);

@@ -17,7 +17,8 @@ use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::error::FlowError;
 use voxrs_flow::outputs;
 use voxrs_flow::solver::{
-    FlowOptions, FlowSolver, LinearSolverMode, Predictor, StabilizationVelocity, StepReport,
+    FlowOptions, FlowSolver, LinearSolverMode, Linearization, Predictor, StabilizationVelocity,
+    StepReport,
 };
 use voxrs_flow::state::{FlowModel, ThermalModel};
 
@@ -108,8 +109,8 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 ///
 /// ``linear_solver`` is ``"direct"``, ``"modified_newton"`` or ``"gmres_stale_lu"``;
 /// left out it follows ``reuse_factorization`` (default on: GMRES preconditioned by
-/// stale LU factors for compressible air, modified Newton for incompressible, the
-/// faster by the benchmark's mean step time; off: direct). ``factor_precision``
+/// stale LU factors for both air models, the faster on the phonating airway by
+/// ``benchmarks/bench_airway_motion.py``; off: direct). ``factor_precision``
 /// (``"single"`` by default, or ``"double"``) is the precision of the reused LU
 /// factors of those two modes; the residual is always evaluated in double precision
 /// and ``"direct"`` always factors in double precision. ``gmres_guess_steps`` (GMRES
@@ -128,7 +129,10 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 /// ``stabilization_velocity``, the velocity in tau and the SUPG weight:
 /// ``"alpha_levels"`` (default: extrapolated from the alpha levels of the last two
 /// steps), ``"start_of_step"`` (``v_n``) or ``"extrapolated"`` (``v_n + alpha_f dt
-/// dv/dt_n``, which kept a 2-step saw-tooth alive in the glottal jet).
+/// dv/dt_n``, which kept a 2-step saw-tooth alive in the glottal jet). ``linearization``:
+/// ``"newton"`` (default, fully implicit) or ``"extrapolated"`` (linearly implicit: the
+/// advective velocity and the density's pressure from the same known extrapolation, one
+/// linear solve per step).
 ///
 /// ``atol`` is the absolute Newton tolerance on the residual norm (default 1e-14);
 /// flows with very small loads (a Poiseuille channel at dp = 0.01 Pa has residuals of
@@ -141,7 +145,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels"))]
+    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels", linearization="newton"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -166,7 +170,9 @@ impl PyFlowSimulation {
         split_factorization: bool,
         max_step_cuts: usize,
         stabilization_velocity: &str,
+        linearization: &str,
     ) -> PyResult<Self> {
+        let linearization = Linearization::parse(linearization).map_err(flow_err)?;
         let stabilization_velocity =
             StabilizationVelocity::parse(stabilization_velocity).map_err(flow_err)?;
         let factor_precision =
@@ -175,15 +181,17 @@ impl PyFlowSimulation {
         let model = FlowModel::parse(model).map_err(flow_err)?;
         let thermal = ThermalModel::parse(thermal).map_err(flow_err)?;
         // `linear_solver` (when given) overrides `reuse_factorization`. Otherwise, with
-        // reuse, the faster mode by the mean step time of benchmarks/bench_flow.py:
-        // GMRES with stale LU for compressible air (198 / 333 ms against 243 / 437 ms
-        // for modified Newton, two runs), modified Newton for incompressible (88 ms
-        // against 122 ms).
+        // reuse, GMRES with stale LU factors for both air models, the faster mode on
+        // the phonating airway (benchmarks/bench_airway_motion.py, prescribed fold
+        // motion with closure): incompressible 264 ms a step against 759 ms for
+        // modified Newton (6.2 Newton iterations and 1.7 LU a step, the closure's
+        // changing constrained set refactoring each time); compressible 198 / 333 ms
+        // against 243 / 437 ms on the channel. (Modified Newton remained faster on
+        // the channel without closure for incompressible air: 88 against 122 ms.)
         let linear_solver = match linear_solver {
             Some(name) => LinearSolverMode::parse(name).map_err(flow_err)?,
             None if !reuse_factorization => LinearSolverMode::Direct,
-            None if model == FlowModel::Compressible => LinearSolverMode::GmresStaleLu,
-            None => LinearSolverMode::ModifiedNewton,
+            None => LinearSolverMode::GmresStaleLu,
         };
         let mut a = Air::default();
         if let Some(d) = air {
@@ -228,6 +236,7 @@ impl PyFlowSimulation {
             predictor,
             max_step_cuts,
             stabilization_velocity,
+            linearization,
             ..Default::default()
         };
         let mut bcs = Vec::new();
