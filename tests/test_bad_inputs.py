@@ -56,6 +56,11 @@ def _flow():
     return voxrs.FlowSimulation(mesh, conds, dt=1.0), mesh
 
 
+def _flow_args():
+    mesh = voxrs.Mesh.rectangle(4, 2, size=(4e-3, 1e-3))
+    return mesh, [voxrs.flow.pressure("left", 0.01), voxrs.flow.no_slip("top")]
+
+
 def _case():
     return voxrs.load_case(str(CASE))
 
@@ -411,6 +416,62 @@ PYTHON_API = [
         ["nodes", "float64", "integers"],
     ),
     (
+        "flow-iterations-float",
+        "FlowSimulation(mesh, conds, max_iterations=2.5)",
+        lambda: voxrs.FlowSimulation(*_flow_args(), max_iterations=2.5),
+        voxrs.InputError,
+        ["got 2.5 (float)", "an integer"],
+    ),
+    (
+        "flow-iterations-negative",
+        "FlowSimulation(mesh, conds, max_iterations=-1)",
+        lambda: voxrs.FlowSimulation(*_flow_args(), max_iterations=-1),
+        voxrs.InputError,
+        ["got -1", "an integer >= 0"],
+    ),
+    (
+        "flow-dt-string",
+        "FlowSimulation(mesh, conds, dt='1e-4')",
+        lambda: voxrs.FlowSimulation(*_flow_args(), dt="1e-4"),
+        voxrs.InputError,
+        ["got '1e-4' (str)", "a real number"],
+    ),
+    (
+        "flow-model-int",
+        "FlowSimulation(mesh, conds, model=1)",
+        lambda: voxrs.FlowSimulation(*_flow_args(), model=1),
+        voxrs.InputError,
+        ["got 1 (int)", "a string"],
+    ),
+    (
+        "flow-flag-string",
+        "FlowSimulation(mesh, conds, split_factorization='no')",
+        lambda: voxrs.FlowSimulation(*_flow_args(), split_factorization="no"),
+        voxrs.InputError,
+        ["got 'no' (str)", "True or False"],
+    ),
+    (
+        "flow-probe-string",
+        "sim.probe('0', 0)",
+        lambda: _flow()[0].probe("0", 0.0),
+        voxrs.InputError,
+        ["got '0' (str)", "a real number"],
+    ),
+    (
+        "solid-transient-dt-none",
+        "model.transient(dt=None)",
+        lambda: _solid().transient(dt=None),
+        voxrs.InputError,
+        ["got None (NoneType)", "a real number"],
+    ),
+    (
+        "solid-traction-triple",
+        "model.add_traction('right', (1, 2, 3))",
+        lambda: _solid().add_traction("right", (1.0, 2.0, 3.0)),
+        voxrs.InputError,
+        ["(1.0, 2.0, 3.0)", "a pair of real numbers"],
+    ),
+    (
         "plot-color-by",
         "plot_mesh(mesh, color_by='x')",
         lambda: voxrs.plot_mesh(_mesh(), color_by="x"),
@@ -429,6 +490,18 @@ def test_bad_python_argument(pid, call, fn, exc, words):
         assert w in str(e.value), (w, str(e.value))
 
 
+@pytest.mark.skipif(sys.version_info < (3, 11), reason="exception notes need Python 3.11")
+def test_wrong_argument_types_name_the_argument():
+    # The message says what was given and what is allowed; the argument itself is named
+    # by the note that pyo3 attaches (shown in the traceback).
+    with pytest.raises(voxrs.InputError) as e:
+        voxrs.FlowSimulation(*_flow_args(), gmres_refactor_iterations=1.5)
+    assert any("gmres_refactor_iterations" in n for n in e.value.__notes__)
+    with pytest.raises(voxrs.InputError) as e:
+        _solid().transient(dt="x")
+    assert any("'dt'" in n for n in e.value.__notes__)
+
+
 def test_lossless_conversions_are_accepted():
     n, c = _nodes_cells()
     ref = voxrs.Mesh(n, c)
@@ -444,6 +517,10 @@ def test_lossless_conversions_are_accepted():
     model = _solid()
     model.set_nodal_forces(np.ones((15, 2), dtype=np.int32))  # integer forces convert
     model.set_nodal_forces([[0.0, 0.0]] * 15)
+    # numpy scalars and ints where Python numbers are expected
+    sim = voxrs.FlowSimulation(*_flow_args(), dt=np.float32(1e-4), max_iterations=np.int64(5))
+    assert sim.dt == pytest.approx(1e-4, rel=1e-6)
+    model.add_traction("right", [np.int32(1), 2.0])
 
 
 # ---------------------------------------------------------------------------------------

@@ -47,16 +47,16 @@ impl PyContactPair {
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySolidModel,
-        surface: &str,
-        other: Option<&str>,
-        rigid_point: Option<(f64, f64)>,
-        rigid_normal: Option<(f64, f64)>,
-        friction: f64,
-        penalty_factor: f64,
-        gap_tolerance: Option<f64>,
-        max_augmentations: usize,
-        augment_in_time_steps: bool,
-        reach: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::text)] surface: String,
+        #[pyo3(from_py_with = crate::convert::text_or_none)] other: Option<String>,
+        #[pyo3(from_py_with = crate::convert::real_pair_or_none)] rigid_point: Option<(f64, f64)>,
+        #[pyo3(from_py_with = crate::convert::real_pair_or_none)] rigid_normal: Option<(f64, f64)>,
+        #[pyo3(from_py_with = crate::convert::real)] friction: f64,
+        #[pyo3(from_py_with = crate::convert::real)] penalty_factor: f64,
+        #[pyo3(from_py_with = crate::convert::real_or_none)] gap_tolerance: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::non_negative)] max_augmentations: usize,
+        #[pyo3(from_py_with = crate::convert::flag)] augment_in_time_steps: bool,
+        #[pyo3(from_py_with = crate::convert::real_or_none)] reach: Option<f64>,
     ) -> PyResult<Self> {
         let opts = ContactOptions {
             friction_coefficient: friction,
@@ -69,9 +69,9 @@ impl PyContactPair {
         };
         let m = &model.inner;
         let inner = match (other, rigid_point, rigid_normal) {
-            (Some(o), None, None) => ContactPair::surfaces(m, surface, o, opts),
+            (Some(o), None, None) => ContactPair::surfaces(m, &surface, &o, opts),
             (None, Some(p), Some(n)) => {
-                ContactPair::rigid_line(m, surface, [p.0, p.1], [n.0, n.1], opts)
+                ContactPair::rigid_line(m, &surface, [p.0, p.1], [n.0, n.1], opts)
             }
             _ => {
                 return Err(InputError::new_err(
@@ -171,10 +171,10 @@ fn static_solve_with_contact<'py>(
     py: Python<'py>,
     model: &mut PySolidModel,
     pairs: Vec<PyRefMut<'py, PyContactPair>>,
-    load_steps: usize,
-    max_iterations: usize,
-    rtol: f64,
-    line_search: bool,
+    #[pyo3(from_py_with = crate::convert::non_negative)] load_steps: usize,
+    #[pyo3(from_py_with = crate::convert::non_negative)] max_iterations: usize,
+    #[pyo3(from_py_with = crate::convert::real)] rtol: f64,
+    #[pyo3(from_py_with = crate::convert::flag)] line_search: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut pairs = pairs;
     let opts = newton(max_iterations, rtol, line_search);
@@ -206,13 +206,13 @@ fn transient_with_contact(
     py: Python<'_>,
     model: &PySolidModel,
     pairs: Vec<PyRef<'_, PyContactPair>>,
-    dt: f64,
-    alpha: f64,
+    #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+    #[pyo3(from_py_with = crate::convert::real)] alpha: f64,
     u0: Option<&Bound<'_, PyAny>>,
     v0: Option<&Bound<'_, PyAny>>,
-    max_iterations: usize,
-    rtol: f64,
-    line_search: bool,
+    #[pyo3(from_py_with = crate::convert::non_negative)] max_iterations: usize,
+    #[pyo3(from_py_with = crate::convert::real)] rtol: f64,
+    #[pyo3(from_py_with = crate::convert::flag)] line_search: bool,
 ) -> PyResult<PySolidTransient> {
     let n = model.inner.n_dofs();
     let vec_of = |a: Option<&Bound<'_, PyAny>>, what: &str, default: &[f64]| match a {
@@ -260,7 +260,7 @@ fn transient_with_contact(
 fn transient_contact_results<'py>(
     py: Python<'py>,
     transient: &PySolidTransient,
-    k: usize,
+    #[pyo3(from_py_with = crate::convert::non_negative)] k: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let it = transient.integrator();
     let n = it.contributions().len();
@@ -283,7 +283,7 @@ fn transient_contact_results<'py>(
 fn preadduction<'py>(
     py: Python<'py>,
     case: &PyCase,
-    load_steps: usize,
+    #[pyo3(from_py_with = crate::convert::non_negative)] load_steps: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let c = case.inner.clone();
     let p = interruptible(py, "the pre-adduction", move || {
@@ -342,10 +342,10 @@ fn preadduction<'py>(
 #[pyo3(signature = (elements_in_contact, total_elements=24, dt_s=1e-4, sigma_s=2e-4))]
 fn egg_signal<'py>(
     py: Python<'py>,
-    elements_in_contact: Vec<usize>,
-    total_elements: usize,
-    dt_s: f64,
-    sigma_s: f64,
+    #[pyo3(from_py_with = crate::convert::indices)] elements_in_contact: Vec<usize>,
+    #[pyo3(from_py_with = crate::convert::non_negative)] total_elements: usize,
+    #[pyo3(from_py_with = crate::convert::real)] dt_s: f64,
+    #[pyo3(from_py_with = crate::convert::real)] sigma_s: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let e = voxrs_contact::egg_signal(&elements_in_contact, total_elements, dt_s, sigma_s)
         .map_err(contact_err)?;

@@ -148,3 +148,156 @@ pub fn count_i64(v: i64, what: &str, lo: usize, hi: usize) -> PyResult<usize> {
         )))
     }
 }
+
+/// The Python type name of `obj` and its repr, for messages.
+fn given(obj: &Bound<'_, PyAny>) -> String {
+    let repr = obj
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into());
+    let ty = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_default();
+    let repr = if repr.chars().count() > 60 {
+        format!("{}...", repr.chars().take(60).collect::<String>())
+    } else {
+        repr
+    };
+    format!("{repr} ({ty})")
+}
+
+// Argument converters for `#[pyo3(from_py_with = ...)]`: a value of the wrong type is a
+// voxrs `InputError` saying what was given and what is allowed, instead of pyo3's raw
+// `TypeError` or `OverflowError`; pyo3 adds the note "while processing '<argument>'"
+// that names the argument (shown in the traceback, `err.__notes__` from Python).
+
+/// A real number: a Python float or int (or a numpy scalar), not a bool.
+pub fn real(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if !obj.is_instance_of::<PyBool>() {
+        if let Ok(v) = obj.extract::<f64>() {
+            return Ok(v);
+        }
+    }
+    Err(InputError::new_err(format!(
+        "got {}; allowed: a real number (float or int)",
+        given(obj)
+    )))
+}
+
+/// `None` or a real number.
+pub fn real_or_none(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        real(obj).map(Some)
+    }
+}
+
+/// A pair of real numbers (a tuple or list of two).
+pub fn real_pair(obj: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+    let refuse = || {
+        InputError::new_err(format!(
+            "got {}; allowed: a pair of real numbers, e.g. (0.0, 1.0)",
+            given(obj)
+        ))
+    };
+    let seq = obj
+        .cast::<pyo3::types::PySequence>()
+        .map_err(|_| refuse())?;
+    if obj.is_instance_of::<pyo3::types::PyString>() || seq.len().ok() != Some(2) {
+        return Err(refuse());
+    }
+    let a = real(&seq.get_item(0)?).map_err(|_| refuse())?;
+    let b = real(&seq.get_item(1)?).map_err(|_| refuse())?;
+    Ok((a, b))
+}
+
+/// A Python int (or numpy integer), not a bool or a float, as i64.
+pub fn integer(obj: &Bound<'_, PyAny>) -> PyResult<i64> {
+    let int_like = !obj.is_instance_of::<PyBool>()
+        && (obj.is_instance_of::<PyInt>() || obj.hasattr("__index__").unwrap_or(false));
+    if int_like {
+        if let Ok(v) = obj.extract::<i64>() {
+            return Ok(v);
+        }
+    }
+    Err(InputError::new_err(format!(
+        "got {}; allowed: an integer",
+        given(obj)
+    )))
+}
+
+/// A non-negative Python int, as usize.
+pub fn non_negative(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let v = integer(obj)?;
+    usize::try_from(v)
+        .map_err(|_| InputError::new_err(format!("got {v}; allowed: an integer >= 0")))
+}
+
+/// A string (for names, tags, paths and options).
+pub fn text(obj: &Bound<'_, PyAny>) -> PyResult<String> {
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return obj.extract::<String>();
+    }
+    Err(InputError::new_err(format!(
+        "got {}; allowed: a string",
+        given(obj)
+    )))
+}
+
+/// A bool (True or False, or a numpy bool).
+pub fn flag(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    obj.extract::<bool>()
+        .map_err(|_| InputError::new_err(format!("got {}; allowed: True or False", given(obj))))
+}
+
+/// `None` or a string.
+pub fn text_or_none(obj: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        text(obj).map(Some)
+    }
+}
+
+/// `None` or a pair of real numbers.
+pub fn real_pair_or_none(obj: &Bound<'_, PyAny>) -> PyResult<Option<(f64, f64)>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        real_pair(obj).map(Some)
+    }
+}
+
+/// A 1-D sequence or array of real numbers.
+pub fn reals(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let a = f64_array(obj, "values")?;
+    if a.shape().len() != 1 {
+        return Err(InputError::new_err(format!(
+            "got an array of shape {}; allowed: a 1-D sequence of real numbers",
+            fmt_shape(a.shape())
+        )));
+    }
+    Ok(a.as_array().iter().copied().collect())
+}
+
+/// A 1-D sequence or array of non-negative integers (node or element indices).
+pub fn indices(obj: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+    let a = i64_array(obj, "indices")?;
+    if a.shape().len() != 1 {
+        return Err(InputError::new_err(format!(
+            "got an array of shape {}; allowed: a 1-D sequence of indices",
+            fmt_shape(a.shape())
+        )));
+    }
+    a.as_array()
+        .iter()
+        .map(|&v| {
+            usize::try_from(v).map_err(|_| {
+                InputError::new_err(format!("got the index {v}; allowed: indices >= 0"))
+            })
+        })
+        .collect()
+}

@@ -145,41 +145,41 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible", dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic", xtol=1e-12, predictor="constant_state", linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single", atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels", linearization="newton"))]
+    #[pyo3(signature = (mesh, conditions, model="compressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic".to_string(), xtol=1e-12, predictor="constant_state".to_string(), linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single".to_string(), atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels".to_string(), linearization="newton".to_string()))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         mesh: &PyMesh,
         conditions: &Bound<'_, PyList>,
-        model: &str,
-        dt: f64,
-        rho_inf: f64,
+        #[pyo3(from_py_with = crate::convert::text)] model: String,
+        #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+        #[pyo3(from_py_with = crate::convert::real)] rho_inf: f64,
         air: Option<&Bound<'_, PyDict>>,
-        reuse_factorization: bool,
-        max_iterations: usize,
-        rtol: f64,
-        thermal: &str,
-        xtol: f64,
-        predictor: &str,
-        linear_solver: Option<&str>,
-        gmres_rtol: f64,
-        gmres_refactor_iterations: usize,
-        factor_precision: &str,
-        atol: f64,
-        gmres_guess_steps: usize,
-        split_factorization: bool,
-        max_step_cuts: usize,
-        stabilization_velocity: &str,
-        linearization: &str,
+        #[pyo3(from_py_with = crate::convert::flag)] reuse_factorization: bool,
+        #[pyo3(from_py_with = crate::convert::non_negative)] max_iterations: usize,
+        #[pyo3(from_py_with = crate::convert::real)] rtol: f64,
+        #[pyo3(from_py_with = crate::convert::text)] thermal: String,
+        #[pyo3(from_py_with = crate::convert::real)] xtol: f64,
+        #[pyo3(from_py_with = crate::convert::text)] predictor: String,
+        #[pyo3(from_py_with = crate::convert::text_or_none)] linear_solver: Option<String>,
+        #[pyo3(from_py_with = crate::convert::real)] gmres_rtol: f64,
+        #[pyo3(from_py_with = crate::convert::non_negative)] gmres_refactor_iterations: usize,
+        #[pyo3(from_py_with = crate::convert::text)] factor_precision: String,
+        #[pyo3(from_py_with = crate::convert::real)] atol: f64,
+        #[pyo3(from_py_with = crate::convert::non_negative)] gmres_guess_steps: usize,
+        #[pyo3(from_py_with = crate::convert::flag)] split_factorization: bool,
+        #[pyo3(from_py_with = crate::convert::non_negative)] max_step_cuts: usize,
+        #[pyo3(from_py_with = crate::convert::text)] stabilization_velocity: String,
+        #[pyo3(from_py_with = crate::convert::text)] linearization: String,
     ) -> PyResult<Self> {
-        let linearization = Linearization::parse(linearization).map_err(flow_err)?;
+        let linearization = Linearization::parse(&linearization).map_err(flow_err)?;
         let stabilization_velocity =
-            StabilizationVelocity::parse(stabilization_velocity).map_err(flow_err)?;
+            StabilizationVelocity::parse(&stabilization_velocity).map_err(flow_err)?;
         let factor_precision =
-            voxrs_flow::solver::parse_factor_precision(factor_precision).map_err(flow_err)?;
-        let predictor = Predictor::parse(predictor).map_err(flow_err)?;
-        let model = FlowModel::parse(model).map_err(flow_err)?;
-        let thermal = ThermalModel::parse(thermal).map_err(flow_err)?;
+            voxrs_flow::solver::parse_factor_precision(&factor_precision).map_err(flow_err)?;
+        let predictor = Predictor::parse(&predictor).map_err(flow_err)?;
+        let model = FlowModel::parse(&model).map_err(flow_err)?;
+        let thermal = ThermalModel::parse(&thermal).map_err(flow_err)?;
         // `linear_solver` (when given) overrides `reuse_factorization`. Otherwise, with
         // reuse, GMRES with stale LU factors for both air models, the faster mode on
         // the phonating airway (benchmarks/bench_airway_motion.py, prescribed fold
@@ -189,7 +189,7 @@ impl PyFlowSimulation {
         // against 243 / 437 ms on the channel. (Modified Newton remained faster on
         // the channel without closure for incompressible air: 88 against 122 ms.)
         let linear_solver = match linear_solver {
-            Some(name) => LinearSolverMode::parse(name).map_err(flow_err)?,
+            Some(name) => LinearSolverMode::parse(&name).map_err(flow_err)?,
             None if !reuse_factorization => LinearSolverMode::Direct,
             None => LinearSolverMode::GmresStaleLu,
         };
@@ -349,26 +349,35 @@ impl PyFlowSimulation {
         )
     }
     /// ``(vx, vy, p)`` interpolated at the point ``(x, y)`` [m].
-    fn probe(&self, x: f64, y: f64) -> PyResult<(f64, f64, f64)> {
+    fn probe(
+        &self,
+        #[pyo3(from_py_with = crate::convert::real)] x: f64,
+        #[pyo3(from_py_with = crate::convert::real)] y: f64,
+    ) -> PyResult<(f64, f64, f64)> {
         let v = outputs::probe(&self.inner, [x, y]).map_err(flow_err)?;
         Ok((v[0], v[1], v[2]))
     }
     /// Outward flow rate through the edges of ``tag`` [m^2/s per unit depth].
-    fn flow_rate(&self, tag: &str) -> PyResult<f64> {
-        outputs::flow_rate_tag(&self.inner, tag).map_err(flow_err)
+    fn flow_rate(&self, #[pyo3(from_py_with = crate::convert::text)] tag: String) -> PyResult<f64> {
+        outputs::flow_rate_tag(&self.inner, &tag).map_err(flow_err)
     }
     /// Flow rate through the segment a -> b, positive to its right [m^2/s].
     #[pyo3(signature = (a, b, n_segments=64))]
-    fn flow_rate_line(&self, a: (f64, f64), b: (f64, f64), n_segments: usize) -> PyResult<f64> {
+    fn flow_rate_line(
+        &self,
+        #[pyo3(from_py_with = crate::convert::real_pair)] a: (f64, f64),
+        #[pyo3(from_py_with = crate::convert::real_pair)] b: (f64, f64),
+        #[pyo3(from_py_with = crate::convert::non_negative)] n_segments: usize,
+    ) -> PyResult<f64> {
         outputs::flow_rate_line(&self.inner, [a.0, a.1], [b.0, b.1], n_segments).map_err(flow_err)
     }
     /// Consistent nodal forces [N/m] of the fluid on the wall ``tag``, shape (n_nodes, 2).
     fn boundary_forces<'py>(
         &mut self,
         py: Python<'py>,
-        tag: &str,
+        #[pyo3(from_py_with = crate::convert::text)] tag: String,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let f = self.inner.boundary_forces(tag).map_err(flow_err)?;
+        let f = self.inner.boundary_forces(&tag).map_err(flow_err)?;
         array2(py, f, 2)
     }
     /// Forces v = 0 on these nodes from the next step on (glottal closure).
@@ -402,7 +411,11 @@ impl PyFlowSimulation {
         self.inner.set_next_coordinates(&c).map_err(flow_err)
     }
     /// Changes the value of the constant pressure condition on ``tag`` [Pa].
-    fn set_pressure(&mut self, tag: &str, value: f64) -> PyResult<()> {
+    fn set_pressure(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::text)] tag: String,
+        #[pyo3(from_py_with = crate::convert::real)] value: f64,
+    ) -> PyResult<()> {
         let k = self
             .inner
             .conditions()
@@ -410,7 +423,7 @@ impl PyFlowSimulation {
             .position(|b| matches!(b, BoundaryCondition::Pressure { .. }) && b.tag() == tag)
             .ok_or_else(|| InputError::new_err(format!("no pressure condition on tag `{tag}`")))?;
         self.inner
-            .set_condition(k, BoundaryCondition::pressure(tag, value))
+            .set_condition(k, BoundaryCondition::pressure(&tag, value))
             .map_err(flow_err)
     }
 }

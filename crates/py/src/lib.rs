@@ -33,9 +33,9 @@ fn set_num_threads(n: &Bound<'_, PyAny>) -> PyResult<()> {
 #[allow(clippy::type_complexity)]
 fn bench_fem_core<'py>(
     py: Python<'py>,
-    nx: usize,
-    ny: usize,
-    repeats: usize,
+    #[pyo3(from_py_with = crate::convert::non_negative)] nx: usize,
+    #[pyo3(from_py_with = crate::convert::non_negative)] ny: usize,
+    #[pyo3(from_py_with = crate::convert::non_negative)] repeats: usize,
 ) -> PyResult<(
     Bound<'py, pyo3::types::PyDict>,
     Bound<'py, numpy::PyArray1<i64>>,

@@ -155,16 +155,16 @@ impl PyMesh {
     /// ``left``, ``right``, ``bottom``, ``top``; ``kind`` is ``"quad"``, ``"tri"``,
     /// ``"quad9"`` or ``"tri6"``.
     #[staticmethod]
-    #[pyo3(signature = (nx, ny, origin=(0.0, 0.0), size=(1.0, 1.0), kind="quad"))]
+    #[pyo3(signature = (nx, ny, origin=(0.0, 0.0), size=(1.0, 1.0), kind="quad".to_string()))]
     fn rectangle(
         py: Python<'_>,
         nx: &Bound<'_, PyAny>,
         ny: &Bound<'_, PyAny>,
-        origin: (f64, f64),
-        size: (f64, f64),
-        kind: &str,
+        #[pyo3(from_py_with = crate::convert::real_pair)] origin: (f64, f64),
+        #[pyo3(from_py_with = crate::convert::real_pair)] size: (f64, f64),
+        #[pyo3(from_py_with = crate::convert::text)] kind: String,
     ) -> PyResult<Self> {
-        let k = match kind {
+        let k = match kind.as_str() {
             "quad" => CellKind::Quad4,
             "tri" => CellKind::Tri3,
             "quad9" => CellKind::Quad9,
@@ -236,8 +236,12 @@ impl PyMesh {
         named_dict(d, "boundary tag")
     }
     /// Nodes on the edges of boundary tag ``name`` (sorted).
-    fn tag_nodes<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<i64>>> {
-        let n = self.inner.tag_nodes(name).map_err(fem_err)?;
+    fn tag_nodes<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::text)] name: String,
+    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let n = self.inner.tag_nodes(&name).map_err(fem_err)?;
         Ok(PyArray1::from_vec(
             py,
             n.into_iter().map(|x| x as i64).collect(),
@@ -292,7 +296,7 @@ impl PyMesh {
     fn with_boundary_tag(
         &self,
         py: Python<'_>,
-        name: &str,
+        #[pyo3(from_py_with = crate::convert::text)] name: String,
         predicate: Bound<'_, PyAny>,
     ) -> PyResult<Self> {
         let mut m = (*self.inner).clone();
@@ -307,7 +311,7 @@ impl PyMesh {
                 sel.push(f.nodes);
             }
         }
-        m.add_tagged_edges(name, &sel).map_err(fem_err)?;
+        m.add_tagged_edges(&name, &sel).map_err(fem_err)?;
         PyMesh::from_mesh(py, m)
     }
     fn __repr__(&self) -> String {

@@ -48,9 +48,9 @@ impl PyMeshMotion {
         py: Python<'_>,
         mesh: &PyMesh,
         constrained_nodes: Option<&Bound<'_, PyAny>>,
-        stiffening_exponent: f64,
-        poisson_ratio: f64,
-        min_quality: f64,
+        #[pyo3(from_py_with = crate::convert::real)] stiffening_exponent: f64,
+        #[pyo3(from_py_with = crate::convert::real)] poisson_ratio: f64,
+        #[pyo3(from_py_with = crate::convert::real)] min_quality: f64,
     ) -> PyResult<Self> {
         let nodes = match constrained_nodes {
             Some(obj) => {

@@ -45,17 +45,21 @@ pub struct PyCase {
 impl PyCase {
     /// Reads and validates the case file at ``path``.
     #[staticmethod]
-    fn load(path: &str) -> PyResult<Self> {
+    fn load(#[pyo3(from_py_with = crate::convert::text)] path: String) -> PyResult<Self> {
         Ok(PyCase {
-            inner: Case::load(path).map_err(phon_err)?,
+            inner: Case::load(&path).map_err(phon_err)?,
         })
     }
     /// Parses and validates case text; ``base_dir`` resolves relative paths.
     #[staticmethod]
-    #[pyo3(signature = (text, origin="<string>", base_dir=""))]
-    fn parse(text: &str, origin: &str, base_dir: &str) -> PyResult<Self> {
+    #[pyo3(signature = (text, origin="<string>".to_string(), base_dir="".to_string()))]
+    fn parse(
+        #[pyo3(from_py_with = crate::convert::text)] text: String,
+        #[pyo3(from_py_with = crate::convert::text)] origin: String,
+        #[pyo3(from_py_with = crate::convert::text)] base_dir: String,
+    ) -> PyResult<Self> {
         Ok(PyCase {
-            inner: Case::parse(text, origin, base_dir).map_err(phon_err)?,
+            inner: Case::parse(&text, &origin, &base_dir).map_err(phon_err)?,
         })
     }
     /// The case as TOML text.
@@ -160,10 +164,10 @@ fn tract_formants(
 #[pyfunction]
 #[pyo3(signature = (lengths_m, areas, sound_speed_m_s, f_max_hz=5000.0))]
 fn tube_resonances(
-    lengths_m: Vec<f64>,
-    areas: Vec<f64>,
-    sound_speed_m_s: f64,
-    f_max_hz: f64,
+    #[pyo3(from_py_with = crate::convert::reals)] lengths_m: Vec<f64>,
+    #[pyo3(from_py_with = crate::convert::reals)] areas: Vec<f64>,
+    #[pyo3(from_py_with = crate::convert::real)] sound_speed_m_s: f64,
+    #[pyo3(from_py_with = crate::convert::real)] f_max_hz: f64,
 ) -> PyResult<Vec<f64>> {
     if lengths_m.len() != areas.len() || lengths_m.is_empty() {
         return Err(InputError::new_err(format!(

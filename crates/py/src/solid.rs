@@ -148,11 +148,11 @@ pub struct PySolidModel {
 #[pymethods]
 impl PySolidModel {
     #[new]
-    #[pyo3(signature = (mesh, materials, formulation="fbar"))]
+    #[pyo3(signature = (mesh, materials, formulation="fbar".to_string()))]
     fn new(
         mesh: Bound<'_, PyMesh>,
         materials: &Bound<'_, PyDict>,
-        formulation: &str,
+        #[pyo3(from_py_with = crate::convert::text)] formulation: String,
     ) -> PyResult<Self> {
         let m = mesh.get().inner.clone();
         let mut mats = Vec::new();
@@ -177,7 +177,7 @@ impl PySolidModel {
             })?;
             mats.push((id, parse_material(&label, d)?));
         }
-        let form = match formulation {
+        let form = match formulation.as_str() {
             "fbar" => QuadFormulation::FBar,
             "standard" => QuadFormulation::Standard,
             other => {
@@ -212,25 +212,34 @@ impl PySolidModel {
     /// Fixes ``components`` ("x", "y", "xy" or [0, 1]; default both) of the node set or
     /// boundary tag ``name``.
     #[pyo3(signature = (name, components=None))]
-    fn fix(&mut self, name: &str, components: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn fix(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::text)] name: String,
+        components: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
         let c = components.map_or(Ok(vec![0, 1]), self::components)?;
-        self.inner.fix(name, &c).map_err(fem_err)
+        self.inner.fix(&name, &c).map_err(fem_err)
     }
 
     /// Prescribes displacement ``value`` [m] of ``component`` (0/"x" or 1/"y") on ``name``.
-    fn prescribe(&mut self, name: &str, component: &Bound<'_, PyAny>, value: f64) -> PyResult<()> {
+    fn prescribe(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::text)] name: String,
+        component: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] value: f64,
+    ) -> PyResult<()> {
         let c = self::components(component)?;
         if c.len() != 1 {
             return Err(InputError::new_err("prescribe takes exactly one component"));
         }
-        self.inner.prescribe(name, c[0], value).map_err(fem_err)
+        self.inner.prescribe(&name, c[0], value).map_err(fem_err)
     }
 
     /// Fixes ``components`` of the given node indices.
     #[pyo3(signature = (nodes, components=None))]
     fn fix_nodes(
         &mut self,
-        nodes: Vec<usize>,
+        #[pyo3(from_py_with = crate::convert::indices)] nodes: Vec<usize>,
         components: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let c = components.map_or(Ok(vec![0, 1]), self::components)?;
@@ -244,17 +253,29 @@ impl PySolidModel {
 
     /// Adds a follower pressure [Pa] (positive pushes into the body) on the edges tagged
     /// ``tag``; returns its index for ``set_pressure``.
-    fn add_pressure(&mut self, tag: &str, pressure: f64) -> PyResult<usize> {
-        self.inner.add_pressure(tag, pressure).map_err(fem_err)
+    fn add_pressure(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::text)] tag: String,
+        #[pyo3(from_py_with = crate::convert::real)] pressure: f64,
+    ) -> PyResult<usize> {
+        self.inner.add_pressure(&tag, pressure).map_err(fem_err)
     }
     /// Changes pressure load ``index`` to ``pressure`` [Pa].
-    fn set_pressure(&mut self, index: usize, pressure: f64) -> PyResult<()> {
+    fn set_pressure(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::non_negative)] index: usize,
+        #[pyo3(from_py_with = crate::convert::real)] pressure: f64,
+    ) -> PyResult<()> {
         self.inner.set_pressure(index, pressure).map_err(fem_err)
     }
     /// Adds a dead traction (tx, ty) [Pa] on the edges tagged ``tag``.
-    fn add_traction(&mut self, tag: &str, traction: (f64, f64)) -> PyResult<usize> {
+    fn add_traction(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::text)] tag: String,
+        #[pyo3(from_py_with = crate::convert::real_pair)] traction: (f64, f64),
+    ) -> PyResult<usize> {
         self.inner
-            .add_traction(tag, [traction.0, traction.1])
+            .add_traction(&tag, [traction.0, traction.1])
             .map_err(fem_err)
     }
     /// Sets external nodal forces [N/m], shape (n_nodes, 2) or (2 n_nodes,).
@@ -271,10 +292,10 @@ impl PySolidModel {
     fn static_solve<'py>(
         &mut self,
         py: Python<'py>,
-        load_steps: i64,
-        max_iterations: i64,
-        rtol: f64,
-        line_search: bool,
+        #[pyo3(from_py_with = crate::convert::integer)] load_steps: i64,
+        #[pyo3(from_py_with = crate::convert::integer)] max_iterations: i64,
+        #[pyo3(from_py_with = crate::convert::real)] rtol: f64,
+        #[pyo3(from_py_with = crate::convert::flag)] line_search: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let load_steps = count_i64(load_steps, "static_solve: load_steps", 1, MAX_STEPS)?;
         let max_iterations =
@@ -309,7 +330,7 @@ impl PySolidModel {
         &mut self,
         py: Python<'py>,
         n_modes: &Bound<'_, PyAny>,
-        prestressed: bool,
+        #[pyo3(from_py_with = crate::convert::flag)] prestressed: bool,
     ) -> PyResult<ModalArrays<'py>> {
         let n_modes = count(n_modes, "modal: n_modes", 1, self.inner.n_dofs().max(1))?;
         let (inner, u) = (&mut self.inner, &self.displacement);
@@ -330,19 +351,19 @@ impl PySolidModel {
     /// Stresses of displacement ``u`` (default: the current one): ``{"cauchy", "pk2"}``,
     /// each (n, 4) with columns xx, yy, xy, zz [Pa]; per cell or (``at="nodes"``)
     /// area-averaged at nodes.
-    #[pyo3(signature = (u=None, at="cells"))]
+    #[pyo3(signature = (u=None, at="cells".to_string()))]
     fn stresses<'py>(
         &self,
         py: Python<'py>,
         u: Option<&Bound<'_, PyAny>>,
-        at: &str,
+        #[pyo3(from_py_with = crate::convert::text)] at: String,
     ) -> PyResult<Bound<'py, PyDict>> {
         let u = match u {
             Some(a) => dof_vector(a, self.inner.n_dofs(), "u")?,
             None => self.displacement.clone(),
         };
         let inner = &self.inner;
-        let s = match at {
+        let s = match at.as_str() {
             "cells" => interruptible(py, "the stresses", || {
                 inner.cell_stresses(&u).map_err(fem_err)
             }),
@@ -366,13 +387,13 @@ impl PySolidModel {
     fn transient(
         &self,
         py: Python<'_>,
-        dt: f64,
-        alpha: f64,
+        #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+        #[pyo3(from_py_with = crate::convert::real)] alpha: f64,
         u0: Option<&Bound<'_, PyAny>>,
         v0: Option<&Bound<'_, PyAny>>,
-        max_iterations: i64,
-        rtol: f64,
-        line_search: bool,
+        #[pyo3(from_py_with = crate::convert::integer)] max_iterations: i64,
+        #[pyo3(from_py_with = crate::convert::real)] rtol: f64,
+        #[pyo3(from_py_with = crate::convert::flag)] line_search: bool,
     ) -> PyResult<PySolidTransient> {
         let max_iterations = count_i64(max_iterations, "transient: max_iterations", 1, MAX_STEPS)?;
         let n = self.inner.n_dofs();
@@ -465,10 +486,14 @@ impl PySolidTransient {
         self.inner.energies().map_err(fem_err)
     }
     /// Cell (or ``at="nodes"``) stresses of the current state, as ``SolidModel.stresses``.
-    #[pyo3(signature = (at="cells"))]
-    fn stresses<'py>(&self, py: Python<'py>, at: &str) -> PyResult<Bound<'py, PyDict>> {
+    #[pyo3(signature = (at="cells".to_string()))]
+    fn stresses<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::text)] at: String,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let (m, u) = (self.inner.model(), &self.inner.state().u);
-        let s = match at {
+        let s = match at.as_str() {
             "cells" => m.cell_stresses(u),
             "nodes" => m.nodal_stresses(u),
             other => {
@@ -487,21 +512,30 @@ impl PySolidTransient {
         self.inner.model_mut().set_nodal_forces(&f).map_err(fem_err)
     }
     /// Changes pressure load ``index`` [Pa] for the next step.
-    fn set_pressure(&mut self, index: usize, pressure: f64) -> PyResult<()> {
+    fn set_pressure(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::non_negative)] index: usize,
+        #[pyo3(from_py_with = crate::convert::real)] pressure: f64,
+    ) -> PyResult<()> {
         self.inner
             .model_mut()
             .set_pressure(index, pressure)
             .map_err(fem_err)
     }
     /// Prescribes displacement ``value`` [m] of ``component`` on ``name`` for the next step.
-    fn prescribe(&mut self, name: &str, component: &Bound<'_, PyAny>, value: f64) -> PyResult<()> {
+    fn prescribe(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::text)] name: String,
+        component: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] value: f64,
+    ) -> PyResult<()> {
         let c = self::components(component)?;
         if c.len() != 1 {
             return Err(InputError::new_err("prescribe takes exactly one component"));
         }
         self.inner
             .model_mut()
-            .prescribe(name, c[0], value)
+            .prescribe(&name, c[0], value)
             .map_err(fem_err)
     }
     /// The state as a dict ``{"u", "v", "a" (n_dofs,), "t"}`` (for ``restore_state``).
@@ -540,7 +574,12 @@ impl PySolidTransient {
 /// Rayleigh ``(alpha [1/s], beta [s])`` giving damping ratio ``zeta1`` at ``f1_hz`` and
 /// ``zeta2`` at ``f2_hz`` (zeta = alpha / (2 omega) + beta omega / 2).
 #[pyfunction]
-fn rayleigh_coefficients(zeta1: f64, f1_hz: f64, zeta2: f64, f2_hz: f64) -> PyResult<(f64, f64)> {
+fn rayleigh_coefficients(
+    #[pyo3(from_py_with = crate::convert::real)] zeta1: f64,
+    #[pyo3(from_py_with = crate::convert::real)] f1_hz: f64,
+    #[pyo3(from_py_with = crate::convert::real)] zeta2: f64,
+    #[pyo3(from_py_with = crate::convert::real)] f2_hz: f64,
+) -> PyResult<(f64, f64)> {
     rayleigh::rayleigh_coefficients(zeta1, f1_hz, zeta2, f2_hz).map_err(fem_err)
 }
 
