@@ -83,3 +83,27 @@ def test_plots_write_pngs(tmp_path):
     p2 = tmp_path / "deformed.png"
     voxrs.plot_deformed(m.mesh, shapes[0], magnification=0.01, path=str(p2))
     assert p1.stat().st_size > 1000 and p2.stat().st_size > 1000
+
+
+def test_static_iterations_and_transient_point_history():
+    mesh = voxrs.Mesh.rectangle(8, 2, size=(0.04, 0.005))
+    model = voxrs.SolidModel(mesh, {0: {"E": 1e5, "nu": 0.3, "rho": 1000.0, "model": "svk"}})
+    model.fix("left")
+    model.add_traction("right", (0.0, -50.0))
+    model.static_solve(load_steps=3)
+    its = model.last_static_iterations
+    assert len(its) == 3 and all(1 <= k <= 25 for k in its)
+    # The transient records the tip's displacement after every step, in Rust.
+    tip = [int(i) for i in mesh.tag_nodes("right")]
+    tr = model.transient(dt=1e-3)
+    tr.record(tip)
+    tr.step()
+    tr.run(4)
+    h = tr.history()
+    assert list(h["nodes"]) == tip
+    assert h["time"].shape == (5,) and np.allclose(h["time"], 1e-3 * np.arange(1, 6))
+    assert h["displacement"].shape == (5, len(tip), 2)
+    assert np.array_equal(h["displacement"][-1], tr.displacement_of(tip))
+    assert np.array_equal(tr.displacement_of(tip), tr.displacement[tip])
+    with pytest.raises(voxrs.InputError, match="node indices below"):
+        tr.record([mesh.n_nodes])

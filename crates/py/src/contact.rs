@@ -358,6 +358,7 @@ impl PySolidTransient {
         PySolidTransient {
             inner,
             last_iterations: 0,
+            history: Default::default(),
         }
     }
     /// The integrator.

@@ -143,6 +143,8 @@ pub struct PySolidModel {
     pub(crate) inner: SolidModel,
     mesh: Py<PyMesh>,
     pub(crate) displacement: Vec<f64>,
+    /// Newton iterations of each solve of the last static solve.
+    last_static_iterations: Vec<usize>,
 }
 
 #[pymethods]
@@ -195,6 +197,7 @@ impl PySolidModel {
             inner,
             mesh: mesh.unbind(),
             displacement: vec![0.0; n],
+            last_static_iterations: Vec::new(),
         })
     }
 
@@ -302,10 +305,17 @@ impl PySolidModel {
             count_i64(max_iterations, "static_solve: max_iterations", 1, MAX_STEPS)?;
         let opts = newton_options(max_iterations, rtol, line_search);
         let (inner, u) = (&mut self.inner, &mut self.displacement);
-        interruptible(py, "the static solve", || {
+        let report = interruptible(py, "the static solve", || {
             solve_static(inner, u, load_steps, opts).map_err(fem_err)
         })?;
+        self.last_static_iterations = report.steps.iter().map(|s| s.iterations).collect();
         nodal_array(py, &self.displacement)
+    }
+
+    /// Newton iterations of each load step of the last ``static_solve`` (a list).
+    #[getter]
+    fn last_static_iterations(&self) -> Vec<usize> {
+        self.last_static_iterations.clone()
     }
 
     /// The displacement of the last static solve (n_nodes, 2) [m].
@@ -420,6 +430,7 @@ impl PySolidModel {
         Ok(PySolidTransient {
             inner,
             last_iterations: 0,
+            history: History::default(),
         })
     }
 }
@@ -429,6 +440,30 @@ impl PySolidModel {
 pub struct PySolidTransient {
     pub(crate) inner: HhtIntegrator,
     pub(crate) last_iterations: usize,
+    /// Nodes whose displacement is recorded after every step, and the record.
+    pub(crate) history: History,
+}
+
+/// Displacements of chosen nodes after every step (kept in Rust, so that a long run
+/// needs no copy of the whole field per step into Python).
+#[derive(Default)]
+pub(crate) struct History {
+    nodes: Vec<usize>,
+    times: Vec<f64>,
+    /// `[u_x, u_y]` per recorded node per step, step-major.
+    values: Vec<[f64; 2]>,
+}
+
+impl History {
+    fn record(&mut self, it: &HhtIntegrator) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let st = it.state();
+        self.times.push(st.t_s);
+        self.values
+            .extend(self.nodes.iter().map(|&n| [st.u[2 * n], st.u[2 * n + 1]]));
+    }
 }
 
 #[pymethods]
@@ -438,6 +473,7 @@ impl PySolidTransient {
         let inner = &mut self.inner;
         let rep = interruptible(py, "the time step", || inner.step().map_err(fem_err))?;
         self.last_iterations = rep.newton_iterations;
+        self.history.record(&self.inner);
         let d = PyDict::new(py);
         d.set_item("newton_iterations", rep.newton_iterations)?;
         d.set_item("residual_history", PyList::new(py, rep.residual_history)?)?;
@@ -447,13 +483,70 @@ impl PySolidTransient {
     /// Advances ``n_steps`` steps in Rust; returns the Newton iterations of each step.
     fn run(&mut self, py: Python<'_>, n_steps: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
         let n_steps = count(n_steps, "run: n_steps", 0, MAX_STEPS)?;
-        let inner = &mut self.inner;
+        let (inner, history) = (&mut self.inner, &mut self.history);
         interruptible(py, "the time steps", || {
             (0..n_steps)
-                .map(|_| inner.step().map(|r| r.newton_iterations))
+                .map(|_| {
+                    let r = inner.step()?;
+                    history.record(inner);
+                    Ok(r.newton_iterations)
+                })
                 .collect::<voxrs_fem::Result<Vec<usize>>>()
                 .map_err(fem_err)
         })
+    }
+
+    /// Records the displacement of ``nodes`` (indices) after every following step,
+    /// replacing an earlier record; read it with ``history()``.
+    fn record(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::indices)] nodes: Vec<usize>,
+    ) -> PyResult<()> {
+        let n = self.inner.model().n_dofs() / 2;
+        if let Some(&bad) = nodes.iter().find(|&&i| i >= n) {
+            return Err(InputError::new_err(format!(
+                "record: nodes: got the index {bad}; allowed: node indices below {n}"
+            )));
+        }
+        self.history = History {
+            nodes,
+            ..Default::default()
+        };
+        Ok(())
+    }
+
+    /// The record: ``{"nodes" (k,), "time" (n_steps,) [s], "displacement" (n_steps, k,
+    /// 2) [m]}``.
+    fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let h = &self.history;
+        let d = PyDict::new(py);
+        let nodes: Vec<i64> = h.nodes.iter().map(|&n| n as i64).collect();
+        d.set_item("nodes", PyArray1::from_vec(py, nodes))?;
+        d.set_item("time", PyArray1::from_vec(py, h.times.clone()))?;
+        let flat: Vec<f64> = h.values.iter().flat_map(|v| [v[0], v[1]]).collect();
+        let values = PyArray1::from_vec(py, flat).reshape([h.times.len(), h.nodes.len(), 2])?;
+        d.set_item("displacement", values)?;
+        Ok(d)
+    }
+
+    /// Displacement of ``nodes`` (indices) now, shape (k, 2) [m].
+    fn displacement_of<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::indices)] nodes: Vec<usize>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let u = &self.inner.state().u;
+        let n = u.len() / 2;
+        let mut flat = Vec::with_capacity(2 * nodes.len());
+        for &i in &nodes {
+            if i >= n {
+                return Err(InputError::new_err(format!(
+                    "displacement_of: nodes: got the index {i}; allowed: node indices below {n}"
+                )));
+            }
+            flat.extend_from_slice(&[u[2 * i], u[2 * i + 1]]);
+        }
+        PyArray1::from_vec(py, flat).reshape([nodes.len(), 2])
     }
 
     /// Time [s].
