@@ -10,9 +10,9 @@ use voxrs_fem::mesh::structured_rectangle;
 use voxrs_fem::solid::{solve_static_with, SolidContribution};
 use voxrs_fem::{CellKind, NewtonOptions};
 
-#[test]
-fn block_sticks_below_mu_n_slides_at_mu_n_and_reverses() {
-    let mu = 0.3;
+/// A 1 x 0.5 m block (6 x 3 quads) on a rigid plane with friction `mu`, its top pressed
+/// down by 0.01 m and held at x = 0: the model, the pair and the solved displacement.
+fn pressed_block(mu: f64) -> (voxrs_fem::solid::SolidModel, ContactPair, Vec<f64>) {
     let mesh = structured_rectangle(6, 3, [0.0, 0.0], [1.0, 0.5], CellKind::Quad4).unwrap();
     let mut m = model(mesh, linear(1e4, 0.3));
     let opts = ContactOptions {
@@ -31,6 +31,13 @@ fn block_sticks_below_mu_n_slides_at_mu_n_and_reverses() {
         &mut [&mut pair],
     )
     .unwrap();
+    (m, pair, u)
+}
+
+#[test]
+fn block_sticks_below_mu_n_slides_at_mu_n_and_reverses() {
+    let mu = 0.3;
+    let (mut m, mut pair, mut u) = pressed_block(mu);
     // shear the top forward to 0.02 m, then back to -0.02 m
     let path: Vec<f64> = (1..=20)
         .map(|k| 0.001 * k as f64)
@@ -105,24 +112,7 @@ fn block_sticks_below_mu_n_slides_at_mu_n_and_reverses() {
 #[test]
 fn stick_slip_transition_is_at_mu_n() {
     let mu = 0.5;
-    let mesh = structured_rectangle(6, 3, [0.0, 0.0], [1.0, 0.5], CellKind::Quad4).unwrap();
-    let mut m = model(mesh, linear(1e4, 0.3));
-    let opts = ContactOptions {
-        gap_tolerance_m: Some(1e-7),
-        ..ContactOptions::with_friction(mu)
-    };
-    let mut pair = ContactPair::rigid_line(&m, "bottom", [0.0, 0.0], [0.0, 1.0], opts).unwrap();
-    let mut u = vec![0.0; m.n_dofs()];
-    m.prescribe("top", 1, -0.01).unwrap();
-    m.prescribe("top", 0, 0.0).unwrap();
-    solve_static_with(
-        &mut m,
-        &mut u,
-        1,
-        NewtonOptions::default(),
-        &mut [&mut pair],
-    )
-    .unwrap();
+    let (mut m, mut pair, mut u) = pressed_block(mu);
     let mut ratio_at_break = None;
     let mut last_ratio = 0.0;
     for k in 1..=200 {

@@ -90,6 +90,19 @@ pub struct Newton {
 }
 
 impl Newton {
+    /// The residual norm at the full step `x + dx` (left in `x_trial` and `r_trial`),
+    /// or `None` when the evaluation fails or its residual is not finite.
+    fn full_step_residual<S: NonlinearSystem>(&mut self, system: &mut S, x: &[f64]) -> Option<f64> {
+        for ((xt, xi), di) in self.x_trial.iter_mut().zip(x.iter()).zip(&self.dx) {
+            *xt = xi + di;
+        }
+        system
+            .evaluate(&self.x_trial, &mut self.r_trial, None)
+            .ok()
+            .map(|()| norm2(&self.r_trial))
+            .filter(|rt| rt.is_finite())
+    }
+
     /// A Newton solver for systems on `pattern`, using the direct solver `kind`.
     pub fn new(
         pattern: Arc<SparsityPattern>,
@@ -181,20 +194,11 @@ impl Newton {
             let watchdog =
                 o.line_search && damped_in_a_row >= 3 && fallbacks < o.full_step_fallbacks;
             if watchdog {
-                for ((xt, xi), di) in self.x_trial.iter_mut().zip(x.iter()).zip(&self.dx) {
-                    *xt = xi + di;
-                }
-                if system
-                    .evaluate(&self.x_trial, &mut self.r_trial, None)
-                    .is_ok()
-                {
-                    let rt = norm2(&self.r_trial);
-                    if rt.is_finite() {
-                        accepted = true;
-                        rnorm = rt;
-                        fallbacks += 1;
-                        damped_in_a_row = 0;
-                    }
+                if let Some(rt) = self.full_step_residual(system, x) {
+                    accepted = true;
+                    rnorm = rt;
+                    fallbacks += 1;
+                    damped_in_a_row = 0;
                 }
             }
             for _ in 0..=(if accepted { 0 } else { tries }) {
@@ -221,21 +225,12 @@ impl Newton {
             }
             if !accepted && o.line_search && fallbacks_in_a_row < o.full_step_fallbacks {
                 // non-monotone fallback: the full step, if its residual is finite
-                for ((xt, xi), di) in self.x_trial.iter_mut().zip(x.iter()).zip(&self.dx) {
-                    *xt = xi + di;
-                }
-                if system
-                    .evaluate(&self.x_trial, &mut self.r_trial, None)
-                    .is_ok()
-                {
-                    let rt = norm2(&self.r_trial);
-                    if rt.is_finite() {
-                        accepted = true;
-                        rnorm = rt;
-                        step = 1.0;
-                        fallbacks_in_a_row += 1;
-                        fallbacks += 1;
-                    }
+                if let Some(rt) = self.full_step_residual(system, x) {
+                    accepted = true;
+                    rnorm = rt;
+                    step = 1.0;
+                    fallbacks_in_a_row += 1;
+                    fallbacks += 1;
                 }
             } else if accepted {
                 fallbacks_in_a_row = 0;

@@ -24,6 +24,32 @@ pub fn panic_error(what: &str, p: Box<dyn std::any::Any + Send>) -> PyErr {
     VoxrsError::new_err(format!("internal error in {what}: {msg}"))
 }
 
+/// What a worker thread sends back: its result, or the payload of its panic.
+type Outcome<R> = std::thread::Result<R>;
+
+/// Waits one 50 ms slice for the worker's result, without the GIL: `Some` once the
+/// worker has ended (its value, or the error of its panic or of a lost worker), `None`
+/// on time-out. Gives the receiver back.
+fn poll<R: Send>(
+    py: Python<'_>,
+    what: &str,
+    rx: mpsc::Receiver<Outcome<R>>,
+) -> (mpsc::Receiver<Outcome<R>>, Option<PyResult<R>>) {
+    let (rx, got) = py.detach(move || {
+        let got = rx.recv_timeout(Duration::from_millis(50));
+        (rx, got)
+    });
+    let out = match got {
+        Ok(Ok(r)) => Some(Ok(r)),
+        Ok(Err(p)) => Some(Err(panic_error(what, p))),
+        Err(mpsc::RecvTimeoutError::Disconnected) => Some(Err(VoxrsError::new_err(format!(
+            "internal error in {what}: the worker ended without a result"
+        )))),
+        Err(mpsc::RecvTimeoutError::Timeout) => None,
+    };
+    (rx, out)
+}
+
 /// Runs `work` (`what` names it in the message of a panic) so that Ctrl-C stops it.
 pub fn interruptible<T: Send>(
     py: Python<'_>,
@@ -40,20 +66,10 @@ pub fn interruptible<T: Send>(
         });
         let mut rx = rx;
         loop {
-            let (back, got) = py.detach(move || {
-                let got = rx.recv_timeout(Duration::from_millis(50));
-                (rx, got)
-            });
+            let (back, out) = poll(py, what, rx);
             rx = back;
-            match got {
-                Ok(Ok(r)) => return r,
-                Ok(Err(p)) => return Err(panic_error(what, p)),
-                Err(mpsc::RecvTimeoutError::Disconnected) => {
-                    return Err(VoxrsError::new_err(format!(
-                        "internal error in {what}: the worker ended without a result"
-                    )))
-                }
-                Err(mpsc::RecvTimeoutError::Timeout) => {}
+            if let Some(r) = out {
+                return r.and_then(|r| r);
             }
             if let Err(signal) = py.check_signals() {
                 voxrs_fem::interrupt::request();
@@ -103,20 +119,10 @@ where
     });
     let mut rx = rx;
     loop {
-        let (back, got) = py.detach(move || {
-            let got = rx.recv_timeout(Duration::from_millis(50));
-            (rx, got)
-        });
+        let (back, out) = poll(py, what, rx);
         rx = back;
-        match got {
-            Ok(Ok(r)) => return r.map_err(to_py),
-            Ok(Err(p)) => return Err(panic_error(what, p)),
-            Err(mpsc::RecvTimeoutError::Disconnected) => {
-                return Err(VoxrsError::new_err(format!(
-                    "internal error in {what}: the worker ended without a result"
-                )))
-            }
-            Err(mpsc::RecvTimeoutError::Timeout) => {}
+        if let Some(r) = out {
+            return r.and_then(|r| r.map_err(to_py));
         }
         if let Err(signal) = py.check_signals() {
             voxrs_fem::interrupt::request();
