@@ -199,8 +199,8 @@ def main():
     ap.add_argument(
         "--defaults-only",
         action="store_true",
-        help="only the Python default mode of each model (GMRES / modified Newton, single "
-        "factors) and full Newton (direct)",
+        help="only GMRES (compressible), modified Newton (incompressible; GMRES is the Python "
+        "default of both models since the airway benchmark), single factors, and full Newton",
     )
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
