@@ -38,7 +38,6 @@ import statistics
 import time
 
 import numpy as np
-
 import voxrs
 from voxrs import flow
 
@@ -284,7 +283,8 @@ def main():
 
         print(
             f"{model:15s} {ls:16s} {prec:6s} guess {guess} "
-            f"{'split' if r['factorization_is_split'] else 'whole'}: step mean {ms('step_total_s'):7.1f} ms "
+            f"{'split' if r['factorization_is_split'] else 'whole'}: "
+            f"step mean {ms('step_total_s'):7.1f} ms "
             f"(median {ms('step_total_s', 'median'):7.1f}, max {ms('step_total_s', 'max'):7.1f}), "
             f"{r['newton_iterations_per_step']['mean']:.2f} it, "
             f"{r['gmres_iterations_per_step']['mean']:.2f} GMRES it, "
