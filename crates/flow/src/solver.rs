@@ -1095,7 +1095,9 @@ impl FlowSolver {
                         s.rate.extend_from_slice(&yd_am[3 * n..3 * n + 3]);
                         s.w.push(w[n]);
                         s.vt.push(v_tau[n]);
-                        s.pt.push(p_tau[n]);
+                        if params.linearized {
+                            s.pt.push(p_tau[n]);
+                        }
                     }
                     let kind = mesh.cell_kind(e);
                     let cv = if kind.is_quadratic() {

@@ -62,9 +62,10 @@ pub trait SolidContribution: Send + Sync {
     fn as_any_mut(&mut self) -> &mut dyn Any;
 }
 
-/// Adds the forces (and tangents) of all `contributions` at `u`.
-pub(crate) fn add_all(
-    contributions: &mut [&mut dyn SolidContribution],
+/// Adds the forces (and tangents) of all `contributions` at `u` (borrowed, as the
+/// static solve holds them, or boxed, as the HHT integrator owns them).
+pub(crate) fn add_all<'c, C: std::ops::DerefMut<Target = dyn SolidContribution + 'c>>(
+    contributions: &mut [C],
     model: &SolidModel,
     u: &[f64],
     force: &mut [f64],

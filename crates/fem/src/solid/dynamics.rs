@@ -141,20 +141,6 @@ pub struct HhtIntegrator {
     contributions: Vec<Box<dyn SolidContribution>>,
 }
 
-/// Adds the contributions' forces (and tangents) at `u`.
-fn add_contributions(
-    contributions: &mut [Box<dyn SolidContribution>],
-    model: &SolidModel,
-    u: &[f64],
-    force: &mut [f64],
-    mut tangent: Option<&mut [f64]>,
-) -> Result<()> {
-    for c in contributions.iter_mut() {
-        c.add_force(model, u, force, tangent.as_deref_mut())?;
-    }
-    Ok(())
-}
-
 struct HhtSystem<'a> {
     model: &'a mut SolidModel,
     contributions: &'a mut [Box<dyn SolidContribution>],
@@ -204,7 +190,7 @@ impl NonlinearSystem for HhtSystem<'_> {
         }
         if !self.contributions.is_empty() {
             w.fc.iter_mut().for_each(|v| *v = 0.0);
-            add_contributions(
+            super::contribution::add_all(
                 self.contributions,
                 self.model,
                 x,
@@ -278,7 +264,7 @@ impl HhtIntegrator {
         let mut lu = SparseLu::new(it.model.pattern().clone())?;
         lu.factorize(&mvals)?;
         let mut fc0 = vec![0.0; n];
-        add_contributions(
+        super::contribution::add_all(
             &mut it.contributions,
             &it.model,
             &it.state.u,
@@ -297,7 +283,7 @@ impl HhtIntegrator {
         let w = &mut self.work;
         let s = &self.state;
         self.model.internal_force(&s.u, Some(&mut w.fint), None)?;
-        add_contributions(
+        super::contribution::add_all(
             &mut self.contributions,
             &self.model,
             &s.u,
