@@ -41,7 +41,17 @@ _EXPORTS = {
     "rayleigh_coefficients": "voxrs.solid",
 }
 
-_SUBMODULES = ("_core", "case", "cli", "contact", "figures", "flow", "plotting", "solid")
+_SUBMODULES = (
+    "_core",
+    "analysis",
+    "case",
+    "cli",
+    "contact",
+    "figures",
+    "flow",
+    "plotting",
+    "solid",
+)
 
 __all__ = [
     "Mesh",
@@ -65,6 +75,7 @@ __all__ = [
     "contact",
     "ContactPair",
     "plot_contact_pressure",
+    "analysis",
     "Case",
     "load_case",
     "read_gmsh",
