@@ -21,6 +21,9 @@ _EXPORTS = {
     "Mesh": "voxrs._core",
     "MeshError": "voxrs._core",
     "MeshMotion": "voxrs._core",
+    "Simulation": "voxrs.simulation",
+    "Result": "voxrs.simulation",
+    "load_result": "voxrs.simulation",
     "SolidModel": "voxrs._core",
     "SolidTransient": "voxrs._core",
     "SolverError": "voxrs._core",
@@ -50,6 +53,7 @@ _SUBMODULES = (
     "figures",
     "flow",
     "plotting",
+    "simulation",
     "solid",
 )
 
@@ -64,6 +68,9 @@ __all__ = [
     "plot_mesh",
     "FlowSimulation",
     "MeshMotion",
+    "Simulation",
+    "Result",
+    "load_result",
     "flow",
     "plot_flow_field",
     "SolidModel",

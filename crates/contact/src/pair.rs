@@ -938,6 +938,22 @@ impl SolidContribution for ContactPair {
         Ok(())
     }
 
+    fn snapshot(&self) -> Option<Box<dyn Any + Send + Sync>> {
+        Some(Box::new(self.clone()))
+    }
+
+    fn restore(&mut self, snapshot: &(dyn Any + Send + Sync)) -> voxrs_fem::Result<()> {
+        match snapshot.downcast_ref::<ContactPair>() {
+            Some(s) => {
+                self.clone_from(s);
+                Ok(())
+            }
+            None => Err(voxrs_fem::FemError::InvalidInput(
+                "contact pair restored from a snapshot of another kind".into(),
+            )),
+        }
+    }
+
     fn as_any(&self) -> &dyn Any {
         self
     }

@@ -467,6 +467,34 @@ struct Scratch {
     src: Vec<[f64; 3]>,
 }
 
+/// What [`FlowSolver::checkpoint`] saves.
+#[derive(Clone)]
+pub struct FlowCheckpoint {
+    y_n: Vec<f64>,
+    yd_n: Vec<f64>,
+    x_n: Vec<[f64; 2]>,
+    x_next: Vec<[f64; 2]>,
+    time: f64,
+    steps: usize,
+    start_pending: bool,
+    alpha_history: [Vec<[f64; 3]>; 2],
+    alpha_history_t: [f64; 2],
+    alpha_history_len: usize,
+    increments: Vec<Vec<f64>>,
+    closed_nodes: Vec<usize>,
+}
+
+impl FlowCheckpoint {
+    /// Time of the checkpoint [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// The state `(v_x, v_y, p)` per node.
+    pub fn state(&self) -> &[f64] {
+        &self.y_n
+    }
+}
+
 /// A flow simulation on one mesh with fixed connectivity.
 pub struct FlowSolver {
     mesh: Arc<Mesh>,
@@ -830,6 +858,66 @@ impl FlowSolver {
             })?;
         }
         self.x_next.copy_from_slice(coords);
+        Ok(())
+    }
+
+    /// Moves the mesh to `coords` now, without motion (no mesh velocity: for the
+    /// initial configuration, e.g. pre-adducted folds); validated like
+    /// [`FlowSolver::set_next_coordinates`].
+    pub fn set_coordinates(&mut self, coords: &[[f64; 2]]) -> Result<()> {
+        self.set_next_coordinates(coords)?;
+        self.x_n.copy_from_slice(coords);
+        self.x_af.copy_from_slice(coords);
+        self.w.iter_mut().for_each(|w| *w = [0.0; 2]);
+        Ok(())
+    }
+
+    /// A copy of everything a step changes, to go back to with
+    /// [`FlowSolver::restore`] (a retried step, implicit coupling sub-iterations).
+    /// The factorization is not part of it: it is a preconditioner or a Newton
+    /// matrix, rebuilt when it no longer serves.
+    pub fn checkpoint(&self) -> FlowCheckpoint {
+        FlowCheckpoint {
+            y_n: self.y_n.clone(),
+            yd_n: self.yd_n.clone(),
+            x_n: self.x_n.clone(),
+            x_next: self.x_next.clone(),
+            time: self.time,
+            steps: self.steps,
+            start_pending: self.start_pending,
+            alpha_history: self.alpha_history.clone(),
+            alpha_history_t: self.alpha_history_t,
+            alpha_history_len: self.alpha_history_len,
+            increments: self.increments.clone(),
+            closed_nodes: self.closed_nodes.clone(),
+        }
+    }
+
+    /// Goes back to `cp` (taken from this solver).
+    pub fn restore(&mut self, cp: &FlowCheckpoint) -> Result<()> {
+        if cp.y_n.len() != self.y_n.len() || cp.x_n.len() != self.x_n.len() {
+            return Err(FlowError::InvalidParameter {
+                field: "checkpoint",
+                value: format!("{} unknowns", cp.y_n.len()),
+                allowed: format!("a checkpoint of this solver ({} unknowns)", self.y_n.len()),
+            });
+        }
+        self.y_n.clone_from(&cp.y_n);
+        self.yd_n.clone_from(&cp.yd_n);
+        self.y.clone_from(&cp.y_n);
+        self.x_n.clone_from(&cp.x_n);
+        self.x_next.clone_from(&cp.x_next);
+        self.time = cp.time;
+        self.steps = cp.steps;
+        self.start_pending = cp.start_pending;
+        self.alpha_history.clone_from(&cp.alpha_history);
+        self.alpha_history_t = cp.alpha_history_t;
+        self.alpha_history_len = cp.alpha_history_len;
+        self.increments.clone_from(&cp.increments);
+        if cp.closed_nodes != self.closed_nodes {
+            self.closed_nodes.clone_from(&cp.closed_nodes);
+            self.rebuild_dirichlet()?;
+        }
         Ok(())
     }
 

@@ -31,6 +31,16 @@ use voxrs_fem::FemError;
 /// the inferior and superior surfaces, millimetres apart.
 pub const CONTACT_REACH_M: f64 = 2e-3;
 
+/// Tangential over normal penalty of the folds' contact. With the default 1, the
+/// stick state of friction 1.0 under the pre-adduction's contact pressure flips
+/// between stick and slip within the Newton iterations of the coupled time steps:
+/// measured over the first 24 steps of the [i:] case, 3 to 18 iterations a step and
+/// one step in three whose first predictor did not converge in 25 iterations; with
+/// 0.1, 3 to 7 iterations and none failed (0.01 let the pre-adduction itself fail). The
+/// elastic slip allowed while sticking, `mu p_N / eps_T`, is then ten times the
+/// normal penetration at the same pressure: micrometres.
+pub const FOLD_TANGENTIAL_RATIO: f64 = 0.1;
+
 /// The state after the pre-adduction and what it reports.
 #[derive(Debug, Clone)]
 pub struct Preadduction {
@@ -123,6 +133,7 @@ pub fn preadduction(case: &Case, load_steps: usize) -> Result<Preadduction> {
     model.fix("right_clamped", &[1])?;
     let opts = ContactOptions {
         reach_m: Some(CONTACT_REACH_M),
+        tangential_ratio: FOLD_TANGENTIAL_RATIO,
         ..ContactOptions::with_friction(case.boundary.contact_friction)
     };
     let mut pair = ContactPair::surfaces(&model, "left_fold_surface", "right_fold_surface", opts)

@@ -9,6 +9,7 @@ mod interrupt;
 mod mesh;
 mod mesh_motion;
 mod phonation;
+mod simulation;
 mod solid;
 
 use pyo3::prelude::*;
@@ -84,5 +85,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     solid::register(m)?;
     phonation::register(m)?;
     contact::register(m)?;
+    simulation::register(m)?;
     Ok(())
 }

@@ -56,6 +56,17 @@ pub trait SolidContribution: Send + Sync {
         Ok(())
     }
 
+    /// A copy of the history that [`SolidContribution::commit`] moves on (friction
+    /// state, multipliers), for checkpoints; `None` if there is none to keep.
+    fn snapshot(&self) -> Option<Box<dyn Any + Send + Sync>> {
+        None
+    }
+
+    /// Goes back to a [`SolidContribution::snapshot`] of this contribution.
+    fn restore(&mut self, _snapshot: &(dyn Any + Send + Sync)) -> Result<()> {
+        Ok(())
+    }
+
     /// For downcasting to the concrete type (to read its results).
     fn as_any(&self) -> &dyn Any;
     /// For downcasting to the concrete type (to change its settings).

@@ -128,6 +128,21 @@ struct Work {
     last_x: Vec<f64>,
 }
 
+/// What [`HhtIntegrator::checkpoint`] saves.
+pub struct HhtCheckpoint {
+    state: SolidState,
+    g_prev: Vec<f64>,
+    nodal_forces: Vec<f64>,
+    contributions: Vec<Option<Box<dyn std::any::Any + Send + Sync>>>,
+}
+
+impl HhtCheckpoint {
+    /// The saved state.
+    pub fn state(&self) -> &SolidState {
+        &self.state
+    }
+}
+
 /// HHT-alpha integrator owning its model, state, Newton solver and work vectors.
 pub struct HhtIntegrator {
     model: SolidModel,
@@ -282,14 +297,11 @@ impl HhtIntegrator {
     fn refresh_force(&mut self) -> Result<()> {
         let w = &mut self.work;
         let s = &self.state;
+        // The contributions are not part of `g_n`: the step's residual takes them at
+        // t_{n+1} only (weight 1), as `step` leaves `g_prev` too. (Including them here
+        // counted a pre-stressed contact twice in the initial acceleration, and gave the
+        // first step a spurious force `-alpha f_c(u_0)`.)
         self.model.internal_force(&s.u, Some(&mut w.fint), None)?;
-        super::contribution::add_all(
-            &mut self.contributions,
-            &self.model,
-            &s.u,
-            &mut w.fint,
-            None,
-        )?;
         self.model.external_force(&s.u, 1.0, &mut w.fext, None);
         if self.model.is_damped() {
             self.model.damping_matrix().mul_vec(&s.v, &mut w.tmp2);
@@ -373,6 +385,9 @@ impl HhtIntegrator {
             };
             if result.is_ok() {
                 break;
+            }
+            if std::env::var_os("VOXRS_DEBUG_SOLID").is_some() {
+                eprintln!("HHT: predictor {predictor} failed after {iterations} iterations: {result:?}");
             }
         }
         let rep = result.map_err(|e| match e {
@@ -460,6 +475,37 @@ impl HhtIntegrator {
         }
         self.state = state;
         self.refresh_force()
+    }
+
+    /// A copy of everything a step changes (state, previous-step force, the
+    /// contributions' history), to go back to with [`HhtIntegrator::restore`]: a
+    /// retried step, or the sub-iterations of an implicit coupling.
+    pub fn checkpoint(&self) -> HhtCheckpoint {
+        HhtCheckpoint {
+            state: self.state.clone(),
+            g_prev: self.g_prev.clone(),
+            nodal_forces: self.model.nodal_forces().to_vec(),
+            contributions: self.contributions.iter().map(|c| c.snapshot()).collect(),
+        }
+    }
+
+    /// Goes back to `cp` (taken from this integrator). Contributions without a
+    /// snapshot keep their state.
+    pub fn restore(&mut self, cp: &HhtCheckpoint) -> Result<()> {
+        if cp.state.u.len() != self.model.n_dofs() || cp.contributions.len() != self.contributions.len() {
+            return Err(FemError::InvalidInput(
+                "HHT checkpoint of another model".into(),
+            ));
+        }
+        self.state.clone_from(&cp.state);
+        self.g_prev.clone_from(&cp.g_prev);
+        self.model.set_nodal_forces(&cp.nodal_forces)?;
+        for (c, s) in self.contributions.iter_mut().zip(&cp.contributions) {
+            if let Some(s) = s {
+                c.restore(s.as_ref())?;
+            }
+        }
+        Ok(())
     }
 
     /// The model (loads and constraints may be changed between steps).

@@ -34,7 +34,7 @@ pub mod rayleigh;
 pub mod statics;
 
 pub use contribution::SolidContribution;
-pub use dynamics::{HhtIntegrator, HhtOptions, SolidState, StepReport};
+pub use dynamics::{HhtCheckpoint, HhtIntegrator, HhtOptions, SolidState, StepReport};
 pub use element::QuadFormulation;
 pub use material::{MaterialModel, SolidMaterial};
 pub use modal::{natural_frequencies, natural_frequencies_at, Modes};

@@ -1,0 +1,56 @@
+//! Runs the shipped [i:] case for a number of steps and prints the signals:
+//! `cargo run --release -p voxrs-coupling --example phonate -- cases/vowel_i.toml compressible 50`
+use voxrs_coupling::{Phonation, PhonationOptions};
+use voxrs_flow::state::FlowModel;
+use voxrs_phonation::case::Case;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let case = Case::load(args.get(1).map(|s| s.as_str()).unwrap_or("cases/vowel_i.toml")).unwrap();
+    let mut opts = PhonationOptions::from_case(&case).unwrap();
+    if let Some(m) = args.get(2) {
+        opts.flow_model = FlowModel::parse(m).unwrap();
+    }
+    let steps: usize = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(20);
+    let t0 = std::time::Instant::now();
+    let mut ph = Phonation::new(&case, opts).unwrap();
+    println!("setup {:.2} s, pre-adduction {:?}", t0.elapsed().as_secs_f64(), ph.preadduction());
+    for k in 0..steps {
+        match ph.step() {
+            Ok(r) => {
+                let h = ph.history();
+                let i = h.t_s.len() - 1;
+                if k % 2 == 0 || k + 1 == steps {
+                    forces(&ph);
+                    println!(
+                        "t={:.2} ms wg={:.4} mm ps={:.1} pg={:.1} pe={:.1} pm={:.2} Ug={:.3e} vmax={:.1} contact={} closed={} q={:.3} | fl {:.0} ms ({} it) st {:.0} ms ({} it {} solves {} lu) mm {:.0} ms tot {:.0} ms",
+                        h.t_s[i] * 1e3, h.glottal_width_m[i] * 1e3,
+                        h.probe_pressure_pa[0][i], h.probe_pressure_pa[1][i], h.probe_pressure_pa[2][i], h.probe_pressure_pa[3][i],
+                        h.glottal_flow_m2_s[i], h.max_velocity_m_s[i], h.contact_elements[i], h.closed_rows[i], h.worst_cell_quality[i],
+                        r.times.fluid_s * 1e3, r.flow_iterations, r.times.structure_s * 1e3, r.solid_iterations, r.solid_solves, r.solid_factorizations, r.times.mesh_motion_s * 1e3, r.times.total_s * 1e3
+                    );
+                }
+            }
+            Err(e) => {
+                println!("step {k} failed: {e}");
+                break;
+            }
+        }
+    }
+}
+
+#[allow(dead_code)]
+fn forces(ph: &Phonation) {
+    let sim = ph.simulation();
+    let f = sim.interface_forces();
+    let mesh = sim.solid().model().mesh();
+    for tag in ["left_fold_surface", "right_fold_surface"] {
+        let nodes = mesh.tag_nodes(tag).unwrap();
+        let (mut fx, mut fy) = (0.0, 0.0);
+        for n in nodes {
+            fx += f[2 * n];
+            fy += f[2 * n + 1];
+        }
+        println!("  {tag}: F = ({fx:.4}, {fy:.4}) N/m");
+    }
+}

@@ -1,0 +1,306 @@
+//! Glottal closure as the paper does it (section 2.5): the gap between the folds is
+//! monitored; where it falls below the minimal gap `g_c` (0.15 mm), the fluid mesh
+//! stops following the folds and the flow velocity there is zero, while the
+//! structures go on into contact. When the folds part, the mesh follows again and
+//! the flow resumes.
+//!
+//! The closable part of the fluid mesh is a channel across `x`: the rows of a
+//! structured region (the glottis, between the medial walls), each row a line of
+//! nodes at one reference height from a node of the left interface to a node of the
+//! right one. Per row, the gap is the distance in `x` between the positions its two
+//! end nodes would take (following the folds). Below `g_c` the two ends are
+//! placed `g_c` apart about their midpoint (so the mesh stays `g_c` wide and
+//! continuous as the gap crosses `g_c`, both ways, and an asymmetric closure keeps
+//! its asymmetry), and the row is closed. Interface nodes outside the rows (the
+//! rounded edges beside the medial walls) are kept `g_c / 2` from the reference
+//! axis, so that no fluid cell is squeezed flat where the folds touch there.
+//!
+//! A single line of zero-velocity nodes does not stop a flow of linear elements
+//! (the velocity jumps over it within one cell): every run of closed rows is widened
+//! to at least [`ClosureOptions::min_rows`] rows (by the neighbouring row of smaller
+//! gap), so that whole cells between closed rows are cut out of the flow. The
+//! zero-velocity set is every node of the closed rows; the rest of the mesh
+//! follows the folds by the mesh motion.
+
+use crate::error::{CouplingError, Result};
+use voxrs_fem::mesh::Mesh;
+
+/// Options of the glottal closure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClosureOptions {
+    /// Gap below which a row closes [m] (the case's `closure_gap_mm`).
+    pub min_gap_m: f64,
+    /// Rows in every closed run (>= 2 so that whole cells close).
+    pub min_rows: usize,
+    /// Which rows of a closed run get zero velocity (see [`Seal`]).
+    pub seal: Seal,
+}
+
+/// Which rows of a run of rows below the minimal gap stop the flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Seal {
+    /// All of them (the paper's words). The cells between them are cut out of the
+    /// flow, so no air pressure acts on the fold surfaces there: the folds must part
+    /// by the minimal gap before the lung pressure reaches between them.
+    Whole,
+    /// The `min_rows` rows at the downstream end of the run (largest reference y:
+    /// the supraglottal side). The flow stops there just the same; below the seal
+    /// the air (a dead end, at rest) keeps the pressure of the subglottal side and
+    /// acts on the folds, as the air between folds that are not in contact does, so
+    /// that the glottis opens from below.
+    Downstream,
+}
+
+impl Seal {
+    /// Parses "whole" / "downstream".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "whole" => Ok(Seal::Whole),
+            "downstream" => Ok(Seal::Downstream),
+            o => Err(CouplingError::input("closure seal", format!("'{o}'"), "\"whole\" or \"downstream\"")),
+        }
+    }
+}
+
+impl Default for ClosureOptions {
+    fn default() -> Self {
+        ClosureOptions {
+            min_gap_m: 0.15e-3,
+            min_rows: 2,
+            seal: Seal::Downstream,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Row {
+    /// End nodes on the left and the right interface.
+    left: usize,
+    right: usize,
+    /// All nodes of the row.
+    nodes: Vec<usize>,
+}
+
+/// The state of the closure after [`GlottalClosure::apply`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ClosureState {
+    /// Closed rows (indices, ascending in the reference height).
+    pub closed_rows: Vec<usize>,
+    /// Nodes with zero velocity (sorted).
+    pub zero_velocity_nodes: Vec<usize>,
+    /// Smallest row gap the folds would leave [m] (negative when they overlap in x).
+    pub min_gap_m: f64,
+}
+
+/// The closure of a channel of rows between two interfaces.
+#[derive(Debug, Clone)]
+pub struct GlottalClosure {
+    rows: Vec<Row>,
+    left: Vec<usize>,
+    right: Vec<usize>,
+    is_row_end: Vec<bool>,
+    axis_x: f64,
+    /// +1 when the right interface is at larger x.
+    orientation: f64,
+    options: ClosureOptions,
+}
+
+impl GlottalClosure {
+    /// The rows of `region` on `mesh` between the nodes of `left_tag` and
+    /// `right_tag` (reference configuration).
+    pub fn new(
+        mesh: &Mesh,
+        region: u32,
+        left_tag: &str,
+        right_tag: &str,
+        options: ClosureOptions,
+    ) -> Result<Self> {
+        if !(options.min_gap_m.is_finite() && options.min_gap_m > 0.0) {
+            return Err(CouplingError::input(
+                "closure min_gap_m",
+                options.min_gap_m,
+                "a finite gap > 0 [m]",
+            ));
+        }
+        if options.min_rows < 1 {
+            return Err(CouplingError::input("closure min_rows", 0, ">= 1"));
+        }
+        let left = mesh.tag_nodes(left_tag)?;
+        let right = mesh.tag_nodes(right_tag)?;
+        let mut in_region = vec![false; mesh.n_nodes()];
+        let regions = mesh.regions();
+        for c in 0..mesh.n_cells() {
+            if regions[c] == region {
+                for &n in mesh.cell(c) {
+                    in_region[n] = true;
+                }
+            }
+        }
+        let mut nodes: Vec<usize> = (0..mesh.n_nodes()).filter(|&n| in_region[n]).collect();
+        if nodes.is_empty() {
+            return Err(CouplingError::Interface(format!(
+                "the closure region {region} has no cells"
+            )));
+        }
+        // Group by reference height.
+        let (ymin, ymax) = nodes.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &n| {
+            let y = mesh.node(n)[1];
+            (a.min(y), b.max(y))
+        });
+        let tol = 1e-9 * (ymax - ymin).max(1e-9);
+        nodes.sort_by(|&a, &b| {
+            let (ya, yb) = (mesh.node(a)[1], mesh.node(b)[1]);
+            ya.partial_cmp(&yb).unwrap().then(mesh.node(a)[0].partial_cmp(&mesh.node(b)[0]).unwrap())
+        });
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        for n in nodes {
+            match groups.last_mut() {
+                Some(g) if (mesh.node(g[0])[1] - mesh.node(n)[1]).abs() <= tol => g.push(n),
+                _ => groups.push(vec![n]),
+            }
+        }
+        let mut rows = Vec::new();
+        for g in groups {
+            let l = g.iter().copied().find(|n| left.binary_search(n).is_ok());
+            let r = g.iter().copied().find(|n| right.binary_search(n).is_ok());
+            if let (Some(l), Some(r)) = (l, r) {
+                rows.push(Row {
+                    left: l,
+                    right: r,
+                    nodes: g,
+                });
+            }
+        }
+        if rows.is_empty() {
+            return Err(CouplingError::Interface(format!(
+                "no row of region {region} joins '{left_tag}' to '{right_tag}'"
+            )));
+        }
+        let mid: f64 = rows
+            .iter()
+            .map(|r| 0.5 * (mesh.node(r.left)[0] + mesh.node(r.right)[0]))
+            .sum::<f64>()
+            / rows.len() as f64;
+        let orientation = (mesh.node(rows[0].right)[0] - mesh.node(rows[0].left)[0]).signum();
+        let mut is_row_end = vec![false; mesh.n_nodes()];
+        for r in &rows {
+            is_row_end[r.left] = true;
+            is_row_end[r.right] = true;
+        }
+        Ok(GlottalClosure {
+            rows,
+            left,
+            right,
+            is_row_end,
+            axis_x: mid,
+            orientation,
+            options,
+        })
+    }
+
+    /// Options.
+    pub fn options(&self) -> &ClosureOptions {
+        &self.options
+    }
+    /// Number of rows.
+    pub fn n_rows(&self) -> usize {
+        self.rows.len()
+    }
+    /// End nodes (left, right) of row `k`.
+    pub fn row_ends(&self, k: usize) -> (usize, usize) {
+        (self.rows[k].left, self.rows[k].right)
+    }
+    /// All nodes of row `k`, ordered in x.
+    pub fn row_nodes(&self, k: usize) -> &[usize] {
+        &self.rows[k].nodes
+    }
+    /// x of the reference axis [m].
+    pub fn axis_x(&self) -> f64 {
+        self.axis_x
+    }
+
+    /// Applies the closure to the displacements `u` [m] of the fluid interface nodes
+    /// (which follow the folds; reference positions `x_ref`): moves the ends of the
+    /// rows whose gap is below the minimum and the other interface nodes that come
+    /// closer than half of it to the axis, and returns the closed rows and the
+    /// zero-velocity nodes.
+    pub fn apply(&self, x_ref: &[[f64; 2]], u: &mut [[f64; 2]]) -> ClosureState {
+        let g = self.options.min_gap_m;
+        let o = self.orientation;
+        let mut gaps = Vec::with_capacity(self.rows.len());
+        let mut closed = vec![false; self.rows.len()];
+        let mut min_gap = f64::INFINITY;
+        for (k, r) in self.rows.iter().enumerate() {
+            let xl = x_ref[r.left][0] + u[r.left][0];
+            let xr = x_ref[r.right][0] + u[r.right][0];
+            let gap = o * (xr - xl);
+            gaps.push(gap);
+            min_gap = min_gap.min(gap);
+            if gap < g {
+                let mid = 0.5 * (xl + xr);
+                u[r.left][0] = mid - 0.5 * o * g - x_ref[r.left][0];
+                u[r.right][0] = mid + 0.5 * o * g - x_ref[r.right][0];
+                closed[k] = true;
+            }
+        }
+        // Interface nodes beside the rows: not closer than g/2 to the axis.
+        for (nodes, side) in [(&self.left, -1.0), (&self.right, 1.0)] {
+            for &n in nodes.iter() {
+                if self.is_row_end[n] {
+                    continue;
+                }
+                let x = x_ref[n][0] + u[n][0];
+                let limit = self.axis_x + side * o * 0.5 * g;
+                if side * o * (x - limit) < 0.0 {
+                    u[n][0] = limit - x_ref[n][0];
+                }
+            }
+        }
+        // Every run of closed rows at least min_rows long.
+        let need = self.options.min_rows.min(self.rows.len());
+        let mut k = 0;
+        while k < closed.len() {
+            if !closed[k] {
+                k += 1;
+                continue;
+            }
+            let mut end = k;
+            while end + 1 < closed.len() && closed[end + 1] {
+                end += 1;
+            }
+            let (mut lo, mut hi) = (k, end);
+            while hi - lo + 1 < need {
+                let below = (lo > 0).then(|| gaps[lo - 1]);
+                let above = (hi + 1 < closed.len()).then(|| gaps[hi + 1]);
+                match (below, above) {
+                    (Some(b), Some(a)) if b <= a => lo -= 1,
+                    (Some(_), None) => lo -= 1,
+                    (_, Some(_)) => hi += 1,
+                    (None, None) => break,
+                }
+            }
+            for c in closed.iter_mut().take(hi + 1).skip(lo) {
+                *c = true;
+            }
+            if self.options.seal == Seal::Downstream && hi + 1 - lo > need {
+                // Rows are ascending in y: keep the top `need` rows of the run.
+                for c in closed.iter_mut().take(hi + 1 - need).skip(lo) {
+                    *c = false;
+                }
+            }
+            k = hi + 1;
+        }
+        let closed_rows: Vec<usize> = (0..closed.len()).filter(|&k| closed[k]).collect();
+        let mut zero: Vec<usize> = closed_rows
+            .iter()
+            .flat_map(|&k| self.rows[k].nodes.iter().copied())
+            .collect();
+        zero.sort_unstable();
+        zero.dedup();
+        ClosureState {
+            closed_rows,
+            zero_velocity_nodes: zero,
+            min_gap_m: min_gap,
+        }
+    }
+}

@@ -1,0 +1,508 @@
+//! The coupled simulation: the paper's algorithm (its Fig. 2) for one time step.
+//!
+//! ```text
+//!   t_n ──► where the solid interface is at t_{n+1}  (explicit: the solid's latest
+//!           │                                          position, as the paper; or a
+//!           │                                          linear predictor)
+//!           ├─► glottal closure and fluid-mesh motion (ALE) from it
+//!           ├─► fluid on the moving mesh, t_n → t_{n+1}
+//!           ├─► fluid traction onto the solid interface, as consistent nodal forces
+//!           ├─► structure with contact (HHT-alpha), t_n → t_{n+1}
+//!           └─► implicit only: interface residual; Aitken-relaxed new position;
+//!               fluid and solid back to t_n, again, until the residual is small
+//!   t_{n+1}
+//! ```
+//!
+//! [`Simulation::step`] is exactly that, written out in [`Simulation::advance`]. A
+//! step that fails anywhere (a flow step that does not converge even when cut, a
+//! structural Newton failure, a fluid mesh that would invert, an implicit coupling
+//! that does not converge) leaves the whole simulation at `t_n` and names the
+//! phase: nothing computed before is lost.
+
+use crate::closure::{ClosureState, GlottalClosure};
+use crate::error::{CouplingError, Result};
+use crate::interface::InterfaceMap;
+use std::time::Instant;
+use voxrs_fem::solid::HhtIntegrator;
+use voxrs_flow::mesh_motion::MeshMotion;
+use voxrs_flow::solver::FlowSolver;
+
+/// How the solid interface position of the new time level is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// One pass per step (the paper's explicit staggered scheme).
+    Explicit,
+    /// Sub-iterations to the interface tolerance, with Aitken relaxation.
+    Implicit,
+}
+
+impl Scheme {
+    /// Parses "explicit" / "implicit".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "explicit" => Ok(Scheme::Explicit),
+            "implicit" => Ok(Scheme::Implicit),
+            o => Err(CouplingError::input("coupling", format!("'{o}'"), "\"explicit\" or \"implicit\"")),
+        }
+    }
+}
+
+/// Where the fluid mesh is put at `t_{n+1}` before the structure has moved there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InterfacePredictor {
+    /// At the solid's position at `t_n` (the paper: the mesh is morphed after the
+    /// structural solution, and the next fluid step runs to it).
+    Previous,
+    /// At `u_n + dt v_n`.
+    Linear,
+}
+
+impl InterfacePredictor {
+    /// Parses "previous" / "linear".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "previous" => Ok(InterfacePredictor::Previous),
+            "linear" => Ok(InterfacePredictor::Linear),
+            o => Err(CouplingError::input("predictor", format!("'{o}'"), "\"previous\" or \"linear\"")),
+        }
+    }
+}
+
+/// Options of the coupling.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CouplingOptions {
+    pub scheme: Scheme,
+    pub predictor: InterfacePredictor,
+    /// Implicit: sub-iterations at most.
+    pub max_subiterations: usize,
+    /// Implicit: converged when the largest interface displacement residual is below
+    /// `tolerance` times the largest interface displacement increment of the step ...
+    pub tolerance: f64,
+    /// ... or below this length [m].
+    pub tolerance_m: f64,
+    /// Implicit: the first relaxation factor of each step (Aitken after that).
+    pub initial_relaxation: f64,
+}
+
+impl Default for CouplingOptions {
+    fn default() -> Self {
+        CouplingOptions {
+            scheme: Scheme::Explicit,
+            predictor: InterfacePredictor::Previous,
+            max_subiterations: 20,
+            tolerance: 1e-3,
+            tolerance_m: 1e-10,
+            initial_relaxation: 0.5,
+        }
+    }
+}
+
+impl CouplingOptions {
+    /// Checks the options; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        if self.max_subiterations < 1 {
+            return Err(CouplingError::input("max_subiterations", 0, ">= 1"));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(CouplingError::input("tolerance", self.tolerance, "finite and > 0"));
+        }
+        if !(self.tolerance_m.is_finite() && self.tolerance_m >= 0.0) {
+            return Err(CouplingError::input("tolerance_m", self.tolerance_m, "finite and >= 0 [m]"));
+        }
+        if !(self.initial_relaxation > 0.0 && self.initial_relaxation <= 1.0) {
+            return Err(CouplingError::input(
+                "initial_relaxation",
+                self.initial_relaxation,
+                "in (0, 1]",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Wall time of each phase [s].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseTimes {
+    pub fluid_s: f64,
+    pub structure_s: f64,
+    pub mesh_motion_s: f64,
+    pub transfer_s: f64,
+    pub closure_s: f64,
+    pub total_s: f64,
+}
+
+impl PhaseTimes {
+    fn add(&mut self, o: &PhaseTimes) {
+        self.fluid_s += o.fluid_s;
+        self.structure_s += o.structure_s;
+        self.mesh_motion_s += o.mesh_motion_s;
+        self.transfer_s += o.transfer_s;
+        self.closure_s += o.closure_s;
+        self.total_s += o.total_s;
+    }
+}
+
+/// What one coupled step did.
+#[derive(Debug, Clone, Default)]
+pub struct CoupledReport {
+    /// Coupling passes (1 for the explicit scheme).
+    pub subiterations: usize,
+    /// Relative interface residual of the last pass (implicit; 0 for explicit).
+    pub interface_residual: f64,
+    pub flow_iterations: usize,
+    pub flow_gmres_iterations: usize,
+    pub flow_substeps: usize,
+    pub solid_iterations: usize,
+    /// Structural Newton solves (more than one when the contact multipliers were
+    /// updated) and factorizations.
+    pub solid_solves: usize,
+    pub solid_factorizations: usize,
+    /// Rows closed and zero-velocity nodes at the new time level.
+    pub closed_rows: usize,
+    pub zero_velocity_nodes: usize,
+    /// Work done by the fluid on the solid over the step [J/m].
+    pub interface_work_j_per_m: f64,
+    pub times: PhaseTimes,
+}
+
+/// A fluid and a structure coupled on an interface, with optional closure.
+pub struct Simulation {
+    flow: FlowSolver,
+    solid: HhtIntegrator,
+    motion: MeshMotion,
+    interface: InterfaceMap,
+    /// The fluid tag whose nodal forces load the structure.
+    fluid_tag: String,
+    closure: Option<GlottalClosure>,
+    closure_state: ClosureState,
+    x_ref: Vec<[f64; 2]>,
+    options: CouplingOptions,
+    /// Work vectors.
+    u_fluid: Vec<[f64; 2]>,
+    f_solid: Vec<f64>,
+    times: PhaseTimes,
+    steps: usize,
+    last: CoupledReport,
+    interface_work_j_per_m: f64,
+    /// Flow nodes -> index into the interface map (usize::MAX off the interface).
+    interface_index: Vec<usize>,
+}
+
+impl Simulation {
+    /// Couples `flow` and `solid` on `interface` (whose fluid nodes must be on the
+    /// fluid tag `fluid_tag`, which carries a moving-wall condition), with the fluid
+    /// mesh moved by `motion` (its constrained nodes must include the interface) and an
+    /// optional `closure`. The flow mesh is put where the solid's current state says
+    /// (with the closure applied), at rest.
+    pub fn new(
+        flow: FlowSolver,
+        solid: HhtIntegrator,
+        motion: MeshMotion,
+        interface: InterfaceMap,
+        fluid_tag: &str,
+        closure: Option<GlottalClosure>,
+        options: CouplingOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        let mesh = flow.mesh().clone();
+        let n = mesh.n_nodes();
+        if solid.model().n_dofs() != 2 * solid.model().mesh().n_nodes() {
+            return Err(CouplingError::Interface("the solid must have two dofs per node".into()));
+        }
+        let tag_nodes = mesh.tag_nodes(fluid_tag)?;
+        let constrained = motion.constrained_nodes();
+        for &k in interface.fluid_nodes() {
+            if tag_nodes.binary_search(&k).is_err() {
+                return Err(CouplingError::Interface(format!(
+                    "fluid interface node {k} is not on the fluid tag '{fluid_tag}'"
+                )));
+            }
+            if constrained.binary_search(&k).is_err() {
+                return Err(CouplingError::Interface(format!(
+                    "fluid interface node {k} is not constrained by the mesh motion"
+                )));
+            }
+        }
+        let moving_wall = flow.conditions().iter().any(|c| {
+            c.tag() == fluid_tag && matches!(c, voxrs_flow::bc::BoundaryCondition::MovingWall { .. })
+        });
+        if !moving_wall {
+            return Err(CouplingError::Interface(format!(
+                "the fluid tag '{fluid_tag}' needs a moving-wall condition (the air moves with the solid there)"
+            )));
+        }
+        let mut interface_index = vec![usize::MAX; n];
+        for (k, &f) in interface.fluid_nodes().iter().enumerate() {
+            interface_index[f] = k;
+        }
+        let x_ref: Vec<[f64; 2]> = (0..n).map(|i| mesh.node(i)).collect();
+        let n_solid = solid.model().n_dofs();
+        let mut sim = Simulation {
+            flow,
+            solid,
+            motion,
+            interface,
+            fluid_tag: fluid_tag.to_string(),
+            closure,
+            closure_state: ClosureState::default(),
+            x_ref,
+            options,
+            u_fluid: vec![[0.0; 2]; n],
+            f_solid: vec![0.0; n_solid],
+            times: PhaseTimes::default(),
+            steps: 0,
+            last: CoupledReport::default(),
+            interface_work_j_per_m: 0.0,
+            interface_index,
+        };
+        let u0 = sim.solid.state().u.clone();
+        let x0 = sim.fluid_mesh_at(&u0)?;
+        sim.flow.set_coordinates(&x0)?;
+        sim.flow
+            .set_zero_velocity_nodes(&sim.closure_state.zero_velocity_nodes)?;
+        Ok(sim)
+    }
+
+    /// Advances one coupled time step. On failure everything is left at `t_n`.
+    pub fn step(&mut self) -> Result<CoupledReport> {
+        let t_n = self.time();
+        let flow_cp = self.flow.checkpoint();
+        let solid_cp = self.solid.checkpoint();
+        let closure_cp = self.closure_state.clone();
+        let start = Instant::now();
+        match self.advance(&flow_cp, &solid_cp) {
+            Ok(mut rep) => {
+                rep.times.total_s = start.elapsed().as_secs_f64();
+                self.times.add(&rep.times);
+                self.steps += 1;
+                self.interface_work_j_per_m += rep.interface_work_j_per_m;
+                self.last = rep.clone();
+                Ok(rep)
+            }
+            Err((phase, e)) => {
+                // Back to t_n, as it was.
+                self.flow.restore(&flow_cp)?;
+                self.solid.restore(&solid_cp)?;
+                self.closure_state = closure_cp;
+                Err(CouplingError::StepFailed {
+                    t_s: t_n,
+                    phase,
+                    source: Box::new(e),
+                })
+            }
+        }
+    }
+
+    /// The time step of the paper's Fig. 2 (see the module docs). Errors carry the
+    /// phase they happened in.
+    fn advance(
+        &mut self,
+        flow_cp: &voxrs_flow::solver::FlowCheckpoint,
+        solid_cp: &voxrs_fem::solid::HhtCheckpoint,
+    ) -> std::result::Result<CoupledReport, (&'static str, CouplingError)> {
+        let dt = self.flow.options().dt;
+        let mut rep = CoupledReport::default();
+        let u_n = solid_cp.state().u.clone();
+        // Where the solid interface is taken at t_{n+1} for the fluid.
+        let mut d = match self.options.predictor {
+            InterfacePredictor::Previous => u_n.clone(),
+            InterfacePredictor::Linear => {
+                let v = &solid_cp.state().v;
+                u_n.iter().zip(v).map(|(u, v)| u + dt * v).collect()
+            }
+        };
+        let iface: Vec<usize> = self
+            .interface
+            .solid_nodes()
+            .iter()
+            .flat_map(|&n| [2 * n, 2 * n + 1])
+            .collect();
+        let mut prev_r: Option<Vec<f64>> = None;
+        let mut omega = self.options.initial_relaxation;
+        let passes = match self.options.scheme {
+            Scheme::Explicit => 1,
+            Scheme::Implicit => self.options.max_subiterations,
+        };
+        for pass in 0..passes {
+            if pass > 0 {
+                self.flow.restore(flow_cp).map_err(|e| ("fluid", e.into()))?;
+                self.solid.restore(solid_cp).map_err(|e| ("structure", e.into()))?;
+            }
+            // 1. Glottal closure and the fluid mesh at t_{n+1} (ALE).
+            let t = Instant::now();
+            let x_next = self.fluid_mesh_at(&d).map_err(|e| ("mesh motion", e))?;
+            rep.times.mesh_motion_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            self.flow
+                .set_next_coordinates(&x_next)
+                .map_err(|e| ("mesh motion", e.into()))?;
+            self.flow
+                .set_zero_velocity_nodes(&self.closure_state.zero_velocity_nodes)
+                .map_err(|e| ("closure", e.into()))?;
+            rep.times.closure_s += t.elapsed().as_secs_f64();
+            // 2. The fluid on the moving mesh.
+            let t = Instant::now();
+            let fr = self.flow.step().map_err(|e| ("fluid", e.into()))?;
+            rep.times.fluid_s += t.elapsed().as_secs_f64();
+            rep.flow_iterations += fr.iterations;
+            rep.flow_gmres_iterations += fr.gmres_iterations;
+            rep.flow_substeps += fr.substeps;
+            // 3. The fluid traction onto the solid interface.
+            let t = Instant::now();
+            let f_fluid = self
+                .flow
+                .boundary_forces(&self.fluid_tag)
+                .map_err(|e| ("transfer", e.into()))?;
+            self.f_solid.iter_mut().for_each(|v| *v = 0.0);
+            self.interface.add_forces(&f_fluid, &mut self.f_solid, |_| false);
+            self.solid
+                .model_mut()
+                .set_nodal_forces(&self.f_solid)
+                .map_err(|e| ("transfer", e.into()))?;
+            rep.times.transfer_s += t.elapsed().as_secs_f64();
+            // 4. The structure with contact.
+            let t = Instant::now();
+            let sr = self.solid.step().map_err(|e| ("structure", e.into()))?;
+            rep.times.structure_s += t.elapsed().as_secs_f64();
+            rep.solid_iterations += sr.newton_iterations;
+            if std::env::var_os("VOXRS_DEBUG_SOLID").is_some() {
+                eprintln!("solid: {} it, {:?}", sr.newton_iterations, sr.residual_history);
+            }
+            rep.solid_solves += sr.solves;
+            rep.solid_factorizations += sr.factorizations;
+            rep.subiterations = pass + 1;
+            if self.options.scheme == Scheme::Explicit {
+                break;
+            }
+            // 5. Implicit: the interface residual and the relaxed new position.
+            let u_new = &self.solid.state().u;
+            let r: Vec<f64> = iface.iter().map(|&i| u_new[i] - d[i]).collect();
+            let r_max = r.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+            let inc = iface
+                .iter()
+                .fold(0.0f64, |a, &i| a.max((u_new[i] - u_n[i]).abs()));
+            rep.interface_residual = if inc > 0.0 { r_max / inc } else { 0.0 };
+            if r_max <= self.options.tolerance * inc || r_max <= self.options.tolerance_m {
+                break;
+            }
+            if pass + 1 == passes {
+                return Err((
+                    "coupling",
+                    CouplingError::NotConverged {
+                        t_s: flow_cp.time(),
+                        residual: rep.interface_residual,
+                        tolerance: self.options.tolerance,
+                        iterations: passes,
+                    },
+                ));
+            }
+            if let Some(pr) = &prev_r {
+                // Aitken: omega_k = -omega_{k-1} r_{k-1}·(r_k - r_{k-1}) / |r_k - r_{k-1}|^2
+                let (mut num, mut den) = (0.0, 0.0);
+                for (a, b) in pr.iter().zip(&r) {
+                    num += a * (b - a);
+                    den += (b - a) * (b - a);
+                }
+                if den > 0.0 {
+                    omega = (-omega * num / den).clamp(-2.0, 2.0);
+                }
+            }
+            // The whole solid displacement follows; only the interface dofs matter.
+            for (k, &i) in iface.iter().enumerate() {
+                d[i] += omega * r[k];
+            }
+            prev_r = Some(r);
+        }
+        // The work of the fluid on the solid over the step: F · (u_{n+1} - u_n).
+        let u_new = &self.solid.state().u;
+        rep.interface_work_j_per_m = iface
+            .iter()
+            .map(|&i| self.f_solid[i] * (u_new[i] - u_n[i]))
+            .sum();
+        rep.closed_rows = self.closure_state.closed_rows.len();
+        rep.zero_velocity_nodes = self.closure_state.zero_velocity_nodes.len();
+        Ok(rep)
+    }
+
+    /// Positions of the fluid nodes for the solid displacement `u_solid`: the
+    /// interface follows the solid, the closure is applied (and its state kept), the
+    /// rest by the mesh motion.
+    fn fluid_mesh_at(&mut self, u_solid: &[f64]) -> Result<Vec<[f64; 2]>> {
+        self.u_fluid.iter_mut().for_each(|v| *v = [0.0; 2]);
+        self.interface.displacement(u_solid, &mut self.u_fluid);
+        self.closure_state = match &self.closure {
+            Some(c) => c.apply(&self.x_ref, &mut self.u_fluid),
+            None => ClosureState::default(),
+        };
+        Ok(self.motion.positions(&self.u_fluid)?)
+    }
+
+    /// Simulation time [s].
+    pub fn time(&self) -> f64 {
+        self.flow.time()
+    }
+    /// Time step [s].
+    pub fn dt(&self) -> f64 {
+        self.flow.options().dt
+    }
+    /// Coupled steps taken.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+    /// The flow solver.
+    pub fn flow(&self) -> &FlowSolver {
+        &self.flow
+    }
+    /// The flow solver (e.g. to change a boundary condition between steps).
+    pub fn flow_mut(&mut self) -> &mut FlowSolver {
+        &mut self.flow
+    }
+    /// The structural integrator.
+    pub fn solid(&self) -> &HhtIntegrator {
+        &self.solid
+    }
+    /// The structural integrator (mutable: energies, loads).
+    pub fn solid_mut(&mut self) -> &mut HhtIntegrator {
+        &mut self.solid
+    }
+    /// The interface map.
+    pub fn interface(&self) -> &InterfaceMap {
+        &self.interface
+    }
+    /// Index of fluid node `n` in the interface map, if it is on the interface.
+    pub fn interface_index(&self, n: usize) -> Option<usize> {
+        self.interface_index.get(n).copied().filter(|&k| k != usize::MAX)
+    }
+    /// The closure, if any.
+    pub fn closure(&self) -> Option<&GlottalClosure> {
+        self.closure.as_ref()
+    }
+    /// The closure state at the current time level.
+    pub fn closure_state(&self) -> &ClosureState {
+        &self.closure_state
+    }
+    /// The nodal forces of the fluid on the solid applied in the last step [N/m].
+    pub fn interface_forces(&self) -> &[f64] {
+        &self.f_solid
+    }
+    /// Work done by the fluid on the solid since the start [J/m].
+    pub fn interface_work_j_per_m(&self) -> f64 {
+        self.interface_work_j_per_m
+    }
+    /// Accumulated wall time by phase [s].
+    pub fn phase_times(&self) -> &PhaseTimes {
+        &self.times
+    }
+    /// The report of the last step.
+    pub fn last_report(&self) -> &CoupledReport {
+        &self.last
+    }
+    /// Options.
+    pub fn options(&self) -> &CouplingOptions {
+        &self.options
+    }
+    /// Quality of the worst fluid cell now `(cell, quality)`.
+    pub fn worst_fluid_cell(&self) -> (usize, f64) {
+        self.motion.worst_cell(self.flow.coordinates())
+    }
+}

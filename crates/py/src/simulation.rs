@@ -1,0 +1,307 @@
+//! Binding of the coupled phonation simulation (`voxrs_coupling::Phonation`):
+//! `voxrs._core.PhonationSimulation`, wrapped by `voxrs.Simulation` in Python.
+//! Conversion only; the numerics are in `crates/coupling`.
+
+use crate::convert::count_i64;
+use crate::errors::{fem_err, ConvergenceError, InputError, MeshError, SolverError};
+use crate::flow::flow_err;
+use crate::interrupt::interruptible;
+use crate::phonation::{phon_err, PyCase};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use voxrs_coupling::{
+    CoupledReport, CouplingError, InterfacePredictor, Phonation, PhonationOptions, Scheme,
+};
+use voxrs_fem::FemError;
+use voxrs_flow::error::FlowError;
+use voxrs_flow::state::FlowModel;
+
+fn is_interrupt(e: &CouplingError) -> bool {
+    match e {
+        CouplingError::StepFailed { source, .. } => is_interrupt(source),
+        CouplingError::Fem(FemError::Interrupted) => true,
+        CouplingError::Flow(FlowError::Fem(FemError::Interrupted)) => true,
+        _ => false,
+    }
+}
+
+/// Converts a coupling error into the matching Python exception.
+pub fn coupling_err(e: CouplingError) -> PyErr {
+    if is_interrupt(&e) {
+        return pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string());
+    }
+    match e {
+        CouplingError::InvalidInput { .. } | CouplingError::Interface(_) => {
+            InputError::new_err(e.to_string())
+        }
+        CouplingError::StepFailed { ref source, .. } => {
+            let msg = e.to_string();
+            match source.as_ref() {
+                CouplingError::Flow(FlowError::MeshQuality { .. }) => MeshError::new_err(msg),
+                CouplingError::Fem(FemError::LinearSolver(_))
+                | CouplingError::Flow(FlowError::Fem(FemError::LinearSolver(_))) => {
+                    SolverError::new_err(msg)
+                }
+                _ => ConvergenceError::new_err(msg),
+            }
+        }
+        CouplingError::NotConverged { .. } => ConvergenceError::new_err(e.to_string()),
+        CouplingError::Fem(f) => fem_err(f),
+        CouplingError::Flow(f) => flow_err(f),
+        CouplingError::Phonation(p) => phon_err(p),
+    }
+}
+
+fn report_dict<'py>(py: Python<'py>, r: &CoupledReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("subiterations", r.subiterations)?;
+    d.set_item("interface_residual", r.interface_residual)?;
+    d.set_item("flow_iterations", r.flow_iterations)?;
+    d.set_item("flow_gmres_iterations", r.flow_gmres_iterations)?;
+    d.set_item("flow_substeps", r.flow_substeps)?;
+    d.set_item("solid_iterations", r.solid_iterations)?;
+    d.set_item("solid_factorizations", r.solid_factorizations)?;
+    d.set_item("closed_rows", r.closed_rows)?;
+    d.set_item("zero_velocity_nodes", r.zero_velocity_nodes)?;
+    d.set_item("interface_work_j_per_m", r.interface_work_j_per_m)?;
+    d.set_item("fluid_s", r.times.fluid_s)?;
+    d.set_item("structure_s", r.times.structure_s)?;
+    d.set_item("mesh_motion_s", r.times.mesh_motion_s)?;
+    d.set_item("transfer_s", r.times.transfer_s)?;
+    d.set_item("closure_s", r.times.closure_s)?;
+    d.set_item("total_s", r.times.total_s)?;
+    Ok(d)
+}
+
+/// The paper's coupled model of a case (both folds, contact, the airway, closure),
+/// stepping in Rust. See ``voxrs.Simulation`` for the documented Python class.
+#[pyclass(name = "PhonationSimulation", module = "voxrs._core")]
+pub struct PySimulation {
+    inner: Phonation,
+}
+
+#[pymethods]
+impl PySimulation {
+    /// Builds the model of ``case``, runs the pre-adduction and puts the air at rest
+    /// around the folds. ``flow`` overrides the case's ``[flow] model``; ``dt`` its
+    /// ``[time] step_s``.
+    #[new]
+    #[pyo3(signature = (case, flow=None, coupling="explicit".to_string(), predictor="previous".to_string(), dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal="downstream".to_string()))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        case: &PyCase,
+        #[pyo3(from_py_with = crate::convert::text_or_none)] flow: Option<String>,
+        #[pyo3(from_py_with = crate::convert::text)] coupling: String,
+        #[pyo3(from_py_with = crate::convert::text)] predictor: String,
+        #[pyo3(from_py_with = crate::convert::real_or_none)] dt: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::real)] rho_inf: f64,
+        #[pyo3(from_py_with = crate::convert::real)] hht_alpha: f64,
+        #[pyo3(from_py_with = crate::convert::real)] tolerance: f64,
+        #[pyo3(from_py_with = crate::convert::non_negative)] max_subiterations: usize,
+        #[pyo3(from_py_with = crate::convert::non_negative)] preadduction_load_steps: usize,
+        #[pyo3(from_py_with = crate::convert::text)] seal: String,
+    ) -> PyResult<Self> {
+        let c = case.inner.clone();
+        let mut opts = PhonationOptions::from_case(&c).map_err(coupling_err)?;
+        if let Some(f) = flow {
+            opts.flow_model = FlowModel::parse(&f).map_err(flow_err)?;
+        }
+        if let Some(dt) = dt {
+            opts.dt_s = dt;
+        }
+        opts.rho_inf = rho_inf;
+        opts.hht_alpha = hht_alpha;
+        opts.preadduction_load_steps = preadduction_load_steps;
+        opts.coupling.scheme = Scheme::parse(&coupling).map_err(coupling_err)?;
+        opts.coupling.predictor = InterfacePredictor::parse(&predictor).map_err(coupling_err)?;
+        opts.coupling.tolerance = tolerance;
+        opts.coupling.max_subiterations = max_subiterations;
+        opts.seal = voxrs_coupling::Seal::parse(&seal).map_err(coupling_err)?;
+        let inner = interruptible(py, "building the simulation", move || {
+            Phonation::new(&c, opts).map_err(coupling_err)
+        })?;
+        Ok(PySimulation { inner })
+    }
+
+    /// Advances ``n`` coupled steps (GIL released, Ctrl-C stops between and within
+    /// steps); returns the last step's report. A failed step leaves the simulation at
+    /// its start and raises; the recorded history is kept.
+    #[pyo3(signature = (n=1))]
+    fn step<'py>(&mut self, py: Python<'py>, n: i64) -> PyResult<Bound<'py, PyDict>> {
+        let n = count_i64(n, "Simulation.step: n", 1, 100_000_000)?;
+        let inner = &mut self.inner;
+        let rep = interruptible(py, "the coupled steps", || {
+            let mut last = CoupledReport::default();
+            for _ in 0..n {
+                voxrs_fem::interrupt::check().map_err(fem_err)?;
+                last = inner.step().map_err(coupling_err)?;
+            }
+            Ok(last)
+        })?;
+        report_dict(py, &rep)
+    }
+
+    /// Simulation time [s].
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+    /// Time step [s].
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.simulation().dt()
+    }
+    /// Coupled steps taken.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.simulation().steps()
+    }
+    /// The air model, "compressible" or "incompressible".
+    #[getter]
+    fn flow_model(&self) -> &'static str {
+        match self.inner.options().flow_model {
+            FlowModel::Compressible => "compressible",
+            FlowModel::Incompressible => "incompressible",
+        }
+    }
+    /// Speed of sound [m/s].
+    #[getter]
+    fn sound_speed_m_s(&self) -> f64 {
+        self.inner.sound_speed_m_s()
+    }
+    /// Probe names, in the order of the history's probe signals.
+    #[getter]
+    fn probe_names(&self) -> Vec<String> {
+        self.inner.probe_names().to_vec()
+    }
+
+    /// The recorded signals (one entry per time level, the initial state first) as a
+    /// dict of numpy arrays; probe signals as ``p_<name>_pa`` and ``v_<name>_m_s``.
+    fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let h = self.inner.history();
+        let d = PyDict::new(py);
+        let put = |k: &str, v: &Vec<f64>| -> PyResult<()> {
+            d.set_item(k, PyArray1::from_slice(py, v))
+        };
+        put("t", &h.t_s)?;
+        put("glottal_width_m", &h.glottal_width_m)?;
+        put("width_inferior_m", &h.width_inferior_m)?;
+        put("width_superior_m", &h.width_superior_m)?;
+        put("left_edge_x_m", &h.left_edge_x_m)?;
+        put("right_edge_x_m", &h.right_edge_x_m)?;
+        put("right_inferior_ux_m", &h.right_inferior_ux_m)?;
+        put("right_superior_ux_m", &h.right_superior_ux_m)?;
+        for (k, name) in self.inner.probe_names().iter().enumerate() {
+            put(&format!("p_{name}_pa"), &h.probe_pressure_pa[k])?;
+            put(&format!("v_{name}_m_s"), &h.probe_velocity_m_s[k])?;
+        }
+        put("flow_rate_m2_s", &h.glottal_flow_m2_s)?;
+        put("inlet_flow_m2_s", &h.inlet_flow_m2_s)?;
+        put("max_velocity_m_s", &h.max_velocity_m_s)?;
+        let c = self.inner.sound_speed_m_s();
+        let mach: Vec<f64> = h.max_velocity_m_s.iter().map(|v| v / c).collect();
+        put("mach", &mach)?;
+        put("contact_elements", &h.contact_elements)?;
+        put("contact_length_m", &h.contact_length_m)?;
+        put("closed_rows", &h.closed_rows)?;
+        put("interface_work_j_per_m", &h.interface_work_j_per_m)?;
+        put("damping_work_j_per_m", &h.damping_work_j_per_m)?;
+        put("friction_work_j_per_m", &h.friction_work_j_per_m)?;
+        put("kinetic_energy_j_per_m", &h.kinetic_energy_j_per_m)?;
+        put("strain_energy_j_per_m", &h.strain_energy_j_per_m)?;
+        put("worst_cell_quality", &h.worst_cell_quality)?;
+        put("flow_iterations", &h.flow_iterations)?;
+        put("solid_iterations", &h.solid_iterations)?;
+        put("subiterations", &h.subiterations)?;
+        put("fluid_s", &h.fluid_s)?;
+        put("structure_s", &h.structure_s)?;
+        put("mesh_motion_s", &h.mesh_motion_s)?;
+        put("transfer_s", &h.transfer_s)?;
+        put("closure_s", &h.closure_s)?;
+        put("observe_s", &h.observe_s)?;
+        put("step_s", &h.step_s)?;
+        Ok(d)
+    }
+
+    /// The fold displacement [m] of solid nodes ``nodes``, shape ``(k, 2)``.
+    fn displacement<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::indices)] nodes: Vec<usize>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let u = &self.inner.simulation().solid().state().u;
+        let n = u.len() / 2;
+        let mut flat = Vec::with_capacity(2 * nodes.len());
+        for &k in &nodes {
+            if k >= n {
+                return Err(InputError::new_err(format!(
+                    "fold node {k} does not exist (the folds have {n} nodes)"
+                )));
+            }
+            flat.extend([u[2 * k], u[2 * k + 1]]);
+        }
+        PyArray1::from_vec(py, flat).reshape([nodes.len(), 2])
+    }
+
+    /// Current fields for plotting: ``air_nodes`` (n, 2) [m], ``velocity`` (n, 2)
+    /// [m/s], ``pressure`` (n,) [Pa], ``fold_nodes`` (deformed, (m, 2)) [m].
+    fn fields<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let sim = self.inner.simulation();
+        let flow = sim.flow();
+        let x = flow.coordinates();
+        let y = flow.state();
+        let d = PyDict::new(py);
+        let xs: Vec<f64> = x.iter().flat_map(|p| [p[0], p[1]]).collect();
+        d.set_item("air_nodes", PyArray1::from_vec(py, xs).reshape([x.len(), 2])?)?;
+        let v: Vec<f64> = (0..x.len()).flat_map(|n| [y[3 * n], y[3 * n + 1]]).collect();
+        d.set_item("velocity", PyArray1::from_vec(py, v).reshape([x.len(), 2])?)?;
+        let p: Vec<f64> = (0..x.len()).map(|n| y[3 * n + 2]).collect();
+        d.set_item("pressure", PyArray1::from_vec(py, p))?;
+        let mesh = sim.solid().model().mesh();
+        let u = &sim.solid().state().u;
+        let fx: Vec<f64> = (0..mesh.n_nodes())
+            .flat_map(|n| {
+                let q = mesh.node(n);
+                [q[0] + u[2 * n], q[1] + u[2 * n + 1]]
+            })
+            .collect();
+        d.set_item(
+            "fold_nodes",
+            PyArray1::from_vec(py, fx).reshape([mesh.n_nodes(), 2])?,
+        )?;
+        d.set_item("zero_velocity_nodes", sim.closure_state().zero_velocity_nodes.clone())?;
+        Ok(d)
+    }
+
+    /// Accumulated wall time by phase [s].
+    fn phase_times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = self.inner.simulation().phase_times();
+        let d = PyDict::new(py);
+        d.set_item("fluid_s", t.fluid_s)?;
+        d.set_item("structure_s", t.structure_s)?;
+        d.set_item("mesh_motion_s", t.mesh_motion_s)?;
+        d.set_item("transfer_s", t.transfer_s)?;
+        d.set_item("closure_s", t.closure_s)?;
+        d.set_item("total_s", t.total_s)?;
+        Ok(d)
+    }
+
+    /// What the pre-adduction gave: contact elements (of the medial ones), contact
+    /// length [mm], largest contact pressure [Pa].
+    fn preadduction<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let p = self.inner.preadduction();
+        let d = PyDict::new(py);
+        d.set_item("contact_elements", p.contact_elements)?;
+        d.set_item("medial_elements", p.medial_elements)?;
+        d.set_item("contact_length_mm", p.contact_length_m * 1e3)?;
+        d.set_item("max_contact_pressure_pa", p.max_contact_pressure_pa)?;
+        Ok(d)
+    }
+}
+
+/// Registers the class.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySimulation>()
+}

@@ -1,0 +1,292 @@
+"""The coupled phonation simulation: ``voxrs.Simulation`` and its ``Result``.
+
+The model of the paper (both folds, pre-adduction, contact with friction, the airway
+of the case, glottal closure) runs in Rust (``crates/coupling``); this module steps
+it, reads its recorded signals and hands them to :mod:`voxrs.analysis`.
+
+    import voxrs
+    sim = voxrs.Simulation("cases/vowel_i.toml", flow="compressible")
+    result = sim.run(0.2, progress=True)
+    print(result.metrics())
+    result.plot_waveforms("fig4.png")
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time as _time
+from typing import Any, Callable, Dict, Optional, Union
+
+import numpy as np
+
+from . import _core, analysis
+from .case import Case, load_case
+
+__all__ = ["Simulation", "Result", "load_result"]
+
+
+def _as_case(case: Union[str, os.PathLike, Case]) -> Case:
+    if isinstance(case, Case):
+        return case
+    if isinstance(case, (str, os.PathLike)):
+        return load_case(os.fspath(case))
+    raise _core.InputError(
+        f"Simulation: case must be a voxrs.Case or the path of a case file, not {type(case).__name__}"
+    )
+
+
+class Simulation:
+    """The paper's coupled model of ``case`` (a :class:`voxrs.Case` or a path).
+
+    ``flow`` ("compressible" / "incompressible") overrides the case's ``[flow] model``
+    and ``dt`` [s] its ``[time] step_s``. ``coupling`` is "explicit" (the paper's
+    staggered scheme, one pass a step) or "implicit" (sub-iterations with Aitken
+    relaxation until the interface displacement changes by less than ``tolerance``
+    times its step increment, at most ``max_subiterations``). ``predictor`` says where
+    the fluid mesh is taken at the new time level: "previous" (the solid's last
+    position, as the paper) or "linear" (``u + dt v``). ``seal`` says which glottal
+    rows below the closure gap stop the flow: "downstream" (the two rows on the
+    supraglottal side; the air below them keeps the subglottal pressure on the
+    folds) or "whole" (all of them; docs/coupling.md).
+
+    Building it runs the pre-adduction and puts the air at rest around the folds with
+    the lung pressure at the trachea. Every step records the signals (see
+    :meth:`history`); a failed step raises and leaves the simulation, and what was
+    recorded, as it was.
+    """
+
+    def __init__(
+        self,
+        case: Union[str, os.PathLike, Case],
+        flow: Optional[str] = None,
+        coupling: str = "explicit",
+        predictor: str = "previous",
+        dt: Optional[float] = None,
+        rho_inf: float = 0.8,
+        hht_alpha: float = -0.05,
+        tolerance: float = 1e-3,
+        max_subiterations: int = 20,
+        seal: str = "downstream",
+    ):
+        self.case = _as_case(case)
+        self._sim = _core.PhonationSimulation(
+            self.case.data,
+            flow=flow,
+            coupling=coupling,
+            predictor=predictor,
+            dt=dt,
+            rho_inf=rho_inf,
+            hht_alpha=hht_alpha,
+            tolerance=tolerance,
+            max_subiterations=max_subiterations,
+            seal=seal,
+        )
+        self.options = {
+            "flow": self._sim.flow_model,
+            "coupling": coupling,
+            "predictor": predictor,
+            "dt_s": self._sim.dt,
+            "rho_inf": rho_inf,
+            "hht_alpha": hht_alpha,
+            "tolerance": tolerance,
+            "max_subiterations": max_subiterations,
+            "seal": seal,
+        }
+
+    # -- stepping -----------------------------------------------------------------
+    def step(self, n: int = 1) -> Dict[str, Any]:
+        """Advances ``n`` coupled steps (GIL released); returns the last step's report."""
+        return dict(self._sim.step(n))
+
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return self._sim.time
+
+    @property
+    def dt(self) -> float:
+        """Time step [s]."""
+        return self._sim.dt
+
+    @property
+    def steps(self) -> int:
+        """Coupled steps taken."""
+        return self._sim.steps
+
+    @property
+    def flow_model(self) -> str:
+        return self._sim.flow_model
+
+    # -- queries (current time level) ---------------------------------------------
+    def history(self) -> Dict[str, np.ndarray]:
+        """The signals recorded at every time level, initial state first (dict of numpy
+        arrays, SI units in the keys). Keys include ``t``, ``glottal_width_m``,
+        ``width_inferior_m``, ``width_superior_m``, ``left_edge_x_m``,
+        ``right_edge_x_m``, ``p_<probe>_pa`` and ``v_<probe>_m_s`` for the probes s,
+        g, e, m, ``flow_rate_m2_s`` (U_g), ``glottal_velocity_m_s`` (v_g, the flow
+        velocity at probe g), ``mach``, ``contact_elements``, ``contact_length_m``
+        (EGG), energies and works [J/m], and the wall time of each phase [s]."""
+        h = {k: np.asarray(v) for k, v in self._sim.history().items()}
+        if "v_g_m_s" in h:
+            h["glottal_velocity_m_s"] = h["v_g_m_s"]
+        return h
+
+    def _last(self, key: str) -> float:
+        return float(self._sim.history()[key][-1])
+
+    def glottal_width(self) -> float:
+        """Smallest distance in x between the folds now [m]."""
+        return self._last("glottal_width_m")
+
+    def fold_edges(self) -> np.ndarray:
+        """x of the most medial point of the left and the right fold now [m]."""
+        h = self._sim.history()
+        return np.array([h["left_edge_x_m"][-1], h["right_edge_x_m"][-1]])
+
+    def probes(self) -> Dict[str, Dict[str, float]]:
+        """Pressure [Pa] and flow velocity along the airway [m/s] at each probe now."""
+        h = self._sim.history()
+        return {
+            n: {"p_pa": float(h[f"p_{n}_pa"][-1]), "v_m_s": float(h[f"v_{n}_m_s"][-1])}
+            for n in self._sim.probe_names
+        }
+
+    def glottal_flow(self) -> float:
+        """Glottal flow rate U_g now [m^2/s] (per unit depth)."""
+        return self._last("flow_rate_m2_s")
+
+    def contact_elements(self) -> int:
+        """Medial contact elements of the left fold in contact now (of 24)."""
+        return int(self._last("contact_elements"))
+
+    def displacement(self, nodes) -> np.ndarray:
+        """Displacement [m] of fold nodes (indices of the fold mesh), shape (k, 2)."""
+        return np.asarray(self._sim.displacement(nodes))
+
+    def fields(self) -> Dict[str, np.ndarray]:
+        """Current air node positions, velocity, pressure, and deformed fold nodes."""
+        return dict(self._sim.fields())
+
+    def phase_times(self) -> Dict[str, float]:
+        """Wall time spent in each phase so far [s]."""
+        return dict(self._sim.phase_times())
+
+    def preadduction(self) -> Dict[str, float]:
+        """What the pre-adduction gave (contact elements, length, pressure)."""
+        return dict(self._sim.preadduction())
+
+    # -- running ------------------------------------------------------------------
+    def run(
+        self,
+        duration: float,
+        progress: Union[bool, Callable[[float, float], None], None] = None,
+        chunk: int = 10,
+    ) -> "Result":
+        """Steps until ``time >= start + duration`` [s] and returns the :class:`Result`
+        of the whole run so far. ``progress``: True prints a line every ``chunk``
+        steps; a callable gets ``(time, end)``. If a step fails, the error is raised
+        with the result up to then as its ``result`` attribute."""
+        if not (isinstance(duration, (int, float)) and np.isfinite(duration) and duration > 0):
+            raise _core.InputError(f"Simulation.run: duration = {duration!r} must be a time > 0 [s]")
+        end = self.time + float(duration)
+        n_total = int(round((end - self.time) / self.dt))
+        start = _time.perf_counter()
+        done = 0
+        try:
+            while done < n_total:
+                k = min(chunk, n_total - done)
+                self.step(k)
+                done += k
+                if callable(progress):
+                    progress(self.time, end)
+                elif progress:
+                    el = _time.perf_counter() - start
+                    rate = el / done
+                    print(
+                        f"  t = {self.time * 1e3:7.2f} ms of {end * 1e3:.1f} ms, "
+                        f"width {self.glottal_width() * 1e3:.3f} mm, {rate * 1e3:.0f} ms/step, "
+                        f"{rate * (n_total - done):.0f} s left",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+        except BaseException as e:
+            e.result = self.result(wall_s=_time.perf_counter() - start)
+            raise
+        return self.result(wall_s=_time.perf_counter() - start)
+
+    def result(self, wall_s: Optional[float] = None) -> "Result":
+        """The run so far as a :class:`Result`."""
+        meta = {
+            "case": self.case.path if hasattr(self.case, "path") else None,
+            "case_name": self.case.config["case"]["name"],
+            "closure_gap_m": self.case.config["boundary"]["closure_gap_mm"] * 1e-3,
+            "psd_window": self.case.config["output"]["psd_window"],
+            "options": self.options,
+            "wall_s": wall_s,
+            "steps": self.steps,
+            "preadduction": self.preadduction(),
+            "version": _core.__version__,
+        }
+        return Result(self.history(), meta)
+
+
+class Result:
+    """The recorded signals of a run (``record``, a dict of numpy arrays) and its
+    metadata (``meta``); :meth:`metrics` computes the paper's quantities."""
+
+    def __init__(self, record: Dict[str, np.ndarray], meta: Dict[str, Any]):
+        self.record = record
+        self.meta = meta
+
+    @property
+    def duration_s(self) -> float:
+        t = self.record["t"]
+        return float(t[-1] - t[0]) if len(t) else 0.0
+
+    def _analysis_record(self) -> Dict[str, np.ndarray]:
+        r = self.record
+        out = {k: r[k] for k in ("t", "glottal_width_m") if k in r}
+        for src, dst in (
+            ("flow_rate_m2_s", "flow_rate_m2_s"),
+            ("glottal_velocity_m_s", "glottal_velocity_m_s"),
+            ("v_g_m_s", "glottal_velocity_m_s"),
+            ("p_m_pa", "p_m_pa"),
+            ("p_s_pa", "p_s_pa"),
+            ("p_e_pa", "p_e_pa"),
+            ("mach", "mach"),
+            ("width_inferior_m", "width_inferior_m"),
+            ("width_superior_m", "width_superior_m"),
+        ):
+            if src in r and dst not in out:
+                out[dst] = r[src]
+        return out
+
+    def metrics(self, **settle) -> Dict[str, Any]:
+        """Wg_max, OQ, ClQ, SQ, f0 over the settled cycles, the formant peaks of the
+        mouth-pressure PSD (512-sample Hamming), the largest glottal velocity and
+        Mach number (see :func:`voxrs.analysis.metrics`). The glottis counts as
+        closed while the folds touch (width 0)."""
+        return analysis.metrics(
+            self._analysis_record(),
+            closure_threshold_m=0.0,
+            psd_window=int(self.meta.get("psd_window") or 512),
+            **settle,
+        )
+
+    def plot_waveforms(self, path: Optional[str] = None, **kw):
+        """The paper's Fig. 4 panels for this run (see :func:`voxrs.analysis.plot_waveforms`)."""
+        return analysis.plot_waveforms(self._analysis_record(), path=path, **kw)
+
+    def save(self, path: str) -> None:
+        """Writes the record and metadata to a ``.npz`` file."""
+        np.savez_compressed(path, __meta__=json.dumps(self.meta, default=str), **self.record)
+
+
+def load_result(path: str) -> Result:
+    """Reads a :class:`Result` written by :meth:`Result.save`."""
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["__meta__"]))
+        record = {k: z[k] for k in z.files if k != "__meta__"}
+    return Result(record, meta)
