@@ -33,7 +33,8 @@ def _as_case(case: Union[str, os.PathLike, Case]) -> Case:
     if isinstance(case, (str, os.PathLike)):
         return load_case(os.fspath(case))
     raise _core.InputError(
-        f"Simulation: case must be a voxrs.Case or the path of a case file, not {type(case).__name__}"
+        "Simulation: case must be a voxrs.Case or the path of a case file, "
+        f"not {type(case).__name__}"
     )
 
 
@@ -189,7 +190,9 @@ class Simulation:
         steps; a callable gets ``(time, end)``. If a step fails, the error is raised
         with the result up to then as its ``result`` attribute."""
         if not (isinstance(duration, (int, float)) and np.isfinite(duration) and duration > 0):
-            raise _core.InputError(f"Simulation.run: duration = {duration!r} must be a time > 0 [s]")
+            raise _core.InputError(
+                f"Simulation.run: duration = {duration!r} must be a time > 0 [s]"
+            )
         end = self.time + float(duration)
         n_total = int(round((end - self.time) / self.dt))
         start = _time.perf_counter()

@@ -6,22 +6,36 @@ use voxrs_phonation::case::Case;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let case = Case::load(args.get(1).map(|s| s.as_str()).unwrap_or("cases/vowel_i.toml")).unwrap();
+    let case = Case::load(
+        args.get(1)
+            .map(|s| s.as_str())
+            .unwrap_or("cases/vowel_i.toml"),
+    )
+    .unwrap();
     let mut opts = PhonationOptions::from_case(&case).unwrap();
     if let Some(m) = args.get(2) {
         opts.flow_model = FlowModel::parse(m).unwrap();
     }
+    if let Ok(ls) = std::env::var("VOXRS_LS") {
+        opts.flow_linear_solver = voxrs_flow::solver::LinearSolverMode::parse(&ls).unwrap();
+    }
+    if let Ok(fp) = std::env::var("VOXRS_FP") {
+        opts.flow_factor_precision = voxrs_flow::solver::parse_factor_precision(&fp).unwrap();
+    }
     let steps: usize = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(20);
     let t0 = std::time::Instant::now();
     let mut ph = Phonation::new(&case, opts).unwrap();
-    println!("setup {:.2} s, pre-adduction {:?}", t0.elapsed().as_secs_f64(), ph.preadduction());
+    println!(
+        "setup {:.2} s, pre-adduction {:?}",
+        t0.elapsed().as_secs_f64(),
+        ph.preadduction()
+    );
     for k in 0..steps {
         match ph.step() {
             Ok(r) => {
                 let h = ph.history();
                 let i = h.t_s.len() - 1;
                 if k % 2 == 0 || k + 1 == steps {
-                    forces(&ph);
                     println!(
                         "t={:.2} ms wg={:.4} mm ps={:.1} pg={:.1} pe={:.1} pm={:.2} Ug={:.3e} vmax={:.1} contact={} closed={} q={:.3} | fl {:.0} ms ({} it) st {:.0} ms ({} it {} solves {} lu) mm {:.0} ms tot {:.0} ms",
                         h.t_s[i] * 1e3, h.glottal_width_m[i] * 1e3,

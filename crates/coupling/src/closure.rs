@@ -43,8 +43,10 @@ pub enum Seal {
     /// flow, so no air pressure acts on the fold surfaces there: the folds must part
     /// by the minimal gap before the lung pressure reaches between them.
     Whole,
-    /// The `min_rows` rows at the downstream end of the run (largest reference y:
-    /// the supraglottal side). The flow stops there just the same; below the seal
+    /// The `min_rows` rows at the downstream end of the most downstream run (largest
+    /// reference y: the supraglottal side); runs further upstream are clamped to the
+    /// minimal gap but left open (no pocket of air is trapped between two seals).
+    /// The flow stops at the seal just the same; below it
     /// the air (a dead end, at rest) keeps the pressure of the subglottal side and
     /// acts on the folds, as the air between folds that are not in contact does, so
     /// that the glottis opens from below.
@@ -57,7 +59,11 @@ impl Seal {
         match s {
             "whole" => Ok(Seal::Whole),
             "downstream" => Ok(Seal::Downstream),
-            o => Err(CouplingError::input("closure seal", format!("'{o}'"), "\"whole\" or \"downstream\"")),
+            o => Err(CouplingError::input(
+                "closure seal",
+                format!("'{o}'"),
+                "\"whole\" or \"downstream\"",
+            )),
         }
     }
 }
@@ -129,8 +135,8 @@ impl GlottalClosure {
         let right = mesh.tag_nodes(right_tag)?;
         let mut in_region = vec![false; mesh.n_nodes()];
         let regions = mesh.regions();
-        for c in 0..mesh.n_cells() {
-            if regions[c] == region {
+        for (c, &r) in regions.iter().enumerate() {
+            if r == region {
                 for &n in mesh.cell(c) {
                     in_region[n] = true;
                 }
@@ -143,14 +149,18 @@ impl GlottalClosure {
             )));
         }
         // Group by reference height.
-        let (ymin, ymax) = nodes.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &n| {
-            let y = mesh.node(n)[1];
-            (a.min(y), b.max(y))
-        });
+        let (ymin, ymax) = nodes
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &n| {
+                let y = mesh.node(n)[1];
+                (a.min(y), b.max(y))
+            });
         let tol = 1e-9 * (ymax - ymin).max(1e-9);
         nodes.sort_by(|&a, &b| {
             let (ya, yb) = (mesh.node(a)[1], mesh.node(b)[1]);
-            ya.partial_cmp(&yb).unwrap().then(mesh.node(a)[0].partial_cmp(&mesh.node(b)[0]).unwrap())
+            ya.partial_cmp(&yb)
+                .unwrap()
+                .then(mesh.node(a)[0].partial_cmp(&mesh.node(b)[0]).unwrap())
         });
         let mut groups: Vec<Vec<usize>> = Vec::new();
         for n in nodes {
@@ -289,6 +299,19 @@ impl GlottalClosure {
                 }
             }
             k = hi + 1;
+        }
+        if self.options.seal == Seal::Downstream {
+            // One seal only, on the most downstream run: a second one further up the
+            // channel would trap a pocket of air between them, which incompressible
+            // air cannot fill as the folds move (its Newton iteration stalls).
+            if let Some(top) = (0..closed.len()).rev().find(|&k| closed[k]) {
+                let keep = top + 1 - need.min(top + 1);
+                for (k, c) in closed.iter_mut().enumerate() {
+                    if k < keep {
+                        *c = false;
+                    }
+                }
+            }
         }
         let closed_rows: Vec<usize> = (0..closed.len()).filter(|&k| closed[k]).collect();
         let mut zero: Vec<usize> = closed_rows

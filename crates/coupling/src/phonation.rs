@@ -10,17 +10,17 @@ use std::sync::Arc;
 use voxrs_contact::ContactPair;
 use voxrs_fem::newton::NewtonOptions;
 use voxrs_fem::solid::{HhtIntegrator, HhtOptions, SolidContribution, SolidState};
+use voxrs_fem::FactorPrecision;
 use voxrs_flow::air::Air;
 use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::mesh_motion::{MeshMotion, MeshMotionOptions};
 use voxrs_flow::outputs::PointProbe;
 use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode};
 use voxrs_flow::state::{FlowModel, ThermalModel};
-use voxrs_fem::FactorPrecision;
 use voxrs_phonation::airway_mesh::{airway_mesh, GLOTTIS};
 use voxrs_phonation::case::Case;
-use voxrs_phonation::m5::M5Outline;
 use voxrs_phonation::fold_mesh::fold_pair;
+use voxrs_phonation::m5::M5Outline;
 use voxrs_phonation::preadduction::{preadduction, Preadduction};
 
 /// Options of a phonation run beyond the case file.
@@ -41,6 +41,9 @@ pub struct PhonationOptions {
     pub solid_rtol: f64,
     /// Which closed glottal rows stop the flow.
     pub seal: Seal,
+    /// Linear solver of the flow's Newton iterations and the precision of its LU.
+    pub flow_linear_solver: LinearSolverMode,
+    pub flow_factor_precision: FactorPrecision,
 }
 
 impl PhonationOptions {
@@ -55,6 +58,8 @@ impl PhonationOptions {
             dt_s: case.time.step_s,
             solid_rtol: 1e-8,
             seal: Seal::Downstream,
+            flow_linear_solver: LinearSolverMode::GmresStaleLu,
+            flow_factor_precision: FactorPrecision::Single,
         })
     }
 }
@@ -168,7 +173,11 @@ impl Phonation {
     pub fn new(case: &Case, options: PhonationOptions) -> Result<Self> {
         case.validate()?;
         if !(options.dt_s.is_finite() && options.dt_s > 0.0) {
-            return Err(CouplingError::input("dt", options.dt_s, "a finite time step > 0 [s]"));
+            return Err(CouplingError::input(
+                "dt",
+                options.dt_s,
+                "a finite time step > 0 [s]",
+            ));
         }
         let pre: Preadduction = preadduction(case, options.preadduction_load_steps)?;
         let outline = M5Outline::new(case.m5_params())?;
@@ -188,8 +197,8 @@ impl Phonation {
             air: flow_air(case),
             dt: options.dt_s,
             rho_inf: options.rho_inf,
-            linear_solver: LinearSolverMode::GmresStaleLu,
-            factor_precision: FactorPrecision::Single,
+            linear_solver: options.flow_linear_solver,
+            factor_precision: options.flow_factor_precision,
             gmres_guess_steps: 2,
             ..Default::default()
         };
@@ -215,13 +224,8 @@ impl Phonation {
             ..
         } = pre;
         let solid_mesh = solid_model.mesh().clone();
-        let interface = InterfaceMap::new(
-            &mesh,
-            "fold_interface",
-            &solid_mesh,
-            "fold_surface",
-            1e-9,
-        )?;
+        let interface =
+            InterfaceMap::new(&mesh, "fold_interface", &solid_mesh, "fold_surface", 1e-9)?;
         let n = solid_model.n_dofs();
         let initial = SolidState {
             u: displacement_m,
@@ -257,7 +261,11 @@ impl Phonation {
                     format!("'{name}'"),
                     &format!(
                         "one of {}",
-                        air.probes.iter().map(|p| format!("'{}'", p.name)).collect::<Vec<_>>().join(", ")
+                        air.probes
+                            .iter()
+                            .map(|p| format!("'{}'", p.name))
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ),
                 )
             })?;
@@ -297,7 +305,9 @@ impl Phonation {
             Some(closure),
             options.coupling,
         )?;
-        let solid_ref = (0..solid_mesh.n_nodes()).map(|i| solid_mesh.node(i)).collect();
+        let solid_ref = (0..solid_mesh.n_nodes())
+            .map(|i| solid_mesh.node(i))
+            .collect();
         let fluid_ref = (0..mesh.n_nodes()).map(|i| mesh.node(i)).collect();
         let mut ph = Phonation {
             sim,
@@ -362,8 +372,16 @@ impl Phonation {
         let flow = sim.flow();
         let u = &sim.solid().state().u;
         let xs = |n: usize| self.solid_ref[n][0] + u[2 * n];
-        let left_edge = self.left_surface.iter().map(|&n| xs(n)).fold(f64::NEG_INFINITY, f64::max);
-        let right_edge = self.right_surface.iter().map(|&n| xs(n)).fold(f64::INFINITY, f64::min);
+        let left_edge = self
+            .left_surface
+            .iter()
+            .map(|&n| xs(n))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let right_edge = self
+            .right_surface
+            .iter()
+            .map(|&n| xs(n))
+            .fold(f64::INFINITY, f64::min);
         h.t_s.push(sim.time());
         h.glottal_width_m.push((right_edge - left_edge).max(0.0));
         h.left_edge_x_m.push(left_edge);
@@ -373,7 +391,9 @@ impl Phonation {
         let row_width = |k: usize| -> (f64, f64) {
             let (l, r) = closure.row_ends(k);
             let follow = |f: usize| -> (f64, f64) {
-                let i = sim.interface_index(f).expect("row ends are on the interface");
+                let i = sim
+                    .interface_index(f)
+                    .expect("row ends are on the interface");
                 let (s, w) = sim.interface().stencil(i);
                 let ux = w[0] * u[2 * s[0]] + w[1] * u[2 * s[1]];
                 (self.fluid_ref[f][0] + ux, ux)
@@ -438,7 +458,8 @@ impl Phonation {
         h.contact_elements.push(medial as f64);
         h.contact_length_m.push(length);
         h.friction_work_j_per_m.push(res.frictional_work_j_per_m);
-        h.closed_rows.push(sim.closure_state().closed_rows.len() as f64);
+        h.closed_rows
+            .push(sim.closure_state().closed_rows.len() as f64);
         h.interface_work_j_per_m.push(sim.interface_work_j_per_m());
         h.damping_work_j_per_m.push(self.damping_work);
         let model = sim.solid().model();

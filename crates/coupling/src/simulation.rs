@@ -42,7 +42,11 @@ impl Scheme {
         match s {
             "explicit" => Ok(Scheme::Explicit),
             "implicit" => Ok(Scheme::Implicit),
-            o => Err(CouplingError::input("coupling", format!("'{o}'"), "\"explicit\" or \"implicit\"")),
+            o => Err(CouplingError::input(
+                "coupling",
+                format!("'{o}'"),
+                "\"explicit\" or \"implicit\"",
+            )),
         }
     }
 }
@@ -63,7 +67,11 @@ impl InterfacePredictor {
         match s {
             "previous" => Ok(InterfacePredictor::Previous),
             "linear" => Ok(InterfacePredictor::Linear),
-            o => Err(CouplingError::input("predictor", format!("'{o}'"), "\"previous\" or \"linear\"")),
+            o => Err(CouplingError::input(
+                "predictor",
+                format!("'{o}'"),
+                "\"previous\" or \"linear\"",
+            )),
         }
     }
 }
@@ -104,10 +112,18 @@ impl CouplingOptions {
             return Err(CouplingError::input("max_subiterations", 0, ">= 1"));
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
-            return Err(CouplingError::input("tolerance", self.tolerance, "finite and > 0"));
+            return Err(CouplingError::input(
+                "tolerance",
+                self.tolerance,
+                "finite and > 0",
+            ));
         }
         if !(self.tolerance_m.is_finite() && self.tolerance_m >= 0.0) {
-            return Err(CouplingError::input("tolerance_m", self.tolerance_m, "finite and >= 0 [m]"));
+            return Err(CouplingError::input(
+                "tolerance_m",
+                self.tolerance_m,
+                "finite and >= 0 [m]",
+            ));
         }
         if !(self.initial_relaxation > 0.0 && self.initial_relaxation <= 1.0) {
             return Err(CouplingError::input(
@@ -207,7 +223,9 @@ impl Simulation {
         let mesh = flow.mesh().clone();
         let n = mesh.n_nodes();
         if solid.model().n_dofs() != 2 * solid.model().mesh().n_nodes() {
-            return Err(CouplingError::Interface("the solid must have two dofs per node".into()));
+            return Err(CouplingError::Interface(
+                "the solid must have two dofs per node".into(),
+            ));
         }
         let tag_nodes = mesh.tag_nodes(fluid_tag)?;
         let constrained = motion.constrained_nodes();
@@ -224,7 +242,8 @@ impl Simulation {
             }
         }
         let moving_wall = flow.conditions().iter().any(|c| {
-            c.tag() == fluid_tag && matches!(c, voxrs_flow::bc::BoundaryCondition::MovingWall { .. })
+            c.tag() == fluid_tag
+                && matches!(c, voxrs_flow::bc::BoundaryCondition::MovingWall { .. })
         });
         if !moving_wall {
             return Err(CouplingError::Interface(format!(
@@ -325,8 +344,12 @@ impl Simulation {
         };
         for pass in 0..passes {
             if pass > 0 {
-                self.flow.restore(flow_cp).map_err(|e| ("fluid", e.into()))?;
-                self.solid.restore(solid_cp).map_err(|e| ("structure", e.into()))?;
+                self.flow
+                    .restore(flow_cp)
+                    .map_err(|e| ("fluid", e.into()))?;
+                self.solid
+                    .restore(solid_cp)
+                    .map_err(|e| ("structure", e.into()))?;
             }
             // 1. Glottal closure and the fluid mesh at t_{n+1} (ALE).
             let t = Instant::now();
@@ -354,7 +377,8 @@ impl Simulation {
                 .boundary_forces(&self.fluid_tag)
                 .map_err(|e| ("transfer", e.into()))?;
             self.f_solid.iter_mut().for_each(|v| *v = 0.0);
-            self.interface.add_forces(&f_fluid, &mut self.f_solid, |_| false);
+            self.interface
+                .add_forces(&f_fluid, &mut self.f_solid, |_| false);
             self.solid
                 .model_mut()
                 .set_nodal_forces(&self.f_solid)
@@ -365,9 +389,6 @@ impl Simulation {
             let sr = self.solid.step().map_err(|e| ("structure", e.into()))?;
             rep.times.structure_s += t.elapsed().as_secs_f64();
             rep.solid_iterations += sr.newton_iterations;
-            if std::env::var_os("VOXRS_DEBUG_SOLID").is_some() {
-                eprintln!("solid: {} it, {:?}", sr.newton_iterations, sr.residual_history);
-            }
             rep.solid_solves += sr.solves;
             rep.solid_factorizations += sr.factorizations;
             rep.subiterations = pass + 1;
@@ -471,7 +492,10 @@ impl Simulation {
     }
     /// Index of fluid node `n` in the interface map, if it is on the interface.
     pub fn interface_index(&self, n: usize) -> Option<usize> {
-        self.interface_index.get(n).copied().filter(|&k| k != usize::MAX)
+        self.interface_index
+            .get(n)
+            .copied()
+            .filter(|&k| k != usize::MAX)
     }
     /// The closure, if any.
     pub fn closure(&self) -> Option<&GlottalClosure> {

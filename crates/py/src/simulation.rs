@@ -182,9 +182,8 @@ impl PySimulation {
     fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let h = self.inner.history();
         let d = PyDict::new(py);
-        let put = |k: &str, v: &Vec<f64>| -> PyResult<()> {
-            d.set_item(k, PyArray1::from_slice(py, v))
-        };
+        let put =
+            |k: &str, v: &Vec<f64>| -> PyResult<()> { d.set_item(k, PyArray1::from_slice(py, v)) };
         put("t", &h.t_s)?;
         put("glottal_width_m", &h.glottal_width_m)?;
         put("width_inferior_m", &h.width_inferior_m)?;
@@ -254,8 +253,13 @@ impl PySimulation {
         let y = flow.state();
         let d = PyDict::new(py);
         let xs: Vec<f64> = x.iter().flat_map(|p| [p[0], p[1]]).collect();
-        d.set_item("air_nodes", PyArray1::from_vec(py, xs).reshape([x.len(), 2])?)?;
-        let v: Vec<f64> = (0..x.len()).flat_map(|n| [y[3 * n], y[3 * n + 1]]).collect();
+        d.set_item(
+            "air_nodes",
+            PyArray1::from_vec(py, xs).reshape([x.len(), 2])?,
+        )?;
+        let v: Vec<f64> = (0..x.len())
+            .flat_map(|n| [y[3 * n], y[3 * n + 1]])
+            .collect();
         d.set_item("velocity", PyArray1::from_vec(py, v).reshape([x.len(), 2])?)?;
         let p: Vec<f64> = (0..x.len()).map(|n| y[3 * n + 2]).collect();
         d.set_item("pressure", PyArray1::from_vec(py, p))?;
@@ -271,7 +275,10 @@ impl PySimulation {
             "fold_nodes",
             PyArray1::from_vec(py, fx).reshape([mesh.n_nodes(), 2])?,
         )?;
-        d.set_item("zero_velocity_nodes", sim.closure_state().zero_velocity_nodes.clone())?;
+        d.set_item(
+            "zero_velocity_nodes",
+            sim.closure_state().zero_velocity_nodes.clone(),
+        )?;
         Ok(d)
     }
 

@@ -386,9 +386,6 @@ impl HhtIntegrator {
             if result.is_ok() {
                 break;
             }
-            if std::env::var_os("VOXRS_DEBUG_SOLID").is_some() {
-                eprintln!("HHT: predictor {predictor} failed after {iterations} iterations: {result:?}");
-            }
         }
         let rep = result.map_err(|e| match e {
             FemError::NewtonDiverged { reason, history } => FemError::NewtonDiverged {
@@ -492,7 +489,9 @@ impl HhtIntegrator {
     /// Goes back to `cp` (taken from this integrator). Contributions without a
     /// snapshot keep their state.
     pub fn restore(&mut self, cp: &HhtCheckpoint) -> Result<()> {
-        if cp.state.u.len() != self.model.n_dofs() || cp.contributions.len() != self.contributions.len() {
+        if cp.state.u.len() != self.model.n_dofs()
+            || cp.contributions.len() != self.contributions.len()
+        {
             return Err(FemError::InvalidInput(
                 "HHT checkpoint of another model".into(),
             ));

@@ -1,0 +1,199 @@
+//! The interface map and the glottal closure on small meshes with known answers.
+
+use voxrs_coupling::{ClosureOptions, GlottalClosure, InterfaceMap, Seal};
+use voxrs_fem::mesh::structured_rectangle;
+use voxrs_fem::CellKind;
+
+#[test]
+fn conforming_interface_passes_displacement_exactly() {
+    // Fluid above y = 0, solid below: they share the line y = 0 with the same nodes.
+    let fluid = structured_rectangle(6, 3, [0.0, 0.0], [1.0, 0.5], CellKind::Quad4).unwrap();
+    let solid = structured_rectangle(6, 2, [0.0, -0.4], [1.0, 0.4], CellKind::Quad4).unwrap();
+    let map = InterfaceMap::new(&fluid, "bottom", &solid, "top", 1e-12).unwrap();
+    assert_eq!(map.fluid_nodes().len(), 7);
+    assert_eq!(map.solid_nodes().len(), 7);
+    assert_eq!(map.max_distance_m(), 0.0);
+    let u: Vec<f64> = (0..solid.n_nodes())
+        .flat_map(|n| {
+            let p = solid.node(n);
+            [p[0].sin(), 0.1 * p[0] * p[0]]
+        })
+        .collect();
+    let mut uf = vec![[0.0; 2]; fluid.n_nodes()];
+    map.displacement(&u, &mut uf);
+    for &n in map.fluid_nodes() {
+        let x = fluid.node(n)[0];
+        assert_eq!(uf[n], [x.sin(), 0.1 * x * x]);
+    }
+}
+
+#[test]
+fn nonmatching_interface_conserves_force_and_work() {
+    let fluid = structured_rectangle(7, 2, [0.0, 0.0], [1.0, 0.5], CellKind::Quad4).unwrap();
+    let solid = structured_rectangle(3, 2, [0.0, -0.4], [1.0, 0.4], CellKind::Quad4).unwrap();
+    let map = InterfaceMap::new(&fluid, "bottom", &solid, "top", 1e-12).unwrap();
+    // A linear displacement field is reproduced exactly by the linear stencil.
+    let u: Vec<f64> = (0..solid.n_nodes())
+        .flat_map(|n| {
+            let p = solid.node(n);
+            [0.3 * p[0] + 0.1, -0.2 * p[0]]
+        })
+        .collect();
+    let mut uf = vec![[0.0; 2]; fluid.n_nodes()];
+    map.displacement(&u, &mut uf);
+    let mut ff = vec![0.0; 2 * fluid.n_nodes()];
+    for &n in map.fluid_nodes() {
+        let x = fluid.node(n)[0];
+        assert!((uf[n][0] - (0.3 * x + 0.1)).abs() < 1e-14);
+        assert!((uf[n][1] + 0.2 * x).abs() < 1e-14);
+        ff[2 * n] = 1.0 + x;
+        ff[2 * n + 1] = -2.0 * x * x;
+    }
+    let mut fs = vec![0.0; 2 * solid.n_nodes()];
+    map.add_forces(&ff, &mut fs, |_| false);
+    let sum = |f: &[f64], c: usize| f.iter().skip(c).step_by(2).sum::<f64>();
+    assert!((sum(&ff, 0) - sum(&fs, 0)).abs() < 1e-12);
+    assert!((sum(&ff, 1) - sum(&fs, 1)).abs() < 1e-12);
+    // The power of the transferred forces is the same on both sides.
+    let wf: f64 = map
+        .fluid_nodes()
+        .iter()
+        .map(|&n| ff[2 * n] * uf[n][0] + ff[2 * n + 1] * uf[n][1])
+        .sum();
+    let ws: f64 = fs.iter().zip(&u).map(|(f, u)| f * u).sum();
+    assert!((wf - ws).abs() < 1e-12, "{wf} vs {ws}");
+}
+
+#[test]
+fn interface_too_far_is_refused_with_the_node() {
+    let fluid = structured_rectangle(4, 2, [0.0, 0.01], [1.0, 0.5], CellKind::Quad4).unwrap();
+    let solid = structured_rectangle(4, 2, [0.0, -0.4], [1.0, 0.4], CellKind::Quad4).unwrap();
+    let e = InterfaceMap::new(&fluid, "bottom", &solid, "top", 1e-6).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("fluid node") && msg.contains("'bottom'") && msg.contains("'top'"),
+        "{msg}"
+    );
+}
+
+/// A channel 1 mm wide (x in [-0.5, 0.5] mm) and 3 mm long, 6 cells across, 10 rows.
+fn channel() -> voxrs_fem::mesh::Mesh {
+    structured_rectangle(6, 10, [-0.5e-3, 0.0], [1e-3, 3e-3], CellKind::Quad4).unwrap()
+}
+
+/// Walls moved inwards by `d(y)` each side.
+fn squeeze(mesh: &voxrs_fem::mesh::Mesh, d: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
+    let mut u = vec![[0.0; 2]; mesh.n_nodes()];
+    for n in mesh.tag_nodes("left").unwrap() {
+        u[n][0] = d(mesh.node(n)[1]);
+    }
+    for n in mesh.tag_nodes("right").unwrap() {
+        u[n][0] = -d(mesh.node(n)[1]);
+    }
+    u
+}
+
+#[test]
+fn closure_clamps_gap_and_closes_at_least_two_rows() {
+    let mesh = channel();
+    let x: Vec<[f64; 2]> = (0..mesh.n_nodes()).map(|n| mesh.node(n)).collect();
+    for seal in [Seal::Whole, Seal::Downstream] {
+        let opts = ClosureOptions {
+            min_gap_m: 0.15e-3,
+            min_rows: 2,
+            seal,
+        };
+        let c = GlottalClosure::new(&mesh, 0, "left", "right", opts).unwrap();
+        assert_eq!(c.n_rows(), 11);
+        // Open: nothing happens.
+        let mut u = squeeze(&mesh, |_| 0.1e-3);
+        let before = u.clone();
+        let s = c.apply(&x, &mut u);
+        assert!(s.closed_rows.is_empty() && s.zero_velocity_nodes.is_empty());
+        assert_eq!(u, before);
+        assert!((s.min_gap_m - 0.8e-3).abs() < 1e-15);
+        // One row (y = 1.5 mm) would close to 0.1 mm: clamped to 0.15 mm, and a second row added.
+        let mut u = squeeze(&mesh, |y| {
+            if (y - 1.5e-3).abs() < 1e-9 {
+                0.45e-3
+            } else {
+                0.2e-3
+            }
+        });
+        let s = c.apply(&x, &mut u);
+        assert_eq!(s.closed_rows.len(), 2, "{seal:?}");
+        assert!(s.closed_rows.contains(&5));
+        let (l, r) = c.row_ends(5);
+        let gap = (x[r][0] + u[r][0]) - (x[l][0] + u[l][0]);
+        assert!((gap - 0.15e-3).abs() < 1e-15, "gap {gap}");
+        assert_eq!(s.zero_velocity_nodes.len(), 2 * 7);
+        // Rows 2..=8 below the gap: the whole run, or its two downstream rows.
+        let mut u = squeeze(&mesh, |y| {
+            if y > 0.5e-3 && y < 2.5e-3 {
+                0.48e-3
+            } else {
+                0.1e-3
+            }
+        });
+        let s = c.apply(&x, &mut u);
+        match seal {
+            Seal::Whole => assert_eq!(s.closed_rows, (2..=8).collect::<Vec<_>>()),
+            Seal::Downstream => assert_eq!(s.closed_rows, vec![7, 8]),
+        }
+        // Two runs (rows 1-3 and 6-8): the downstream seal closes only the upper one
+        // (no trapped pocket between two seals).
+        let mut u = squeeze(&mesh, |y| {
+            if (0.2e-3..1.0e-3).contains(&y) || (1.7e-3..2.5e-3).contains(&y) {
+                0.48e-3
+            } else {
+                0.1e-3
+            }
+        });
+        let s = c.apply(&x, &mut u);
+        match seal {
+            Seal::Whole => assert_eq!(s.closed_rows, vec![1, 2, 3, 6, 7, 8]),
+            Seal::Downstream => assert_eq!(s.closed_rows, vec![7, 8]),
+        }
+        let mut u = squeeze(&mesh, |y| {
+            if y > 0.5e-3 && y < 2.5e-3 {
+                0.48e-3
+            } else {
+                0.1e-3
+            }
+        });
+        let _ = c.apply(&x, &mut u);
+        // Every row of the run is clamped to the minimal gap either way.
+        for k in 2..=8 {
+            let (l, r) = c.row_ends(k);
+            let gap = (x[r][0] + u[r][0]) - (x[l][0] + u[l][0]);
+            assert!((gap - 0.15e-3).abs() < 1e-15);
+        }
+        // An asymmetric closure keeps its midpoint.
+        let mut u = squeeze(&mesh, |_| 0.0);
+        for n in mesh.tag_nodes("left").unwrap() {
+            u[n][0] = 0.9e-3;
+        }
+        let s = c.apply(&x, &mut u);
+        assert_eq!(
+            s.closed_rows.len(),
+            if seal == Seal::Whole { 11 } else { 2 }
+        );
+        let (l, r) = c.row_ends(0);
+        let mid = 0.5 * ((x[r][0] + u[r][0]) + (x[l][0] + u[l][0]));
+        assert!((mid - 0.45e-3).abs() < 1e-15, "{mid}");
+    }
+}
+
+#[test]
+fn closure_options_are_checked() {
+    let mesh = channel();
+    let bad = ClosureOptions {
+        min_gap_m: 0.0,
+        ..Default::default()
+    };
+    assert!(GlottalClosure::new(&mesh, 0, "left", "right", bad)
+        .unwrap_err()
+        .to_string()
+        .contains("min_gap_m"));
+    assert!(GlottalClosure::new(&mesh, 7, "left", "right", ClosureOptions::default()).is_err());
+}

@@ -1,0 +1,106 @@
+"""The coupled phonation Simulation from the shipped [i:] case: a few steps of each air
+model (the full runs are in benchmarks/ and docs/validation.md), its recorded signals,
+determinism, bad input."""
+
+import os
+
+import numpy as np
+import pytest
+import voxrs
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CASE = os.path.join(ROOT, "cases", "vowel_i.toml")
+
+
+@pytest.fixture(scope="module")
+def runs():
+    out = {}
+    for model in ("incompressible", "compressible"):
+        sim = voxrs.Simulation(CASE, flow=model)
+        res = sim.run(8 * sim.dt)
+        out[model] = (sim, res)
+    return out
+
+
+@pytest.mark.parametrize("model", ["incompressible", "compressible"])
+def test_short_run_records_the_signals(runs, model):
+    sim, res = runs[model]
+    assert sim.flow_model == model
+    assert sim.steps == 8
+    assert sim.time == pytest.approx(8e-4)
+    r = res.record
+    assert len(r["t"]) == 9  # the initial state, then one entry per step
+    np.testing.assert_allclose(np.diff(r["t"]), 1e-4, rtol=1e-9)
+    # Pre-adducted: the folds touch over the whole medial wall (24 of 24 elements).
+    pre = sim.preadduction()
+    assert pre["contact_elements"] == 24 and pre["medial_elements"] == 24
+    assert r["contact_elements"][0] == 24
+    assert r["glottal_width_m"][0] == 0.0
+    # Closed glottis: no flow through it, and a seal of two rows.
+    assert np.all(r["closed_rows"] >= 2)
+    assert np.all(np.abs(r["flow_rate_m2_s"]) < 1e-6)
+    # The lung pressure reaches the subglottal probe; no fluid cell is near inversion.
+    assert 100.0 < r["p_s_pa"][-1] < 600.0
+    assert np.all(r["worst_cell_quality"] > 0.1)
+    # Energy bookkeeping is recorded and finite.
+    for k in ("interface_work_j_per_m", "damping_work_j_per_m", "kinetic_energy_j_per_m"):
+        assert np.all(np.isfinite(r[k]))
+    assert r["damping_work_j_per_m"][-1] >= 0.0
+    assert set(sim.probes()) == {"s", "g", "e", "m"}
+    assert sim.fold_edges()[0] >= sim.fold_edges()[1] - 1e-12  # touching (or pressed)
+    f = sim.fields()
+    assert f["air_nodes"].shape[1] == 2 and f["pressure"].shape == (f["air_nodes"].shape[0],)
+    assert len(f["zero_velocity_nodes"]) > 0
+    times = sim.phase_times()
+    assert times["fluid_s"] > 0 and times["structure_s"] > 0
+
+
+def test_run_is_deterministic(runs):
+    _, a = runs["compressible"]
+    sim = voxrs.Simulation(CASE, flow="compressible")
+    b = sim.run(8 * sim.dt)
+    for k in (
+        "glottal_width_m",
+        "p_s_pa",
+        "p_m_pa",
+        "right_superior_ux_m",
+        "interface_work_j_per_m",
+    ):
+        assert np.array_equal(a.record[k], b.record[k]), k
+
+
+def test_result_roundtrip(runs, tmp_path):
+    _, res = runs["incompressible"]
+    p = tmp_path / "run.npz"
+    res.save(str(p))
+    back = voxrs.load_result(str(p))
+    assert back.meta["options"]["flow"] == "incompressible"
+    np.testing.assert_array_equal(back.record["p_s_pa"], res.record["p_s_pa"])
+
+
+@pytest.mark.parametrize(
+    "kw, words",
+    [
+        ({"flow": "water"}, ["model", "water"]),
+        ({"coupling": "loose"}, ["coupling", "explicit"]),
+        ({"predictor": "quadratic"}, ["predictor"]),
+        ({"seal": "tight"}, ["seal"]),
+        ({"dt": 0.0}, ["dt"]),
+        ({"dt": -1e-4}, ["dt"]),
+        ({"tolerance": 0.0}, ["tolerance"]),
+        ({"max_subiterations": 0}, ["max_subiterations"]),
+    ],
+)
+def test_bad_options_are_refused(kw, words):
+    with pytest.raises(voxrs.InputError) as e:
+        voxrs.Simulation(CASE, **kw)
+    for w in words:
+        assert w in str(e.value)
+
+
+def test_bad_run_duration():
+    sim = voxrs.Simulation(CASE, flow="incompressible")
+    with pytest.raises(voxrs.InputError, match="duration"):
+        sim.run(0.0)
+    with pytest.raises(voxrs.InputError):
+        voxrs.Simulation(12)
