@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension module ``voxrs._core``."""
 
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -306,3 +306,39 @@ def egg_signal(
     dt_s: float = ...,
     sigma_s: float = ...,
 ) -> np.ndarray: ...
+
+class PhonationSimulation:
+    """The coupled phonation model of a case (use ``voxrs.Simulation``)."""
+
+    def __init__(
+        self,
+        case: CaseData,
+        flow: Optional[str] = ...,
+        coupling: str = ...,
+        predictor: str = ...,
+        dt: Optional[float] = ...,
+        rho_inf: float = ...,
+        hht_alpha: float = ...,
+        tolerance: float = ...,
+        max_subiterations: int = ...,
+        preadduction_load_steps: int = ...,
+        seal: str = ...,
+    ) -> None: ...
+    def step(self, n: int = ...) -> Dict[str, object]: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def flow_model(self) -> str: ...
+    @property
+    def sound_speed_m_s(self) -> float: ...
+    @property
+    def probe_names(self) -> List[str]: ...
+    def history(self) -> Dict[str, object]: ...
+    def displacement(self, nodes: Sequence[int]) -> object: ...
+    def fields(self) -> Dict[str, object]: ...
+    def phase_times(self) -> Dict[str, float]: ...
+    def preadduction(self) -> Dict[str, float]: ...
