@@ -22,6 +22,9 @@ fn main() {
     if let Ok(fp) = std::env::var("VOXRS_FP") {
         opts.flow_factor_precision = voxrs_flow::solver::parse_factor_precision(&fp).unwrap();
     }
+    if std::env::var_os("VOXRS_FULL_NEWTON").is_some() {
+        opts.solid_modified_newton = false;
+    }
     let steps: usize = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(20);
     let t0 = std::time::Instant::now();
     let mut ph = Phonation::new(&case, opts).unwrap();
@@ -35,7 +38,7 @@ fn main() {
             Ok(r) => {
                 let h = ph.history();
                 let i = h.t_s.len() - 1;
-                if k % 2 == 0 || k + 1 == steps {
+                if k % 10 == 0 || k + 1 == steps {
                     println!(
                         "t={:.2} ms wg={:.4} mm ps={:.1} pg={:.1} pe={:.1} pm={:.2} Ug={:.3e} vmax={:.1} contact={} closed={} q={:.3} | fl {:.0} ms ({} it) st {:.0} ms ({} it {} solves {} lu) mm {:.0} ms tot {:.0} ms",
                         h.t_s[i] * 1e3, h.glottal_width_m[i] * 1e3,
@@ -51,6 +54,15 @@ fn main() {
             }
         }
     }
+    let h = ph.history();
+    let mean = |v: &[f64]| v[1..].iter().sum::<f64>() / (v.len() - 1).max(1) as f64;
+    println!(
+        "mean per step: fluid {:.1} ms, structure {:.1} ms ({:.2} it), step {:.1} ms",
+        mean(&h.fluid_s) * 1e3,
+        mean(&h.structure_s) * 1e3,
+        mean(&h.solid_iterations),
+        mean(&h.step_s) * 1e3
+    );
 }
 
 #[allow(dead_code)]

@@ -41,6 +41,9 @@ pub struct PhonationOptions {
     pub solid_rtol: f64,
     /// Which closed glottal rows stop the flow.
     pub seal: Seal,
+    /// Modified Newton for the structure (LU factors kept across iterations and
+    /// steps while the residual contracts well; see `NewtonOptions`).
+    pub solid_modified_newton: bool,
     /// Linear solver of the flow's Newton iterations and the precision of its LU.
     pub flow_linear_solver: LinearSolverMode,
     pub flow_factor_precision: FactorPrecision,
@@ -58,6 +61,7 @@ impl PhonationOptions {
             dt_s: case.time.step_s,
             solid_rtol: 1e-8,
             seal: Seal::Downstream,
+            solid_modified_newton: false,
             flow_linear_solver: LinearSolverMode::GmresStaleLu,
             flow_factor_precision: FactorPrecision::Single,
         })
@@ -236,6 +240,7 @@ impl Phonation {
         let mut hht = HhtOptions::new(options.hht_alpha, options.dt_s);
         hht.newton = NewtonOptions {
             rtol: options.solid_rtol,
+            reuse_factorization: options.solid_modified_newton,
             ..hht.newton
         };
         let contributions: Vec<Box<dyn SolidContribution>> = vec![Box::new(pair)];

@@ -50,6 +50,17 @@ pub struct NewtonOptions {
     /// rotations, a contact active set settling), where a monotone line search stalls
     /// or crawls.
     pub full_step_fallbacks: usize,
+    /// Modified Newton across solves: keep the LU factors of an earlier Jacobian (of
+    /// this solve or of an earlier one) as long as the residual contracts by at least
+    /// `reuse_max_ratio` per iteration; refactor at the current iterate when it does
+    /// not, or when the kept factors give a damped or no decrease. The converged
+    /// solution satisfies the same residual test; only the path to it changes. For
+    /// time steps whose effective tangent is dominated by a term that does not change
+    /// (the mass over `beta dt^2` of a structure), most steps then need no
+    /// factorization at all.
+    pub reuse_factorization: bool,
+    /// See `reuse_factorization` (in (0, 1)).
+    pub reuse_max_ratio: f64,
 }
 
 impl Default for NewtonOptions {
@@ -63,6 +74,8 @@ impl Default for NewtonOptions {
             max_backtracks: 8,
             refactor_every: 1,
             full_step_fallbacks: 4,
+            reuse_factorization: false,
+            reuse_max_ratio: 0.25,
         }
     }
 }
@@ -87,6 +100,8 @@ pub struct Newton {
     r_trial: Vec<f64>,
     dx: Vec<f64>,
     x_trial: Vec<f64>,
+    /// The linear solver holds factors (of some earlier Jacobian).
+    factored: bool,
 }
 
 impl Newton {
@@ -119,6 +134,7 @@ impl Newton {
             r_trial: vec![0.0; n],
             dx: vec![0.0; n],
             x_trial: vec![0.0; n],
+            factored: false,
         })
     }
 
@@ -140,7 +156,15 @@ impl Newton {
         }
         let mut history = Vec::new();
         let mut factorizations = 0;
-        system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
+        let reuse = o.reuse_factorization;
+        // Factors of an earlier Jacobian in use (modified Newton).
+        let mut stale = reuse && self.factored;
+        let mut need_factor = !stale;
+        if stale {
+            system.evaluate(x, &mut self.r, None)?;
+        } else {
+            system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
+        }
         let mut rnorm = norm2(&self.r);
         let r0 = rnorm;
         history.push(rnorm);
@@ -154,7 +178,7 @@ impl Newton {
                 &history,
             ));
         }
-        let mut jac_fresh = true;
+        let mut jac_fresh = !stale;
         let mut fallbacks_in_a_row = 0;
         let mut fallbacks = 0;
         let mut damped_in_a_row = 0;
@@ -167,14 +191,23 @@ impl Newton {
                     factorizations,
                 });
             }
-            if it % o.refactor_every.max(1) == 0 {
+            let refactor = if reuse {
+                need_factor
+            } else {
+                it % o.refactor_every.max(1) == 0
+            };
+            if refactor {
                 if !jac_fresh {
                     system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
                 }
+                self.factored = false;
                 self.solver
                     .factorize(&self.jac)
                     .map_err(|e| diverged(format!("iteration {it}: {e}"), &history))?;
+                self.factored = true;
                 factorizations += 1;
+                stale = false;
+                need_factor = false;
             }
             jac_fresh = false;
             for (d, r) in self.dx.iter_mut().zip(&self.r) {
@@ -184,6 +217,7 @@ impl Newton {
                 .solve_in_place(&mut self.dx)
                 .map_err(|e| diverged(format!("iteration {it}: {e}"), &history))?;
             // Backtracking line search on |r|.
+            let rnorm_before = rnorm;
             let mut step = 1.0;
             let mut accepted = false;
             let mut last_eval_error: Option<FemError> = None;
@@ -223,6 +257,13 @@ impl Newton {
                 }
                 step *= 0.5;
             }
+            if reuse && stale && (!accepted || step < 1.0) {
+                // The kept factors gave no (or only a damped) decrease: refactor at
+                // the current iterate and take this iteration again.
+                need_factor = true;
+                rnorm = rnorm_before;
+                continue;
+            }
             if !accepted && o.line_search && fallbacks_in_a_row < o.full_step_fallbacks {
                 // non-monotone fallback: the full step, if its residual is finite
                 if let Some(rt) = self.full_step_residual(system, x) {
@@ -255,9 +296,17 @@ impl Newton {
                 };
                 return Err(diverged(why, &history));
             }
+            let r_prev = history.last().copied().unwrap_or(rnorm);
             x.copy_from_slice(&self.x_trial);
             std::mem::swap(&mut self.r, &mut self.r_trial);
             history.push(rnorm);
+            if reuse {
+                // The factors are of an earlier iterate from now on.
+                stale = true;
+                if rnorm > o.reuse_max_ratio * r_prev {
+                    need_factor = true;
+                }
+            }
             let dxn = step * norm2(&self.dx);
             let xn = norm2(x);
             if rnorm <= o.atol
@@ -270,7 +319,7 @@ impl Newton {
                     factorizations,
                 });
             }
-            if o.refactor_every <= 1 || (it + 1) % o.refactor_every == 0 {
+            if !reuse && (o.refactor_every <= 1 || (it + 1) % o.refactor_every == 0) {
                 system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
                 jac_fresh = true;
             }
