@@ -1,3 +1,4 @@
+# ruff: noqa: E501  (the report's text lines are kept whole, as they read in the output)
 """The validation report of the coupled model: docs/validation.md and docs/validation.json.
 
 Runs the shipped [i:] case (or ``--case``) with both air models for ``--duration``
@@ -38,7 +39,9 @@ PAPER_FORMANTS_HZ = [318.0, 1957.0]
 
 
 def commit():
-    r = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+    r = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+    )
     return r.stdout.strip() or "unknown"
 
 
@@ -61,7 +64,9 @@ def run_model(case_path, model, duration):
 def metrics_of(res):
     try:
         m = res.metrics()
-        return {k: (v if not isinstance(v, float) or math.isfinite(v) else None) for k, v in m.items()}, None
+        return {
+            k: (v if not isinstance(v, float) or math.isfinite(v) else None) for k, v in m.items()
+        }, None
     except analysis.AnalysisInputError as e:  # not settled, never oscillated, too short
         return None, str(e)
 
@@ -106,7 +111,11 @@ def figure(results, path):
         ax.legend(loc="upper right", fontsize=8)
         ax = axes[2, j]
         ax.plot(t, r["flow_rate_m2_s"] * 1e3, label="U_g [L/s per m]")
-        ax.plot(t, r["contact_length_m"] / max(r["contact_length_m"].max(), 1e-12), label="EGG (contact length, normalized)")
+        ax.plot(
+            t,
+            r["contact_length_m"] / max(r["contact_length_m"].max(), 1e-12),
+            label="EGG (contact length, normalized)",
+        )
         ax.legend(loc="upper right", fontsize=8)
         ax = axes[3, j]
         ax.plot(t, r["p_m_pa"])

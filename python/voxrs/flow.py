@@ -25,14 +25,43 @@ __all__ = [
 ]
 
 
-def pressure(tag: str, value_pa: float) -> dict[str, Any]:
-    """Prescribed pressure [Pa] on ``tag`` (weak, traction ``-p n``)."""
-    return {"kind": "pressure", "tag": tag, "value": float(value_pa)}
+def _timed(d: dict[str, Any], profile: str, ramp_s: float) -> dict[str, Any]:
+    if profile != "uniform":
+        d["profile"] = profile
+    if ramp_s:
+        d["ramp_s"] = float(ramp_s)
+    return d
 
 
-def velocity(tag: str, vx: float, vy: float) -> dict[str, Any]:
-    """Prescribed constant velocity [m/s] on ``tag`` (strong)."""
-    return {"kind": "velocity", "tag": tag, "value": (float(vx), float(vy))}
+def pressure(
+    tag: str, value_pa, *, profile: str = "uniform", ramp_s: float = 0.0
+) -> dict[str, Any]:
+    """Prescribed pressure [Pa] on ``tag`` (weak, traction ``-p n``).
+
+    ``value_pa`` is a number or a callable ``f(x, y, t)`` [m, s] returning one (called
+    where the solver needs it). ``profile="parabolic"`` scales a constant value by
+    ``4 s (1 - s)`` along the tag; ``ramp_s`` starts it smoothly from 0,
+    ``(1 - cos(pi t / ramp_s)) / 2`` until ``t = ramp_s``."""
+    v = value_pa if callable(value_pa) else float(value_pa)
+    return _timed({"kind": "pressure", "tag": tag, "value": v}, profile, ramp_s)
+
+
+def velocity(
+    tag: str, vx, vy=None, *, profile: str = "uniform", ramp_s: float = 0.0
+) -> dict[str, Any]:
+    """Prescribed velocity [m/s] on ``tag`` (strong): constant ``(vx, vy)``, or a
+    callable ``vx = f(x, y, t)`` returning ``(vx, vy)`` (then ``vy`` is omitted).
+    ``profile`` and ``ramp_s`` as for :func:`pressure`: a parabolic inflow of peak
+    ``(vx, vy)`` is ``velocity("inlet", 1.5, 0.0, profile="parabolic")``."""
+    if callable(vx):
+        if vy is not None:
+            raise TypeError("velocity(tag, f): with a callable, give no vy")
+        return _timed({"kind": "velocity", "tag": tag, "value": vx}, profile, ramp_s)
+    if vy is None:
+        raise TypeError("velocity(tag, vx, vy): vy is missing")
+    return _timed(
+        {"kind": "velocity", "tag": tag, "value": (float(vx), float(vy))}, profile, ramp_s
+    )
 
 
 def no_slip(tag: str) -> dict[str, Any]:

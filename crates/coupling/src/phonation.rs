@@ -37,7 +37,11 @@ pub struct PhonationOptions {
     pub rho_inf: f64,
     /// Time step [s] (the case's `[time] step_s` unless overridden).
     pub dt_s: f64,
-    /// Structural Newton relative tolerance.
+    /// Structural Newton relative tolerance (of the force scale). 1e-6: with the
+    /// folds in frictional contact the residual stagnates between 1e-6 and 1e-5 of
+    /// its start when nodes flip between stick and slip (measured: the first step at
+    /// p_L = 400 Pa, compressible, stalled at 3e-6..1e-5 from 4.5 for 22 iterations
+    /// under 1e-8).
     pub solid_rtol: f64,
     /// Which closed glottal rows stop the flow.
     pub seal: Seal,
@@ -59,7 +63,7 @@ impl PhonationOptions {
             preadduction_load_steps: 4,
             rho_inf: 0.8,
             dt_s: case.time.step_s,
-            solid_rtol: 1e-8,
+            solid_rtol: 1e-6,
             seal: Seal::Downstream,
             solid_modified_newton: false,
             flow_linear_solver: LinearSolverMode::GmresStaleLu,

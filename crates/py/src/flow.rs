@@ -40,7 +40,118 @@ fn array2<'py>(
     PyArray1::from_vec(py, flat).reshape([rows, cols])
 }
 
-fn parse_condition(d: &Bound<'_, PyDict>) -> PyResult<BoundaryCondition> {
+/// The smooth ramp `(1 - cos(pi t / T)) / 2` from 0 at t = 0 to 1 at t = T (1 after;
+/// always 1 for T = 0).
+fn ramp_factor(t: f64, ramp_s: f64) -> f64 {
+    if ramp_s <= 0.0 || t >= ramp_s {
+        1.0
+    } else if t <= 0.0 {
+        0.0
+    } else {
+        0.5 * (1.0 - (std::f64::consts::PI * t / ramp_s).cos())
+    }
+}
+
+/// The spatial factor of a condition on `tag`: 1 ("uniform") or `4 s (1 - s)`
+/// ("parabolic"), `s` the position along the tag's longer extent, 0 and 1 at its
+/// ends (a Poiseuille inflow).
+fn profile_factor(
+    mesh: &voxrs_fem::Mesh,
+    tag: &str,
+    kind: &str,
+) -> PyResult<Arc<dyn Fn([f64; 2]) -> f64 + Send + Sync>> {
+    match kind {
+        "uniform" => Ok(Arc::new(|_| 1.0)),
+        "parabolic" => {
+            let nodes = mesh.tag_nodes(tag).map_err(fem_err)?;
+            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for &n in &nodes {
+                let x = mesh.node(n);
+                for c in 0..2 {
+                    lo[c] = lo[c].min(x[c]);
+                    hi[c] = hi[c].max(x[c]);
+                }
+            }
+            let axis = if hi[0] - lo[0] >= hi[1] - lo[1] { 0 } else { 1 };
+            let (a, b) = (lo[axis], hi[axis]);
+            if !(b > a) {
+                return Err(InputError::new_err(format!(
+                    "profile \"parabolic\" on tag `{tag}`: the tag has no extent"
+                )));
+            }
+            Ok(Arc::new(move |x: [f64; 2]| {
+                let s = ((x[axis] - a) / (b - a)).clamp(0.0, 1.0);
+                4.0 * s * (1.0 - s)
+            }))
+        }
+        other => Err(InputError::new_err(format!(
+            "boundary condition profile `{other}`; allowed: \"uniform\", \"parabolic\""
+        ))),
+    }
+}
+
+/// A Python callable `f(x, y, t)` returning `n` numbers, as a function the solver can
+/// call from any thread (it takes the GIL for the call). A call that raises or
+/// returns the wrong thing prints the Python error and gives NaN, so that the step
+/// fails with a non-finite residual instead of running on.
+fn python_function(f: Py<PyAny>, n: usize) -> Arc<dyn Fn([f64; 2], f64) -> [f64; 2] + Send + Sync> {
+    Arc::new(move |x, t| {
+        Python::attach(|py| {
+            let out = f.bind(py).call1((x[0], x[1], t)).and_then(|r| {
+                if n == 1 {
+                    r.extract::<f64>().map(|v| [v, 0.0])
+                } else {
+                    r.extract::<(f64, f64)>().map(|v| [v.0, v.1])
+                }
+            });
+            match out {
+                Ok(v) => v,
+                Err(e) => {
+                    e.print(py);
+                    [f64::NAN; 2]
+                }
+            }
+        })
+    })
+}
+
+/// Air (or liquid) properties from a dict of the `Air` field names (the rest default
+/// to the paper's air at 36 degrees C).
+pub(crate) fn parse_air(air: Option<&Bound<'_, PyDict>>) -> PyResult<Air> {
+    let mut a = Air::default();
+    if let Some(d) = air {
+        for (k, v) in d.iter() {
+            let key: String = k.extract()?;
+            let val: f64 = v.extract()?;
+            match key.as_str() {
+                "sound_speed_m_s" => a.sound_speed_m_s = val,
+                "viscosity_pa_s" => a.viscosity_pa_s = val,
+                "density_kg_m3" => a.density_kg_m3 = val,
+                "heat_capacity_ratio" => a.heat_capacity_ratio = val,
+                "gas_constant_j_kg_k" => a.gas_constant_j_kg_k = val,
+                "cp_j_kg_k" => a.cp_j_kg_k = val,
+                "conductivity_w_m_k" => a.conductivity_w_m_k = val,
+                "stagnation_temperature_k" => a.stagnation_temperature_k = val,
+                "atmospheric_pressure_pa" => a.atmospheric_pressure_pa = val,
+                other => {
+                    return Err(InputError::new_err(format!(
+                        "air property `{other}` is unknown; allowed: sound_speed_m_s, viscosity_pa_s, density_kg_m3, heat_capacity_ratio, gas_constant_j_kg_k, cp_j_kg_k, conductivity_w_m_k, stagnation_temperature_k, atmospheric_pressure_pa"
+                    )))
+                }
+            }
+        }
+    }
+    Ok(a)
+}
+
+/// A boundary condition from its dict: ``kind``, ``tag`` and, where needed, ``value``
+/// (a number or pair, or a callable ``f(x, y, t)`` [m, s] returning one), ``profile``
+/// ("uniform" or "parabolic": scales a constant value along the tag), ``ramp_s``
+/// (a smooth start from 0 over this time [s]) and ``component``.
+pub(crate) fn parse_condition(
+    d: &Bound<'_, PyDict>,
+    mesh: &voxrs_fem::Mesh,
+) -> PyResult<BoundaryCondition> {
     let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
         d.get_item(k)?.ok_or_else(|| {
             InputError::new_err(format!("boundary condition {d}: missing key `{k}`"))
@@ -48,22 +159,65 @@ fn parse_condition(d: &Bound<'_, PyDict>) -> PyResult<BoundaryCondition> {
     };
     let kind: String = get("kind")?.extract()?;
     let tag: String = get("tag")?.extract()?;
+    let ramp_s: f64 = match d.get_item("ramp_s")? {
+        Some(v) => crate::convert::real(&v)?,
+        None => 0.0,
+    };
+    if !(ramp_s.is_finite() && ramp_s >= 0.0) {
+        return Err(InputError::new_err(format!(
+            "boundary condition on `{tag}`: ramp_s = {ramp_s} must be a time >= 0 [s]"
+        )));
+    }
+    let profile_name: String = match d.get_item("profile")? {
+        Some(v) => crate::convert::text(&v)?,
+        None => "uniform".into(),
+    };
+    let profile = profile_factor(mesh, &tag, &profile_name)?;
+    let tag_name = tag.clone();
+    // A value of `n` components: constant (times profile and ramp) or a callable (times the ramp).
+    let value = |n: usize| -> PyResult<Arc<dyn Fn([f64; 2], f64) -> [f64; 2] + Send + Sync>> {
+        let v = get("value")?;
+        if v.is_callable() {
+            if profile_name != "uniform" {
+                return Err(InputError::new_err(format!(
+                    "boundary condition on `{tag_name}`: a callable value takes no profile (put it in the function)"
+                )));
+            }
+            let f = python_function(v.unbind(), n);
+            return Ok(Arc::new(move |x, t| {
+                let r = ramp_factor(t, ramp_s);
+                let y = f(x, t);
+                [r * y[0], r * y[1]]
+            }));
+        }
+        let c: [f64; 2] = if n == 1 {
+            [crate::convert::real(&v)?, 0.0]
+        } else {
+            let (a, b) = crate::convert::real_pair(&v)?;
+            [a, b]
+        };
+        let profile = profile.clone();
+        Ok(Arc::new(move |x, t| {
+            let s = profile(x) * ramp_factor(t, ramp_s);
+            [s * c[0], s * c[1]]
+        }))
+    };
     Ok(match kind.as_str() {
         "pressure" => {
-            let p: f64 = get("value")?.extract()?;
-            BoundaryCondition::pressure(&tag, p)
-        }
-        "traction" => {
-            let t: (f64, f64) = get("value")?.extract()?;
-            BoundaryCondition::Traction {
+            let f = value(1)?;
+            BoundaryCondition::Pressure {
                 tag,
-                traction: Arc::new(move |_, _| [t.0, t.1]),
+                pressure: Arc::new(move |x, t| f(x, t)[0]),
             }
         }
-        "velocity" => {
-            let v: (f64, f64) = get("value")?.extract()?;
-            BoundaryCondition::velocity(&tag, move |_, _| [v.0, v.1])
-        }
+        "traction" => BoundaryCondition::Traction {
+            tag,
+            traction: value(2)?,
+        },
+        "velocity" => BoundaryCondition::Velocity {
+            tag,
+            velocity: value(2)?,
+        },
         "no_slip" => BoundaryCondition::no_slip(&tag),
         "moving_wall" => BoundaryCondition::MovingWall { tag },
         "slip" => {
@@ -71,10 +225,10 @@ fn parse_condition(d: &Bound<'_, PyDict>) -> PyResult<BoundaryCondition> {
             BoundaryCondition::slip(&tag, c)
         }
         "pressure_dirichlet" => {
-            let p: f64 = get("value")?.extract()?;
+            let f = value(1)?;
             BoundaryCondition::PressureDirichlet {
                 tag,
-                pressure: Arc::new(move |_, _| p),
+                pressure: Arc::new(move |x, t| f(x, t)[0]),
             }
         }
         other => {
@@ -193,29 +347,7 @@ impl PyFlowSimulation {
             None if !reuse_factorization => LinearSolverMode::Direct,
             None => LinearSolverMode::GmresStaleLu,
         };
-        let mut a = Air::default();
-        if let Some(d) = air {
-            for (k, v) in d.iter() {
-                let key: String = k.extract()?;
-                let val: f64 = v.extract()?;
-                match key.as_str() {
-                    "sound_speed_m_s" => a.sound_speed_m_s = val,
-                    "viscosity_pa_s" => a.viscosity_pa_s = val,
-                    "density_kg_m3" => a.density_kg_m3 = val,
-                    "heat_capacity_ratio" => a.heat_capacity_ratio = val,
-                    "gas_constant_j_kg_k" => a.gas_constant_j_kg_k = val,
-                    "cp_j_kg_k" => a.cp_j_kg_k = val,
-                    "conductivity_w_m_k" => a.conductivity_w_m_k = val,
-                    "stagnation_temperature_k" => a.stagnation_temperature_k = val,
-                    "atmospheric_pressure_pa" => a.atmospheric_pressure_pa = val,
-                    other => {
-                        return Err(InputError::new_err(format!(
-                            "air property `{other}` is unknown; allowed: sound_speed_m_s, viscosity_pa_s, density_kg_m3, heat_capacity_ratio, gas_constant_j_kg_k, cp_j_kg_k, conductivity_w_m_k, stagnation_temperature_k, atmospheric_pressure_pa"
-                        )))
-                    }
-                }
-            }
-        }
+        let a = parse_air(air)?;
         let opts = FlowOptions {
             model,
             thermal,
@@ -244,7 +376,7 @@ impl PyFlowSimulation {
             let d = item.cast::<PyDict>().map_err(|_| {
                 InputError::new_err("each boundary condition must be a dict with `kind` and `tag`")
             })?;
-            bcs.push(parse_condition(d)?);
+            bcs.push(parse_condition(d, &mesh.inner)?);
         }
         let m = mesh.inner.clone();
         let inner = interruptible(py, "building the flow solver", || {

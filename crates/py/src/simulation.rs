@@ -310,5 +310,175 @@ impl PySimulation {
 
 /// Registers the class.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PySimulation>()
+    m.add_class::<PySimulation>()?;
+    m.add_class::<PyFsiSimulation>()
+}
+
+/// A general fluid-structure simulation: any fluid mesh and solid model sharing a
+/// tagged interface. See ``voxrs.FsiSimulation``.
+#[pyclass(name = "FsiSimulation", module = "voxrs._core")]
+pub struct PyFsiSimulation {
+    inner: voxrs_coupling::Simulation,
+}
+
+#[pymethods]
+impl PyFsiSimulation {
+    #[new]
+    #[pyo3(signature = (fluid_mesh, conditions, solid, interface, model="incompressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, hht_alpha=-0.05, coupling="implicit".to_string(), predictor="linear".to_string(), tolerance=1e-4, max_subiterations=30, linear_solver="direct".to_string(), interface_tolerance_m=1e-9))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        fluid_mesh: &Bound<'_, crate::mesh::PyMesh>,
+        conditions: &Bound<'_, pyo3::types::PyList>,
+        solid: &Bound<'_, crate::solid::PySolidModel>,
+        interface: (String, String),
+        #[pyo3(from_py_with = crate::convert::text)] model: String,
+        #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+        #[pyo3(from_py_with = crate::convert::real)] rho_inf: f64,
+        air: Option<&Bound<'_, PyDict>>,
+        #[pyo3(from_py_with = crate::convert::real)] hht_alpha: f64,
+        #[pyo3(from_py_with = crate::convert::text)] coupling: String,
+        #[pyo3(from_py_with = crate::convert::text)] predictor: String,
+        #[pyo3(from_py_with = crate::convert::real)] tolerance: f64,
+        #[pyo3(from_py_with = crate::convert::non_negative)] max_subiterations: usize,
+        #[pyo3(from_py_with = crate::convert::text)] linear_solver: String,
+        #[pyo3(from_py_with = crate::convert::real)] interface_tolerance_m: f64,
+    ) -> PyResult<Self> {
+        use std::sync::Arc;
+        use voxrs_fem::solid::{HhtIntegrator, HhtOptions, SolidState};
+        use voxrs_flow::mesh_motion::{MeshMotion, MeshMotionOptions};
+        use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode};
+        let mesh: Arc<voxrs_fem::Mesh> = fluid_mesh.get().inner.clone();
+        let mut bcs = Vec::new();
+        for item in conditions.iter() {
+            let d = item.cast::<PyDict>().map_err(|_| {
+                InputError::new_err("each boundary condition must be a dict with `kind` and `tag`")
+            })?;
+            bcs.push(crate::flow::parse_condition(d, &mesh)?);
+        }
+        let opts = FlowOptions {
+            model: FlowModel::parse(&model).map_err(flow_err)?,
+            air: crate::flow::parse_air(air)?,
+            dt,
+            rho_inf,
+            linear_solver: LinearSolverMode::parse(&linear_solver).map_err(flow_err)?,
+            ..Default::default()
+        };
+        let solid_model = solid.borrow().inner.clone();
+        let (ftag, stag) = interface;
+        let mut copts = voxrs_coupling::CouplingOptions {
+            scheme: Scheme::parse(&coupling).map_err(coupling_err)?,
+            predictor: InterfacePredictor::parse(&predictor).map_err(coupling_err)?,
+            tolerance,
+            max_subiterations,
+            ..Default::default()
+        };
+        copts.tolerance_m = 0.0;
+        let inner = interruptible(py, "building the FSI simulation", move || {
+            let build = || -> Result<voxrs_coupling::Simulation, CouplingError> {
+                let flow = FlowSolver::new(mesh.clone(), opts, bcs)?;
+                let motion = MeshMotion::new(mesh.clone(), MeshMotionOptions::default(), None)?;
+                let smesh = solid_model.mesh().clone();
+                let map = voxrs_coupling::InterfaceMap::new(
+                    &mesh,
+                    &ftag,
+                    &smesh,
+                    &stag,
+                    interface_tolerance_m,
+                )?;
+                let n = solid_model.n_dofs();
+                let hht = HhtOptions::new(hht_alpha, dt);
+                let s = HhtIntegrator::new(solid_model, SolidState::zeros(n), hht)?;
+                voxrs_coupling::Simulation::new(flow, s, motion, map, &ftag, None, copts)
+            };
+            build().map_err(coupling_err)
+        })?;
+        Ok(PyFsiSimulation { inner })
+    }
+
+    /// Advances ``n`` coupled steps; returns the last step's report.
+    #[pyo3(signature = (n=1))]
+    fn step<'py>(&mut self, py: Python<'py>, n: i64) -> PyResult<Bound<'py, PyDict>> {
+        let n = count_i64(n, "FsiSimulation.step: n", 1, 100_000_000)?;
+        let inner = &mut self.inner;
+        let rep = interruptible(py, "the coupled steps", || {
+            let mut last = CoupledReport::default();
+            for _ in 0..n {
+                voxrs_fem::interrupt::check().map_err(fem_err)?;
+                last = inner.step().map_err(coupling_err)?;
+            }
+            Ok(last)
+        })?;
+        report_dict(py, &rep)
+    }
+
+    /// Simulation time [s].
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+    /// Time step [s].
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+    /// Coupled steps taken.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.steps()
+    }
+    /// Solid displacement [m], shape (n_solid_nodes, 2).
+    fn displacement<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let u = self.inner.solid().state().u.clone();
+        let n = u.len() / 2;
+        PyArray1::from_vec(py, u).reshape([n, 2])
+    }
+    /// Solid velocity [m/s], shape (n_solid_nodes, 2).
+    fn solid_velocity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let v = self.inner.solid().state().v.clone();
+        let n = v.len() / 2;
+        PyArray1::from_vec(py, v).reshape([n, 2])
+    }
+    /// Fluid node positions [m], velocity [m/s] and pressure [Pa] now.
+    fn fields<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let flow = self.inner.flow();
+        let x = flow.coordinates();
+        let y = flow.state();
+        let d = PyDict::new(py);
+        let xs: Vec<f64> = x.iter().flat_map(|p| [p[0], p[1]]).collect();
+        d.set_item("nodes", PyArray1::from_vec(py, xs).reshape([x.len(), 2])?)?;
+        let v: Vec<f64> = (0..x.len())
+            .flat_map(|n| [y[3 * n], y[3 * n + 1]])
+            .collect();
+        d.set_item("velocity", PyArray1::from_vec(py, v).reshape([x.len(), 2])?)?;
+        let p: Vec<f64> = (0..x.len()).map(|n| y[3 * n + 2]).collect();
+        d.set_item("pressure", PyArray1::from_vec(py, p))?;
+        Ok(d)
+    }
+    /// `(v_x, v_y, p)` of the fluid at a point [m] now.
+    fn probe(&self, x: f64, y: f64) -> PyResult<(f64, f64, f64)> {
+        let v = voxrs_flow::outputs::probe(self.inner.flow(), [x, y]).map_err(flow_err)?;
+        Ok((v[0], v[1], v[2]))
+    }
+    /// Total force of the fluid on the solid in the last step [N/m], (F_x, F_y).
+    fn interface_force(&self) -> (f64, f64) {
+        let f = self.inner.interface_forces();
+        (f.iter().step_by(2).sum(), f.iter().skip(1).step_by(2).sum())
+    }
+    /// Work of the fluid on the solid since the start [J/m].
+    #[getter]
+    fn interface_work_j_per_m(&self) -> f64 {
+        self.inner.interface_work_j_per_m()
+    }
+    /// Accumulated wall time by phase [s].
+    fn phase_times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = self.inner.phase_times();
+        let d = PyDict::new(py);
+        d.set_item("fluid_s", t.fluid_s)?;
+        d.set_item("structure_s", t.structure_s)?;
+        d.set_item("mesh_motion_s", t.mesh_motion_s)?;
+        d.set_item("transfer_s", t.transfer_s)?;
+        d.set_item("total_s", t.total_s)?;
+        Ok(d)
+    }
 }
