@@ -22,6 +22,9 @@ fn main() {
     if let Ok(fp) = std::env::var("VOXRS_FP") {
         opts.flow_factor_precision = voxrs_flow::solver::parse_factor_precision(&fp).unwrap();
     }
+    if let Ok(seal) = std::env::var("VOXRS_SEAL") {
+        opts.seal = voxrs_coupling::Seal::parse(&seal).unwrap();
+    }
     if std::env::var_os("VOXRS_FULL_NEWTON").is_some() {
         opts.solid_modified_newton = false;
     }

@@ -52,6 +52,7 @@ fn main() {
             tau_velocity: &vt,
             tau_pressure: &[],
             sources: None,
+            drag: 0.0,
         };
         let mut res = vec![0.0; 3 * nn];
         let mut jac = vec![0.0; 9 * nn * nn];

@@ -140,6 +140,12 @@ pub struct CellInput<'a> {
     /// Body force per volume at each quadrature point [N/m^3] and mass source [1/s],
     /// or `None`.
     pub sources: Option<&'a [[f64; 3]]>,
+    /// Brinkman drag coefficient of the cell `alpha` [Pa s/m^2]: the momentum
+    /// equation gets the force `-alpha (v - w)` (a porous medium moving with the mesh,
+    /// e.g. the narrow gap between walls that move with the folds; 0 = none). It enters the
+    /// strong residual too, and the stabilization time scale as the reaction rate
+    /// `alpha / rho_0` (Codina's tau for the Oseen problem with reaction).
+    pub drag: f64,
 }
 
 /// Stabilization parameters `(tau_M [s], tau_C [m^2/s])` at one point.
@@ -302,6 +308,12 @@ fn cell_residual_n<const NN: usize>(
             None => ([0.0; 2], 0.0),
         };
         let (tau_m, tau_c) = stabilization(at, g, h, nu, p.dt);
+        let sigma = input.drag / p.rho0;
+        let tau_m = if sigma > 0.0 {
+            1.0 / (1.0 / (tau_m * tau_m) + sigma * sigma).sqrt()
+        } else {
+            tau_m
+        };
         let tau_m = tau_m * p.supg_pspg;
         let tau_p = tau_m * p.pspg;
         let tau_c = tau_c * p.lsic;
@@ -311,7 +323,10 @@ fn cell_residual_n<const NN: usize>(
             adv[0] * gv[1][0] + adv[1] * gv[1][1],
         ];
         let acc = [vd[0] + conv[0], vd[1] + conv[1]];
-        let inertia = [rho * acc[0] - f[0], rho * acc[1] - f[1]];
+        let inertia = [
+            rho * acc[0] - f[0] + input.drag * (v[0] - w[0]),
+            rho * acc[1] - f[1] + input.drag * (v[1] - w[1]),
+        ];
         let r_m = [
             inertia[0] + gp[0] - mu_lap_v[0],
             inertia[1] + gp[1] - mu_lap_v[1],
@@ -347,7 +362,8 @@ fn cell_residual_n<const NN: usize>(
                 for j in 0..2 {
                     let delta = if i == j { 1.0 } else { 0.0 };
                     din_dv[i][j] = rho
-                        * (cm * delta * nb[b] + cf * (dconv * nb[b] * gv[i][j] + delta * adv_gb));
+                        * (cm * delta * nb[b] + cf * (dconv * nb[b] * gv[i][j] + delta * adv_gb))
+                        + cf * input.drag * delta * nb[b];
                     drm_dv[i][j] = din_dv[i][j] - delta * dlap;
                 }
             }

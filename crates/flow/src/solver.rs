@@ -548,6 +548,8 @@ pub struct FlowSolver {
     closed_nodes: Vec<usize>,
     /// Cells with all nodes on the zero-velocity set: cut out (see `rebuild_dirichlet`).
     closure_cells: Vec<bool>,
+    /// Brinkman drag coefficient per cell [Pa s/m^2] (empty: none).
+    cell_drag: Vec<f64>,
     /// Nodes without any fluid cell (inside a closure): pressure held at its value.
     frozen_pressure: Vec<usize>,
     dirichlet: DirichletBc,
@@ -707,6 +709,7 @@ impl FlowSolver {
             strong_nodes,
             closed_nodes: Vec::new(),
             closure_cells: vec![false; mesh.n_cells()],
+            cell_drag: Vec::new(),
             frozen_pressure: Vec::new(),
             dirichlet,
             dir_values: Vec::new(),
@@ -796,6 +799,31 @@ impl FlowSolver {
         if v != self.closed_nodes {
             self.closed_nodes = v;
             self.rebuild_dirichlet()?;
+        }
+        Ok(())
+    }
+
+    /// Sets a Brinkman drag coefficient `alpha` [Pa s/m^2] per cell (the force
+    /// `-alpha (v - w)` in the momentum equation, `w` the mesh velocity: a porous medium, e.g. a porous glottal
+    /// closure); an empty slice removes it. Takes effect from the next step.
+    pub fn set_cell_drag(&mut self, drag: &[f64]) -> Result<()> {
+        if !drag.is_empty() && drag.len() != self.mesh.n_cells() {
+            return Err(FlowError::InvalidParameter {
+                field: "cell_drag",
+                value: format!("{} values", drag.len()),
+                allowed: format!("one per cell ({}) or none", self.mesh.n_cells()),
+            });
+        }
+        if let Some(bad) = drag.iter().find(|a| !(a.is_finite() && **a >= 0.0)) {
+            return Err(FlowError::InvalidParameter {
+                field: "cell_drag",
+                value: format!("{bad}"),
+                allowed: "finite and >= 0 [Pa s/m^2]".into(),
+            });
+        }
+        self.cell_drag.clear();
+        if drag.iter().any(|&a| a > 0.0) {
+            self.cell_drag.extend_from_slice(drag);
         }
         Ok(())
     }
@@ -1129,6 +1157,7 @@ impl FlowSolver {
             linearized: self.opts.linearization == Linearization::Extrapolated,
         };
         let closure_cells = &self.closure_cells;
+        let cell_drag = &self.cell_drag;
         let mesh = &self.mesh;
         let (x_af, w, y_af, yd_am, v_tau, p_tau) = (
             &self.x_af,
@@ -1213,6 +1242,7 @@ impl FlowSolver {
                         tau_velocity: &s.vt,
                         tau_pressure: &s.pt,
                         sources,
+                        drag: cell_drag.get(e).copied().unwrap_or(0.0),
                     };
                     let jac = if with_jacobian {
                         Some(&mut *local.matrix)

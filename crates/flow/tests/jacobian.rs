@@ -15,13 +15,23 @@ fn lcg(seed: &mut u64) -> f64 {
 }
 
 fn check(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool) {
-    check_mode(kind, coords, bulk, ideal, false);
+    check_mode(kind, coords, bulk, ideal, false, 0.0);
     // The linearly implicit step (known advective velocity and density): its residual is
     // affine, and the Jacobian must still be its derivative.
-    check_mode(kind, coords, bulk, ideal, true);
+    check_mode(kind, coords, bulk, ideal, true, 0.0);
+    // A Brinkman drag (porous closure) of the size of a 15 um gap's: in the residual,
+    // the strong residual and tau.
+    check_mode(kind, coords, bulk, ideal, false, 1e5);
 }
 
-fn check_mode(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool, linearized: bool) {
+fn check_mode(
+    kind: CellKind,
+    coords: &[[f64; 2]],
+    bulk: f64,
+    ideal: bool,
+    linearized: bool,
+    drag: f64,
+) {
     let nn = coords.len();
     let nd = 3 * nn;
     let mut seed = 42u64;
@@ -68,6 +78,7 @@ fn check_mode(kind: CellKind, coords: &[[f64; 2]], bulk: f64, ideal: bool, linea
             tau_velocity: &vt,
             tau_pressure: &pt,
             sources: Some(&src),
+            drag,
         };
         cell_residual(&cv, &p, &input, &mut res, jac);
         res

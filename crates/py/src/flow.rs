@@ -512,6 +512,15 @@ impl PyFlowSimulation {
         let f = self.inner.boundary_forces(&tag).map_err(flow_err)?;
         array2(py, f, 2)
     }
+    /// Brinkman drag coefficient per cell [Pa s/m^2] (the momentum equation gets
+    /// ``-alpha (v - w)``: a porous medium moving with the mesh), from the next step
+    /// on; an empty array removes it.
+    fn set_cell_drag(
+        &mut self,
+        #[pyo3(from_py_with = crate::convert::reals)] drag: Vec<f64>,
+    ) -> PyResult<()> {
+        self.inner.set_cell_drag(&drag).map_err(flow_err)
+    }
     /// Forces v = 0 on these nodes from the next step on (glottal closure).
     fn set_zero_velocity_nodes(&mut self, nodes: &Bound<'_, PyAny>) -> PyResult<()> {
         let what = "set_zero_velocity_nodes: nodes";
