@@ -24,12 +24,13 @@ rm -rf "$root/dist"
 maturin build --release --locked -o "$root/dist"
 stage "4/5 installing the wheel"
 python -m pip install -q --force-reinstall --no-deps "$root"/dist/voxrs-*.whl
-stage "5/5 running cases/vowel_i.toml (the coupled simulation is not implemented yet: modal analysis and the model figure)"
+stage "5/5 running cases/vowel_i.toml: modal analysis, the model figure, then the coupled simulation on the case's defaults (0.2 s of compressible air, about 10 minutes on 2 cores)"
 mkdir -p out
 voxrs modal cases/vowel_i.toml
 voxrs modal cases/vowel_i.toml --json > out/vowel_i_modal.json
 voxrs figure cases/vowel_i.toml --out out/vowel_i_model.png
-stage "done: wrote out/vowel_i_modal.json and out/vowel_i_model.png"
+voxrs run cases/vowel_i.toml
+stage "done: wrote out/vowel_i_modal.json, out/vowel_i_model.png and out/vowel_i/run_compressible* (record, metrics, waveforms)"
 cat <<EOF
 
 To run voxrs yourself, activate the environment it was installed into:

@@ -37,3 +37,41 @@ def test_figure_of_a_missing_case_is_an_error(tmp_path):
     r = run("figure", str(tmp_path / "nope.toml"))
     assert r.returncode == 2
     assert "nope.toml" in r.stderr
+
+
+def test_run_writes_record_metrics_and_waveforms(tmp_path):
+    from pathlib import Path
+
+    import numpy as np
+
+    case = Path(__file__).resolve().parent.parent / "cases" / "vowel_i.toml"
+    r = run(
+        "run",
+        str(case),
+        "--flow",
+        "incompressible",
+        "--duration",
+        "0.0008",
+        "--out",
+        str(tmp_path),
+        "--json",
+    )
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout.strip().splitlines()[-1])
+    assert summary["flow"] == "incompressible" and summary["steps"] == 8
+    assert abs(summary["simulated_s"] - 8e-4) < 1e-12
+    # Eight steps of closed folds: nothing periodic to measure, and it says why.
+    assert "error" in summary["metrics"]
+    rec = np.load(tmp_path / "run_incompressible.npz")
+    assert len(rec["t"]) == 9 and "p_m_pa" in rec.files
+    assert (tmp_path / "run_incompressible_waveforms.png").stat().st_size > 10_000
+    assert "voxrs run: vowel_i" in r.stderr
+
+
+def test_run_refuses_a_bad_duration(tmp_path):
+    from pathlib import Path
+
+    case = Path(__file__).resolve().parent.parent / "cases" / "vowel_i.toml"
+    r = run("run", str(case), "--duration", "-1", "--out", str(tmp_path))
+    assert r.returncode == 2
+    assert "--duration" in r.stderr

@@ -92,6 +92,77 @@ def _cmd_figure(args) -> int:
     return 0
 
 
+def _cmd_run(args) -> int:
+    """The coupled simulation of a case: record, metrics and figure in ``--out``."""
+    import json
+    import math
+    import time
+
+    import voxrs
+    from voxrs import analysis
+
+    case = voxrs.load_case(args.case)
+    model = args.flow or case.config["flow"]["model"]
+    duration = args.duration if args.duration is not None else case.config["time"]["duration_s"]
+    if not (math.isfinite(duration) and duration > 0):
+        raise UsageError(f"--duration: got {duration}; allowed: a time > 0 [s]")
+    out = args.out or case.config["output"]["directory"]  # relative to the working directory
+    os.makedirs(out, exist_ok=True)
+    if not os.access(out, os.W_OK):
+        raise UsageError(f"--out: got '{out}'; the directory is not writable")
+    stem = os.path.join(out, f"run_{model}")
+    sim = voxrs.Simulation(case, flow=model, coupling=args.coupling, seal=args.seal)
+    print(
+        f"voxrs run: {case.name}, {model} air, {args.coupling} coupling, "
+        f"{duration:g} s at dt = {sim.dt:g} s ({round(duration / sim.dt)} steps)",
+        file=sys.stderr,
+        flush=True,
+    )
+    start = time.perf_counter()
+    error = None
+    try:
+        res = sim.run(duration, progress=True, chunk=50)
+    except voxrs.VoxrsError as e:
+        res, error = e.result, str(e)
+    res.meta["wall_s"] = time.perf_counter() - start
+    res.meta["error"] = error
+    res.save(stem + ".npz")
+    try:
+        metrics = res.metrics()
+    except analysis.AnalysisInputError as e:
+        metrics = {"error": str(e)}
+    summary = {
+        "case": case.name,
+        "flow": model,
+        "simulated_s": res.duration_s,
+        "wall_s": res.meta["wall_s"],
+        "steps": res.meta["steps"],
+        "run_error": error,
+        "max_glottal_width_mm": float(res.record["glottal_width_m"].max() * 1e3),
+        "metrics": metrics,
+    }
+    with open(stem + "_metrics.json", "w") as f:
+        json.dump(summary, f, indent=1, default=float)
+    figure = stem + "_waveforms.png"
+    try:
+        res.plot_waveforms(figure)
+    except analysis.AnalysisInputError as e:  # a run too short to draw
+        figure = None
+        print(f"no waveform figure: {e}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(summary, default=float))
+    else:
+        print(f"wrote {stem}.npz, {stem}_metrics.json" + (f", {figure}" if figure else ""))
+        if "error" in metrics:
+            print(f"no settled oscillation to measure: {metrics['error']}")
+        else:
+            for k in ("wg_max_mm", "oq", "clq", "sq", "f0_hz", "psd_peaks_hz"):
+                print(f"  {k}: {metrics[k]}")
+    if error:
+        raise UsageError(f"the run stopped at t = {res.record['t'][-1]:.6g} s: {error}")
+    return 0
+
+
 def _version() -> str:
     from voxrs import _core
 
@@ -143,6 +214,27 @@ def build_parser() -> argparse.ArgumentParser:
     figure.add_argument("case", help="case file (TOML)")
     figure.add_argument("--out", default="model.png", help="output image (.png, .pdf, .svg, ...)")
     figure.set_defaults(func=_cmd_figure)
+    run = sub.add_parser(
+        "run",
+        help="the coupled simulation of a case (writes the record, metrics and waveforms)",
+    )
+    run.add_argument("case", help="case file (TOML)")
+    run.add_argument(
+        "--flow",
+        choices=["compressible", "incompressible"],
+        default=None,
+        help="air model (default: the case's [flow] model)",
+    )
+    run.add_argument(
+        "--duration", type=float, default=None, help="simulated time [s] (default: the case's)"
+    )
+    run.add_argument(
+        "--out", default=None, help="output directory (default: the case's output.directory)"
+    )
+    run.add_argument("--coupling", choices=["explicit", "implicit"], default="explicit")
+    run.add_argument("--seal", choices=["downstream", "whole"], default="downstream")
+    run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    run.set_defaults(func=_cmd_run)
     from voxrs.contact import add_preadduct_parser
 
     add_preadduct_parser(sub)
