@@ -25,6 +25,9 @@ fn main() {
     if let Ok(seal) = std::env::var("VOXRS_SEAL") {
         opts.seal = voxrs_coupling::Seal::parse(&seal).unwrap();
     }
+    if let Ok(n) = std::env::var("VOXRS_LOAD_STEPS") {
+        opts.preadduction_load_steps = n.parse().unwrap();
+    }
     if std::env::var_os("VOXRS_FULL_NEWTON").is_some() {
         opts.solid_modified_newton = false;
     }

@@ -62,9 +62,14 @@ pub fn solve_static(
     solve_static_with(model, u, load_steps, options, &mut [])
 }
 
+/// Halvings of a failed load step before the static solve gives up.
+pub const MAX_LOAD_CUTS: u32 = 5;
+
 /// As [`solve_static`], with extra force contributions (e.g. contact pairs) whose
 /// couplings are first reserved in the model's pattern. Each load step is solved
-/// again after every `augment` that asks for it, then committed.
+/// again after every `augment` that asks for it, then committed. A load step whose
+/// Newton iteration fails is taken again as two halves (down to `1/2^MAX_LOAD_CUTS`
+/// of it), from the last accepted state.
 pub fn solve_static_with(
     model: &mut SolidModel,
     u: &mut [f64],
@@ -92,42 +97,85 @@ pub fn solve_static_with(
     let n = model.n_dofs();
     let mut steps = Vec::with_capacity(load_steps);
     let mut solves_per_step = Vec::with_capacity(load_steps);
-    for k in 1..=load_steps {
-        let lambda = k as f64 / load_steps as f64;
-        for ((&d, &s), &g) in dofs.iter().zip(&start).zip(&targets) {
-            u[d] = s + lambda * (g - s);
-        }
-        let mut solves = 0;
-        // Later solves of a step (after multiplier updates) start near the solution:
-        // they are held to the absolute accuracy of the first, not to `rtol` of their
-        // own small initial residual (unreachable below round-off).
-        newton.options.atol = options.atol;
-        loop {
-            let mut sys = StaticSystem {
-                model,
-                contributions,
-                scale: lambda,
-                fext: vec![0.0; n],
-            };
-            let rep = newton.solve(&mut sys, u).map_err(|e| match e {
-                FemError::NewtonDiverged { reason, history } => FemError::NewtonDiverged {
-                    reason: format!("load step {k}/{load_steps} (factor {lambda}): {reason}"),
+    // Load factor reached, and the increment: `1 / load_steps`, halved (down to
+    // `1 / (load_steps 2^MAX_LOAD_CUTS)`) when a step fails and grown back after two
+    // good ones. A failed step leaves no trace: `u` and the contributions' history go
+    // back to the last accepted step.
+    let full = 1.0 / load_steps as f64;
+    let mut lambda0 = 0.0;
+    let mut inc = full;
+    let mut good_in_a_row = 0;
+    let mut k = 0;
+    while lambda0 < 1.0 - 1e-12 {
+        k += 1;
+        let lambda = (lambda0 + inc).min(1.0);
+        let u_saved = u.to_vec();
+        let saved: Vec<_> = contributions.iter().map(|c| c.snapshot()).collect();
+        let steps_before = steps.len();
+        let attempt = (|| -> Result<usize> {
+            for ((&d, &s), &g) in dofs.iter().zip(&start).zip(&targets) {
+                u[d] = s + lambda * (g - s);
+            }
+            let mut solves = 0;
+            // Later solves of a step (after multiplier updates) start near the solution:
+            // they are held to the absolute accuracy of the first, not to `rtol` of their
+            // own small initial residual (unreachable below round-off).
+            newton.options.atol = options.atol;
+            loop {
+                let mut sys = StaticSystem {
+                    model,
+                    contributions,
+                    scale: lambda,
+                    fext: vec![0.0; n],
+                };
+                let rep = newton.solve(&mut sys, u)?;
+                if solves == 0 {
+                    let r0 = rep.residual_history.first().copied().unwrap_or(0.0);
+                    newton.options.atol = options.atol.max(options.rtol * r0);
+                }
+                steps.push(rep);
+                solves += 1;
+                if contribution::augment_all(contributions, model, u)? {
+                    break;
+                }
+            }
+            Ok(solves)
+        })();
+        match attempt {
+            Ok(solves) => {
+                contribution::commit_all(contributions, model, u, 0.0)?;
+                solves_per_step.push(solves);
+                lambda0 = lambda;
+                good_in_a_row += 1;
+                if good_in_a_row >= 2 && inc < full {
+                    inc = (2.0 * inc).min(full);
+                    good_in_a_row = 0;
+                }
+            }
+            Err(FemError::NewtonDiverged { reason, history })
+                if inc > full / (1u64 << MAX_LOAD_CUTS) as f64 * 1.5 =>
+            {
+                let _ = (reason, history);
+                u.copy_from_slice(&u_saved);
+                for (c, sn) in contributions.iter_mut().zip(&saved) {
+                    if let Some(sn) = sn {
+                        c.restore(sn.as_ref())?;
+                    }
+                }
+                steps.truncate(steps_before);
+                inc *= 0.5;
+                good_in_a_row = 0;
+            }
+            Err(FemError::NewtonDiverged { reason, history }) => {
+                return Err(FemError::NewtonDiverged {
+                    reason: format!(
+                        "load step {k} (factor {lambda}, increment {inc:.3e} after {MAX_LOAD_CUTS} halvings of 1/{load_steps}): {reason}"
+                    ),
                     history,
-                },
-                other => other,
-            })?;
-            if solves == 0 {
-                let r0 = rep.residual_history.first().copied().unwrap_or(0.0);
-                newton.options.atol = options.atol.max(options.rtol * r0);
+                })
             }
-            steps.push(rep);
-            solves += 1;
-            if contribution::augment_all(contributions, model, u)? {
-                break;
-            }
+            Err(e) => return Err(e),
         }
-        contribution::commit_all(contributions, model, u, 0.0)?;
-        solves_per_step.push(solves);
     }
     Ok(StaticReport {
         steps,
