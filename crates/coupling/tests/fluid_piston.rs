@@ -156,6 +156,7 @@ fn explicit_coupling_shows_the_added_mass_instability() {
     let mut worst: f64 = 0.0;
     let mut failed = false;
     for _ in 0..200 {
+        let (t_before, u_before) = (sim.time(), sim.solid().state().u.clone());
         match sim.step() {
             Ok(_) => {
                 let u = sim.solid().state().u[2 * probe];
@@ -168,6 +169,8 @@ fn explicit_coupling_shows_the_added_mass_instability() {
             Err(e) => {
                 // A failed step names its phase and leaves the state at its start.
                 assert!(e.to_string().contains("failed in the"), "{e}");
+                assert_eq!(sim.time(), t_before);
+                assert_eq!(sim.solid().state().u, u_before);
                 failed = true;
                 break;
             }
