@@ -202,7 +202,34 @@ def report(results, case_path, formants):
             "residual {residual_j_per_m:.3e}".format(**o["energy"]),
             "",
         ]
+    f1, f2 = (formants + [float("nan")] * 2)[:2]
     lines += [
+        "## Differences and their likely causes",
+        "",
+        f"- The tract: its modal F1 and F2 are {f1:.0f} and {f2:.0f} Hz against the paper's "
+        f"{PAPER_FORMANTS_HZ[0]:.0f} and {PAPER_FORMANTS_HZ[1]:.0f} Hz "
+        f"({100 * (f1 / PAPER_FORMANTS_HZ[0] - 1):+.1f}%, {100 * (f2 / PAPER_FORMANTS_HZ[1] - 1):+.1f}%): our tract "
+        "is built from an area function (Story 2008, /i/) stretched to the paper's length, not from the paper's MRI data.",
+    ]
+    silent = [m for m, o in out.items() if o["metrics"] is None]
+    if silent:
+        lines += [
+            f"- No self-oscillation ({', '.join(silent)}): the folds stay in (partial) contact and the glottis never "
+            "opens beyond the closure gap, so no glottal flow starts and there is nothing periodic to measure (Table 4 "
+            "and the PSD are empty). Under a steady lung pressure the fold's medial surface moves far less than the "
+            "closure gap; the study of this, with every variant tried (lung pressure, adduction, closure gap and seal, "
+            "plane stress), is `benchmarks/studies/phonation_onset.md`.",
+        ]
+    for model, o in out.items():
+        e = o["energy"]
+        if e["air_work_j_per_m"] > 0:
+            lines.append(
+                f"- Energy balance ({model}): the air's work on the folds is matched by damping, friction and the "
+                f"change of their energy to {100 * abs(e['residual_j_per_m']) / e['air_work_j_per_m']:.1f}% of it "
+                "(the rest: the time schemes' numerical dissipation and the contact penalty's stored energy)."
+            )
+    lines += [
+        "",
         "## Figures",
         "",
         "![fold edges, pressures, flow and EGG, mouth pressure](figures/validation_waveforms.png)",
