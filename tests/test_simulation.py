@@ -104,3 +104,15 @@ def test_bad_run_duration():
         sim.run(0.0)
     with pytest.raises(voxrs.InputError):
         voxrs.Simulation(12)
+
+
+def test_implicit_coupling_agrees_with_explicit_over_a_few_steps(runs):
+    _, ex = runs["incompressible"]
+    sim = voxrs.Simulation(CASE, flow="incompressible", coupling="implicit")
+    im = sim.run(8 * sim.dt)
+    assert np.all(im.record["subiterations"][1:] >= 1)
+    # The same closed glottis, pressures and fold motion (explicit lags the interface by
+    # one step; over 8 steps of a pressure start the two stay within a few percent).
+    for k in ("p_s_pa", "right_superior_ux_m"):
+        a, b = ex.record[k], im.record[k]
+        assert np.abs(a - b).max() <= 0.1 * np.ptp(a) + 1e-12, k

@@ -351,9 +351,16 @@ impl Simulation {
                     .restore(solid_cp)
                     .map_err(|e| ("structure", e.into()))?;
             }
-            // 1. Glottal closure and the fluid mesh at t_{n+1} (ALE).
+            // 1. Glottal closure and the fluid mesh at t_{n+1} (ALE). Sub-iterations
+            // keep the first pass's zero-velocity set (the mesh still follows `d`): a set
+            // that switches between passes makes the interface map discontinuous, and
+            // the fixed-point iteration stalls (measured at 6.7 ms of the [i:] case).
             let t = Instant::now();
+            let frozen = (pass > 0).then(|| self.closure_state.zero_velocity_nodes.clone());
             let x_next = self.fluid_mesh_at(&d).map_err(|e| ("mesh motion", e))?;
+            if let Some(z) = frozen {
+                self.closure_state.zero_velocity_nodes = z;
+            }
             rep.times.mesh_motion_s += t.elapsed().as_secs_f64();
             let t = Instant::now();
             self.flow
