@@ -138,6 +138,13 @@ impl Newton {
         })
     }
 
+    /// Factorizations and solves on the calling thread (`true`) or the Rayon pool.
+    pub fn set_sequential(&mut self, sequential: bool) {
+        if let LinearSolver::Lu(lu) = &mut self.solver {
+            lu.set_sequential(sequential);
+        }
+    }
+
     /// Solves `r(x) = 0` starting from `x` (overwritten with the solution).
     ///
     /// On failure `x` holds the last accepted iterate and the error carries the history.

@@ -47,6 +47,11 @@ pub struct HhtOptions {
     pub dt_s: f64,
     /// Newton options of each step.
     pub newton: NewtonOptions,
+    /// Factor the step's matrix on the Rayon pool (`true`) or on the calling thread
+    /// (`false`, the default): faer's parallel sparse LU was the slower on the folds'
+    /// 11 272 unknowns, 43.6 against 33.4 ms a factorization on 2 cores
+    /// (`crates/coupling/examples/solid_cost.rs`); the assembly stays parallel.
+    pub parallel_factorization: bool,
 }
 
 impl HhtOptions {
@@ -56,6 +61,7 @@ impl HhtOptions {
             alpha,
             dt_s,
             newton: NewtonOptions::default(),
+            parallel_factorization: false,
         }
     }
     /// Newmark `(gamma, beta)` of this alpha.
@@ -251,7 +257,8 @@ impl HhtIntegrator {
                 )));
             }
         }
-        let newton = Newton::new(model.pattern().clone(), SolverKind::Lu, options.newton)?;
+        let mut newton = Newton::new(model.pattern().clone(), SolverKind::Lu, options.newton)?;
+        newton.set_sequential(!options.parallel_factorization);
         let work = Work {
             a1: vec![0.0; n],
             v1: vec![0.0; n],
