@@ -54,6 +54,8 @@ def test_run_writes_record_metrics_and_waveforms(tmp_path):
         "0.0008",
         "--out",
         str(tmp_path),
+        "--set",
+        "boundary.lung_pressure_pa=300",
         "--json",
     )
     assert r.returncode == 0, r.stderr
@@ -66,6 +68,12 @@ def test_run_writes_record_metrics_and_waveforms(tmp_path):
     assert len(rec["t"]) == 9 and "p_m_pa" in rec.files
     assert (tmp_path / "run_incompressible_waveforms.png").stat().st_size > 10_000
     assert "voxrs run: vowel_i" in r.stderr
+    # The --set value reached the run: the inlet pressure is 300 Pa, not the case's 270.
+    assert abs(rec["p_s_pa"][1] - 300.0) < 60.0 and abs(rec["p_s_pa"][1] - 270.0) > 5.0
+    import wave
+
+    with wave.open(str(tmp_path / "run_incompressible.wav")) as w:
+        assert w.getframerate() == 44100 and w.getnframes() >= 35  # 0.8 ms at 44.1 kHz
 
 
 def test_run_refuses_a_bad_duration(tmp_path):
@@ -75,3 +83,13 @@ def test_run_refuses_a_bad_duration(tmp_path):
     r = run("run", str(case), "--duration", "-1", "--out", str(tmp_path))
     assert r.returncode == 2
     assert "--duration" in r.stderr
+
+
+def test_run_refuses_a_bad_set(tmp_path):
+    from pathlib import Path
+
+    case = Path(__file__).resolve().parent.parent / "cases" / "vowel_i.toml"
+    for bad, words in (("boundary.lung=1", "no field 'lung'"), ("nokey", "key=value")):
+        r = run("run", str(case), "--duration", "0.001", "--out", str(tmp_path), "--set", bad)
+        assert r.returncode == 2, r.stderr
+        assert words in r.stderr

@@ -116,3 +116,40 @@ def test_implicit_coupling_agrees_with_explicit_over_a_few_steps(runs):
     for k in ("p_s_pa", "right_superior_ux_m"):
         a, b = ex.record[k], im.record[k]
         assert np.abs(a - b).max() <= 0.1 * np.ptp(a) + 1e-12, k
+
+
+def test_result_to_wav_resamples_a_tone_without_images(tmp_path):
+    import wave
+
+    from voxrs.simulation import Result
+
+    dt, f0 = 1e-4, 440.0
+    t = np.arange(4000) * dt
+    rec = {
+        "t": t,
+        "glottal_width_m": np.zeros_like(t),
+        "p_m_pa": 0.2 * np.sin(2 * np.pi * f0 * t) + 0.05 * np.sin(2 * np.pi * 3000.0 * t),
+    }
+    info = Result(rec, {}).to_wav(str(tmp_path / "tone.wav"), settled=False)
+    assert info["rate_hz"] == 44100 and info["from_s"] == pytest.approx(0.2)
+    with wave.open(str(tmp_path / "tone.wav")) as w:
+        assert w.getframerate() == 44100 and w.getnchannels() == 1 and w.getsampwidth() == 2
+        x = np.frombuffer(w.readframes(w.getnframes()), "<i2").astype(float)
+    assert np.abs(x).max() == pytest.approx(0.9 * 32767, rel=1e-3)
+    spec = np.abs(np.fft.rfft(x * np.hanning(len(x))))
+    freq = np.fft.rfftfreq(len(x), 1 / 44100)
+    assert freq[np.argmax(spec)] == pytest.approx(f0, abs=5.0)
+    # The 3 kHz component is kept, and nothing appears above the original Nyquist (5 kHz).
+    band = lambda lo, hi: spec[(freq > lo) & (freq < hi)].max()  # noqa: E731
+    assert band(2900, 3100) > 0.1 * spec.max()
+    assert band(5200, 22000) < 1e-3 * spec.max()
+
+
+def test_to_wav_refuses_bad_input(tmp_path):
+    from voxrs.simulation import Result
+
+    rec = {"t": np.arange(100) * 1e-4, "glottal_width_m": np.zeros(100), "p_m_pa": np.zeros(100)}
+    with pytest.raises(voxrs.InputError, match="rate_hz"):
+        Result(rec, {}).to_wav(str(tmp_path / "a.wav"), rate_hz=100)
+    with pytest.raises(voxrs.InputError, match="signal"):
+        Result(rec, {}).to_wav(str(tmp_path / "a.wav"), signal="p_x_pa")

@@ -187,6 +187,54 @@ class Case:
         return f"Case(name={self.name!r}, path={self.path!r})"
 
 
+def _toml_value(text: str) -> str:
+    """A command-line value as a TOML value: numbers, booleans, quoted strings and
+    lists as written; any other word as a string."""
+    import re
+
+    t = text.strip()
+    if re.fullmatch(r"[+-]?(\d[\d_]*)(\.\d*)?([eE][+-]?\d+)?|[+-]?\.\d+([eE][+-]?\d+)?", t):
+        return t
+    if t in ("true", "false") or t.startswith(("[", '"', "'")):
+        return t
+    return '"' + t.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def with_overrides(case: Case, settings) -> Case:
+    """A copy of ``case`` with fields replaced, each ``"table.key=value"`` (dotted as in
+    the case file: ``boundary.lung_pressure_pa=540``, ``flow.model=incompressible``).
+    The result is validated like a case file; an unknown key is an error naming it."""
+    lines = case.toml.split("\n")
+    for item in settings:
+        if "=" not in item:
+            raise _core.InputError(
+                f"--set {item!r}: allowed: key=value, e.g. boundary.lung_pressure_pa=540"
+            )
+        key, value = (x.strip() for x in item.split("=", 1))
+        table, _, field = key.rpartition(".")
+        if not table or not field:
+            raise _core.InputError(
+                f"--set {item!r}: the key must be table.field, e.g. boundary.lung_pressure_pa"
+            )
+        current, done = None, False
+        for i, line in enumerate(lines):
+            st = line.strip()
+            if st.startswith("[") and st.endswith("]"):
+                current = st.strip("[]").strip()
+                continue
+            if current == table and st.split("=", 1)[0].strip() == field and "=" in st:
+                lines[i] = f"{field} = {_toml_value(value)}"
+                done = True
+                break
+        if not done:
+            raise _core.InputError(
+                f"--set {item!r}: the case has no field '{field}' in [{table}] "
+                "(see docs/case-format.md)"
+            )
+    data = _core.CaseData.parse("\n".join(lines), f"{case.path or case.name} with --set", "")
+    return Case(data, case.path)
+
+
 def load_case(path: str) -> Case:
     """Reads and validates a case file; raises ``voxrs.CaseError`` naming the bad field."""
     return Case(_core.CaseData.load(str(path)), str(path))

@@ -102,6 +102,10 @@ def _cmd_run(args) -> int:
     from voxrs import analysis
 
     case = voxrs.load_case(args.case)
+    if args.set:
+        from voxrs.case import with_overrides
+
+        case = with_overrides(case, args.set)
     model = args.flow or case.config["flow"]["model"]
     duration = args.duration if args.duration is not None else case.config["time"]["duration_s"]
     if not (math.isfinite(duration) and duration > 0):
@@ -143,6 +147,10 @@ def _cmd_run(args) -> int:
     }
     with open(stem + "_metrics.json", "w") as f:
         json.dump(summary, f, indent=1, default=float)
+    try:
+        res.to_wav(stem + ".wav")
+    except voxrs.InputError as e:  # too short to be heard
+        print(f"no sound file: {e}", file=sys.stderr)
     figure = stem + "_waveforms.png"
     try:
         res.plot_waveforms(figure)
@@ -233,6 +241,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--coupling", choices=["explicit", "implicit"], default="explicit")
     run.add_argument("--seal", choices=["downstream", "whole"], default="downstream")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="TABLE.KEY=VALUE",
+        help="replace a case field, e.g. --set boundary.lung_pressure_pa=540 (repeatable)",
+    )
     run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     run.set_defaults(func=_cmd_run)
     from voxrs.contact import add_preadduct_parser

@@ -282,6 +282,87 @@ class Result:
         """The paper's Fig. 4 panels for this run (see :func:`voxrs.analysis.plot_waveforms`)."""
         return analysis.plot_waveforms(self._analysis_record(), path=path, **kw)
 
+    def to_wav(
+        self,
+        path: str,
+        rate_hz: int = 44100,
+        signal: str = "p_m_pa",
+        radiation: bool = False,
+        settled: bool = True,
+        peak: float = 0.9,
+    ) -> Dict[str, Any]:
+        """Writes the mouth pressure as a 16-bit mono WAV file, so the vowel can be heard.
+
+        * The part written is the settled cycles (``settled=True``, when they can be
+          found; otherwise, and with ``settled=False``, the second half of the run:
+          the start-up transient is left out; all of a run under 16 samples).
+        * The signal is band-limited resampled from the simulation's rate to
+          ``rate_hz`` (zero-padding of its spectrum: an ideal low-pass at the original
+          Nyquist frequency, so no images), its mean removed, a 5 ms raised-cosine
+          fade at each end, and normalized so its largest sample is ``peak`` of full
+          scale.
+        * ``radiation=True`` applies the radiation at the lips as a first difference
+          (``p[n] - p[n-1]``, +6 dB/octave: the far-field pressure of a small piston is
+          the time derivative of its volume velocity), for a brighter, more natural
+          sound from the in-tract pressure.
+
+        Returns ``{"path", "rate_hz", "samples", "duration_s", "from_s", "scale_pa"}``
+        (``scale_pa``: the pressure of full scale before normalization)."""
+        import wave
+
+        r = self.record
+        if signal not in r:
+            raise _core.InputError(f"to_wav: signal '{signal}' is not in the record")
+        t, x = np.asarray(r["t"], float), np.asarray(r[signal], float)
+        if len(t) < 8:
+            raise _core.InputError(f"to_wav: {len(t)} samples; allowed: at least 8")
+        if not (isinstance(rate_hz, int) and 8000 <= rate_hz <= 192000):
+            raise _core.InputError(
+                f"to_wav: rate_hz = {rate_hz!r}; allowed: an integer 8000 to 192000"
+            )
+        if not (0.0 < peak <= 1.0):
+            raise _core.InputError(f"to_wav: peak = {peak!r}; allowed: (0, 1]")
+        start = len(t) // 2 if len(t) >= 16 else 0  # a very short run: all of it
+        if settled:
+            try:
+                cyc = analysis.settled_periods(t, r["glottal_width_m"])
+                start = int(cyc.settled_samples.start)
+            except analysis.AnalysisInputError:
+                pass
+        t, x = t[start:], x[start:]
+        dt = float(np.median(np.diff(t)))
+        # Uniform samples (cut steps make the record uneven).
+        tu = t[0] + dt * np.arange(int(round((t[-1] - t[0]) / dt)) + 1)
+        x = np.interp(tu, t, x)
+        if radiation:
+            x = np.diff(x, prepend=x[0])
+        x = x - x.mean()
+        n_in = len(x)
+        n_out = int(round(n_in * rate_hz * dt))
+        spec = np.fft.rfft(x)
+        out = np.fft.irfft(spec, n_out) * (n_out / n_in)
+        fade = min(len(out) // 4, int(0.005 * rate_hz))
+        if fade > 1:
+            w = 0.5 * (1 - np.cos(np.pi * np.arange(fade) / fade))
+            out[:fade] *= w
+            out[-fade:] *= w[::-1]
+        m = float(np.abs(out).max())
+        scale = m / peak if m > 0 else 1.0
+        pcm = np.round(out / scale * 32767).astype("<i2") if m > 0 else np.zeros(len(out), "<i2")
+        with wave.open(str(path), "wb") as f:
+            f.setnchannels(1)
+            f.setsampwidth(2)
+            f.setframerate(rate_hz)
+            f.writeframes(pcm.tobytes())
+        return {
+            "path": str(path),
+            "rate_hz": rate_hz,
+            "samples": int(len(pcm)),
+            "duration_s": len(pcm) / rate_hz,
+            "from_s": float(t[0]),
+            "scale_pa": scale,
+        }
+
     def save(self, path: str) -> None:
         """Writes the record and metadata to a ``.npz`` file."""
         np.savez_compressed(path, __meta__=json.dumps(self.meta, default=str), **self.record)
