@@ -58,12 +58,17 @@ fn main() {
         model.pattern().nnz(),
         t.elapsed().as_secs_f64() * 1e3 / reps as f64
     );
-    let mut lu32 = SparseLu::with_precision(model.pattern().clone(), voxrs_fem::FactorPrecision::Single).unwrap();
+    let mut lu32 =
+        SparseLu::with_precision(model.pattern().clone(), voxrs_fem::FactorPrecision::Single)
+            .unwrap();
     let t = Instant::now();
     for _ in 0..reps {
         lu32.factorize(&vals).unwrap();
     }
-    println!("LU factorization in single precision: {:.1} ms", t.elapsed().as_secs_f64() * 1e3 / reps as f64);
+    println!(
+        "LU factorization in single precision: {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3 / reps as f64
+    );
     let mut r = fint.clone();
     let t = Instant::now();
     for _ in 0..reps {

@@ -74,6 +74,41 @@ fn report_dict<'py>(py: Python<'py>, r: &CoupledReport) -> PyResult<Bound<'py, P
     Ok(d)
 }
 
+/// Runs `n` coupled steps of `step` without the GIL (Ctrl-C stops between and within
+/// steps) and returns the last one's report.
+fn step_n<'py>(
+    py: Python<'py>,
+    n: i64,
+    what: &str,
+    mut step: impl FnMut() -> Result<CoupledReport, CouplingError> + Send,
+) -> PyResult<Bound<'py, PyDict>> {
+    let n = count_i64(n, what, 1, 100_000_000)?;
+    let rep = interruptible(py, "the coupled steps", || {
+        let mut last = CoupledReport::default();
+        for _ in 0..n {
+            voxrs_fem::interrupt::check().map_err(fem_err)?;
+            last = step().map_err(coupling_err)?;
+        }
+        Ok(last)
+    })?;
+    report_dict(py, &rep)
+}
+
+/// Accumulated wall time by phase [s] as a dict.
+fn times_dict<'py>(
+    py: Python<'py>,
+    t: &voxrs_coupling::simulation::PhaseTimes,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("fluid_s", t.fluid_s)?;
+    d.set_item("structure_s", t.structure_s)?;
+    d.set_item("mesh_motion_s", t.mesh_motion_s)?;
+    d.set_item("transfer_s", t.transfer_s)?;
+    d.set_item("closure_s", t.closure_s)?;
+    d.set_item("total_s", t.total_s)?;
+    Ok(d)
+}
+
 /// The paper's coupled model of a case (both folds, contact, the airway, closure),
 /// stepping in Rust. See ``voxrs.Simulation`` for the documented Python class.
 #[pyclass(name = "PhonationSimulation", module = "voxrs._core")]
@@ -130,17 +165,8 @@ impl PySimulation {
     /// its start and raises; the recorded history is kept.
     #[pyo3(signature = (n=1))]
     fn step<'py>(&mut self, py: Python<'py>, n: i64) -> PyResult<Bound<'py, PyDict>> {
-        let n = count_i64(n, "Simulation.step: n", 1, 100_000_000)?;
         let inner = &mut self.inner;
-        let rep = interruptible(py, "the coupled steps", || {
-            let mut last = CoupledReport::default();
-            for _ in 0..n {
-                voxrs_fem::interrupt::check().map_err(fem_err)?;
-                last = inner.step().map_err(coupling_err)?;
-            }
-            Ok(last)
-        })?;
-        report_dict(py, &rep)
+        step_n(py, n, "Simulation.step: n", || inner.step())
     }
 
     /// Simulation time [s].
@@ -284,15 +310,7 @@ impl PySimulation {
 
     /// Accumulated wall time by phase [s].
     fn phase_times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let t = self.inner.simulation().phase_times();
-        let d = PyDict::new(py);
-        d.set_item("fluid_s", t.fluid_s)?;
-        d.set_item("structure_s", t.structure_s)?;
-        d.set_item("mesh_motion_s", t.mesh_motion_s)?;
-        d.set_item("transfer_s", t.transfer_s)?;
-        d.set_item("closure_s", t.closure_s)?;
-        d.set_item("total_s", t.total_s)?;
-        Ok(d)
+        times_dict(py, self.inner.simulation().phase_times())
     }
 
     /// What the pre-adduction gave: contact elements (of the medial ones), contact
@@ -399,17 +417,8 @@ impl PyFsiSimulation {
     /// Advances ``n`` coupled steps; returns the last step's report.
     #[pyo3(signature = (n=1))]
     fn step<'py>(&mut self, py: Python<'py>, n: i64) -> PyResult<Bound<'py, PyDict>> {
-        let n = count_i64(n, "FsiSimulation.step: n", 1, 100_000_000)?;
         let inner = &mut self.inner;
-        let rep = interruptible(py, "the coupled steps", || {
-            let mut last = CoupledReport::default();
-            for _ in 0..n {
-                voxrs_fem::interrupt::check().map_err(fem_err)?;
-                last = inner.step().map_err(coupling_err)?;
-            }
-            Ok(last)
-        })?;
-        report_dict(py, &rep)
+        step_n(py, n, "FsiSimulation.step: n", || inner.step())
     }
 
     /// Simulation time [s].
@@ -472,13 +481,6 @@ impl PyFsiSimulation {
     }
     /// Accumulated wall time by phase [s].
     fn phase_times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let t = self.inner.phase_times();
-        let d = PyDict::new(py);
-        d.set_item("fluid_s", t.fluid_s)?;
-        d.set_item("structure_s", t.structure_s)?;
-        d.set_item("mesh_motion_s", t.mesh_motion_s)?;
-        d.set_item("transfer_s", t.transfer_s)?;
-        d.set_item("total_s", t.total_s)?;
-        Ok(d)
+        times_dict(py, self.inner.phase_times())
     }
 }
