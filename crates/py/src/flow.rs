@@ -74,7 +74,7 @@ fn profile_factor(
             }
             let axis = if hi[0] - lo[0] >= hi[1] - lo[1] { 0 } else { 1 };
             let (a, b) = (lo[axis], hi[axis]);
-            if !(b > a) {
+            if b <= a {
                 return Err(InputError::new_err(format!(
                     "profile \"parabolic\" on tag `{tag}`: the tag has no extent"
                 )));
@@ -94,7 +94,7 @@ fn profile_factor(
 /// call from any thread (it takes the GIL for the call). A call that raises or
 /// returns the wrong thing prints the Python error and gives NaN, so that the step
 /// fails with a non-finite residual instead of running on.
-fn python_function(f: Py<PyAny>, n: usize) -> Arc<dyn Fn([f64; 2], f64) -> [f64; 2] + Send + Sync> {
+fn python_function(f: Py<PyAny>, n: usize) -> voxrs_flow::bc::VectorFn {
     Arc::new(move |x, t| {
         Python::attach(|py| {
             let out = f.bind(py).call1((x[0], x[1], t)).and_then(|r| {
@@ -175,7 +175,7 @@ pub(crate) fn parse_condition(
     let profile = profile_factor(mesh, &tag, &profile_name)?;
     let tag_name = tag.clone();
     // A value of `n` components: constant (times profile and ramp) or a callable (times the ramp).
-    let value = |n: usize| -> PyResult<Arc<dyn Fn([f64; 2], f64) -> [f64; 2] + Send + Sync>> {
+    let value = |n: usize| -> PyResult<voxrs_flow::bc::VectorFn> {
         let v = get("value")?;
         if v.is_callable() {
             if profile_name != "uniform" {
