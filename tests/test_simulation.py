@@ -128,7 +128,7 @@ def test_result_to_wav_resamples_a_tone_without_images(tmp_path):
     rec = {
         "t": t,
         "glottal_width_m": np.zeros_like(t),
-        "p_m_pa": 0.2 * np.sin(2 * np.pi * f0 * t) + 0.05 * np.sin(2 * np.pi * 3000.0 * t),
+        "p_m_pa": 20.0 * np.sin(2 * np.pi * f0 * t) + 5.0 * np.sin(2 * np.pi * 3000.0 * t),
     }
     info = Result(rec, {}).to_wav(str(tmp_path / "tone.wav"), settled=False)
     assert info["rate_hz"] == 44100 and info["from_s"] == pytest.approx(0.2)
@@ -143,6 +143,20 @@ def test_result_to_wav_resamples_a_tone_without_images(tmp_path):
     band = lambda lo, hi: spec[(freq > lo) & (freq < hi)].max()  # noqa: E731
     assert band(2900, 3100) > 0.1 * spec.max()
     assert band(5200, 22000) < 1e-3 * spec.max()
+
+
+def test_a_nearly_silent_run_stays_quiet(tmp_path):
+    import wave
+
+    from voxrs.simulation import Result
+
+    t = np.arange(2000) * 1e-4
+    rec = {"t": t, "glottal_width_m": np.zeros_like(t), "p_m_pa": 1e-3 * np.sin(900.0 * t)}
+    info = Result(rec, {}).to_wav(str(tmp_path / "quiet.wav"), settled=False)
+    assert info["scale_pa"] == 1.0
+    with wave.open(str(tmp_path / "quiet.wav")) as w:
+        x = np.frombuffer(w.readframes(w.getnframes()), "<i2")
+    assert np.abs(x).max() <= 40  # 1e-3 Pa of a 1 Pa full scale
 
 
 def test_to_wav_refuses_bad_input(tmp_path):

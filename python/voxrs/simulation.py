@@ -290,6 +290,7 @@ class Result:
         radiation: bool = False,
         settled: bool = True,
         peak: float = 0.9,
+        min_full_scale_pa: float = 1.0,
     ) -> Dict[str, Any]:
         """Writes the mouth pressure as a 16-bit mono WAV file, so the vowel can be heard.
 
@@ -300,7 +301,9 @@ class Result:
           ``rate_hz`` (zero-padding of its spectrum: an ideal low-pass at the original
           Nyquist frequency, so no images), its mean removed, a 5 ms raised-cosine
           fade at each end, and normalized so its largest sample is ``peak`` of full
-          scale.
+          scale, but with full scale at least ``min_full_scale_pa`` (1 Pa, 94 dB SPL):
+          a nearly silent run (closed folds) stays nearly silent instead of having its
+          numerical noise raised to full scale.
         * ``radiation=True`` applies the radiation at the lips as a first difference
           (``p[n] - p[n-1]``, +6 dB/octave: the far-field pressure of a small piston is
           the time derivative of its volume velocity), for a brighter, more natural
@@ -347,8 +350,8 @@ class Result:
             out[:fade] *= w
             out[-fade:] *= w[::-1]
         m = float(np.abs(out).max())
-        scale = m / peak if m > 0 else 1.0
-        pcm = np.round(out / scale * 32767).astype("<i2") if m > 0 else np.zeros(len(out), "<i2")
+        scale = max(m / peak, min_full_scale_pa)
+        pcm = np.round(out / scale * 32767).astype("<i2")
         with wave.open(str(path), "wb") as f:
             f.setnchannels(1)
             f.setsampwidth(2)
