@@ -135,7 +135,7 @@ class Simulation:
         return h
 
     def _last(self, key: str) -> float:
-        return float(self._sim.history()[key][-1])
+        return float(self._sim.history(last_only=True)[key])
 
     def glottal_width(self) -> float:
         """Smallest distance in x between the folds now [m]."""
@@ -143,15 +143,14 @@ class Simulation:
 
     def fold_edges(self) -> np.ndarray:
         """x of the most medial point of the left and the right fold now [m]."""
-        h = self._sim.history()
-        return np.array([h["left_edge_x_m"][-1], h["right_edge_x_m"][-1]])
+        h = self._sim.history(last_only=True)
+        return np.array([h["left_edge_x_m"], h["right_edge_x_m"]])
 
     def probes(self) -> Dict[str, Dict[str, float]]:
         """Pressure [Pa] and flow velocity along the airway [m/s] at each probe now."""
-        h = self._sim.history()
+        h = self._sim.history(last_only=True)
         return {
-            n: {"p_pa": float(h[f"p_{n}_pa"][-1]), "v_m_s": float(h[f"v_{n}_m_s"][-1])}
-            for n in self._sim.probe_names
+            n: {"p_pa": h[f"p_{n}_pa"], "v_m_s": h[f"v_{n}_m_s"]} for n in self._sim.probe_names
         }
 
     def glottal_flow(self) -> float:

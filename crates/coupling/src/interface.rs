@@ -23,6 +23,8 @@ pub struct InterfaceMap {
     n_fluid: usize,
     n_solid: usize,
     max_distance_m: f64,
+    /// Fluid node -> its index in `fluid_nodes` (usize::MAX off the interface).
+    index_of: Vec<usize>,
 }
 
 fn closest(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> (f64, f64) {
@@ -114,7 +116,12 @@ impl InterfaceMap {
             .collect();
         solid_nodes.sort_unstable();
         solid_nodes.dedup();
+        let mut index_of = vec![usize::MAX; fluid.n_nodes()];
+        for (k, &f) in fluid_nodes.iter().enumerate() {
+            index_of[f] = k;
+        }
         Ok(InterfaceMap {
+            index_of,
             fluid_nodes,
             stencil,
             solid_nodes,
@@ -131,6 +138,17 @@ impl InterfaceMap {
     /// The solid nodes the interface reads (sorted).
     pub fn solid_nodes(&self) -> &[usize] {
         &self.solid_nodes
+    }
+    /// Index of fluid node `n` among [`InterfaceMap::fluid_nodes`], if it is on the interface.
+    pub fn index_of(&self, n: usize) -> Option<usize> {
+        self.index_of.get(n).copied().filter(|&k| k != usize::MAX)
+    }
+    /// The solid dofs the interface reads (`2 n`, `2 n + 1` of each solid node).
+    pub fn solid_dofs(&self) -> Vec<usize> {
+        self.solid_nodes
+            .iter()
+            .flat_map(|&n| [2 * n, 2 * n + 1])
+            .collect()
     }
     /// Largest distance between a fluid node and its solid point [m] (0 for shared nodes).
     pub fn max_distance_m(&self) -> f64 {

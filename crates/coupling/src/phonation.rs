@@ -17,10 +17,9 @@ use voxrs_flow::mesh_motion::{MeshMotion, MeshMotionOptions};
 use voxrs_flow::outputs::PointProbe;
 use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode};
 use voxrs_flow::state::{FlowModel, ThermalModel};
-use voxrs_phonation::airway_mesh::{airway_mesh, GLOTTIS};
+use voxrs_phonation::airway_mesh::GLOTTIS;
 use voxrs_phonation::case::Case;
-use voxrs_phonation::fold_mesh::fold_pair;
-use voxrs_phonation::m5::M5Outline;
+use voxrs_phonation::model::PhonationModel;
 use voxrs_phonation::preadduction::{preadduction, Preadduction};
 
 /// Options of a phonation run beyond the case file.
@@ -144,7 +143,6 @@ pub struct Phonation {
     g_row: usize,
     history: History,
     damping_work: f64,
-    kinetic_prev: f64,
     preadduction: PreadductionSummary,
     sound_speed_m_s: f64,
     solid_ref: Vec<[f64; 2]>,
@@ -188,9 +186,7 @@ impl Phonation {
             ));
         }
         let pre: Preadduction = preadduction(case, options.preadduction_load_steps)?;
-        let outline = M5Outline::new(case.m5_params())?;
-        let (_, left_fold) = fold_pair(&outline, &case.layers(), case.fold_counts())?;
-        let air = airway_mesh(&left_fold, &case.airway_params()?)?;
+        let air = PhonationModel::build(case)?.air;
         let mesh = Arc::new(air.mesh.clone());
         // The fluid.
         let model = options.flow_model;
@@ -333,7 +329,6 @@ impl Phonation {
             left_medial,
             g_row,
             damping_work: 0.0,
-            kinetic_prev: 0.0,
             preadduction: PreadductionSummary {
                 contact_elements,
                 medial_elements,
@@ -401,7 +396,8 @@ impl Phonation {
             let (l, r) = closure.row_ends(k);
             let follow = |f: usize| -> (f64, f64) {
                 let i = sim
-                    .interface_index(f)
+                    .interface()
+                    .index_of(f)
                     .expect("row ends are on the interface");
                 let (s, w) = sim.interface().stencil(i);
                 let ux = w[0] * u[2 * s[0]] + w[1] * u[2 * s[1]];
@@ -475,7 +471,6 @@ impl Phonation {
         let mut work = vec![0.0; u.len()];
         let ke = model.kinetic_energy(&sim.solid().state().v, &mut work);
         let se = model.strain_energy(u)?;
-        self.kinetic_prev = ke;
         h.kinetic_energy_j_per_m.push(ke);
         h.strain_energy_j_per_m.push(se);
         h.worst_cell_quality.push(sim.worst_fluid_cell().1);

@@ -200,8 +200,9 @@ pub struct Simulation {
     steps: usize,
     last: CoupledReport,
     interface_work_j_per_m: f64,
-    /// Flow nodes -> index into the interface map (usize::MAX off the interface).
-    interface_index: Vec<usize>,
+    /// The solid dofs of the interface (fixed for the run; shared, so that a step
+    /// reads them while it changes the rest).
+    interface_dofs: std::sync::Arc<[usize]>,
 }
 
 impl Simulation {
@@ -250,10 +251,7 @@ impl Simulation {
                 "the fluid tag '{fluid_tag}' needs a moving-wall condition (the air moves with the solid there)"
             )));
         }
-        let mut interface_index = vec![usize::MAX; n];
-        for (k, &f) in interface.fluid_nodes().iter().enumerate() {
-            interface_index[f] = k;
-        }
+        let interface_dofs = interface.solid_dofs().into();
         let x_ref: Vec<[f64; 2]> = (0..n).map(|i| mesh.node(i)).collect();
         let n_solid = solid.model().n_dofs();
         let mut sim = Simulation {
@@ -272,7 +270,7 @@ impl Simulation {
             steps: 0,
             last: CoupledReport::default(),
             interface_work_j_per_m: 0.0,
-            interface_index,
+            interface_dofs,
         };
         let u0 = sim.solid.state().u.clone();
         let x0 = sim.fluid_mesh_at(&u0)?;
@@ -330,12 +328,7 @@ impl Simulation {
                 u_n.iter().zip(v).map(|(u, v)| u + dt * v).collect()
             }
         };
-        let iface: Vec<usize> = self
-            .interface
-            .solid_nodes()
-            .iter()
-            .flat_map(|&n| [2 * n, 2 * n + 1])
-            .collect();
+        let iface = self.interface_dofs.clone();
         let mut prev_r: Option<Vec<f64>> = None;
         let mut omega = self.options.initial_relaxation;
         let passes = match self.options.scheme {
@@ -496,13 +489,6 @@ impl Simulation {
     /// The interface map.
     pub fn interface(&self) -> &InterfaceMap {
         &self.interface
-    }
-    /// Index of fluid node `n` in the interface map, if it is on the interface.
-    pub fn interface_index(&self, n: usize) -> Option<usize> {
-        self.interface_index
-            .get(n)
-            .copied()
-            .filter(|&k| k != usize::MAX)
     }
     /// The closure, if any.
     pub fn closure(&self) -> Option<&GlottalClosure> {

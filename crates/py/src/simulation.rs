@@ -94,6 +94,26 @@ fn step_n<'py>(
     report_dict(py, &rep)
 }
 
+/// The fluid's node positions (under `nodes_key`) [m], velocity [m/s] and pressure
+/// [Pa] now.
+fn flow_fields<'py>(
+    py: Python<'py>,
+    flow: &voxrs_flow::solver::FlowSolver,
+    nodes_key: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let x = flow.coordinates();
+    let y = flow.state();
+    let n = x.len();
+    let d = PyDict::new(py);
+    let xs: Vec<f64> = x.iter().flat_map(|p| [p[0], p[1]]).collect();
+    d.set_item(nodes_key, PyArray1::from_vec(py, xs).reshape([n, 2])?)?;
+    let v: Vec<f64> = (0..n).flat_map(|k| [y[3 * k], y[3 * k + 1]]).collect();
+    d.set_item("velocity", PyArray1::from_vec(py, v).reshape([n, 2])?)?;
+    let p: Vec<f64> = (0..n).map(|k| y[3 * k + 2]).collect();
+    d.set_item("pressure", PyArray1::from_vec(py, p))?;
+    Ok(d)
+}
+
 /// Accumulated wall time by phase [s] as a dict.
 fn times_dict<'py>(
     py: Python<'py>,
@@ -205,48 +225,17 @@ impl PySimulation {
 
     /// The recorded signals (one entry per time level, the initial state first) as a
     /// dict of numpy arrays; probe signals as ``p_<name>_pa`` and ``v_<name>_m_s``.
-    fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let h = self.inner.history();
+    /// ``last_only``: the values of the current time level only, as floats.
+    #[pyo3(signature = (last_only=false))]
+    fn history<'py>(&self, py: Python<'py>, last_only: bool) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let put =
-            |k: &str, v: &Vec<f64>| -> PyResult<()> { d.set_item(k, PyArray1::from_slice(py, v)) };
-        put("t", &h.t_s)?;
-        put("glottal_width_m", &h.glottal_width_m)?;
-        put("width_inferior_m", &h.width_inferior_m)?;
-        put("width_superior_m", &h.width_superior_m)?;
-        put("left_edge_x_m", &h.left_edge_x_m)?;
-        put("right_edge_x_m", &h.right_edge_x_m)?;
-        put("right_inferior_ux_m", &h.right_inferior_ux_m)?;
-        put("right_superior_ux_m", &h.right_superior_ux_m)?;
-        for (k, name) in self.inner.probe_names().iter().enumerate() {
-            put(&format!("p_{name}_pa"), &h.probe_pressure_pa[k])?;
-            put(&format!("v_{name}_m_s"), &h.probe_velocity_m_s[k])?;
-        }
-        put("flow_rate_m2_s", &h.glottal_flow_m2_s)?;
-        put("inlet_flow_m2_s", &h.inlet_flow_m2_s)?;
-        put("max_velocity_m_s", &h.max_velocity_m_s)?;
-        let c = self.inner.sound_speed_m_s();
-        let mach: Vec<f64> = h.max_velocity_m_s.iter().map(|v| v / c).collect();
-        put("mach", &mach)?;
-        put("contact_elements", &h.contact_elements)?;
-        put("contact_length_m", &h.contact_length_m)?;
-        put("closed_rows", &h.closed_rows)?;
-        put("interface_work_j_per_m", &h.interface_work_j_per_m)?;
-        put("damping_work_j_per_m", &h.damping_work_j_per_m)?;
-        put("friction_work_j_per_m", &h.friction_work_j_per_m)?;
-        put("kinetic_energy_j_per_m", &h.kinetic_energy_j_per_m)?;
-        put("strain_energy_j_per_m", &h.strain_energy_j_per_m)?;
-        put("worst_cell_quality", &h.worst_cell_quality)?;
-        put("flow_iterations", &h.flow_iterations)?;
-        put("solid_iterations", &h.solid_iterations)?;
-        put("subiterations", &h.subiterations)?;
-        put("fluid_s", &h.fluid_s)?;
-        put("structure_s", &h.structure_s)?;
-        put("mesh_motion_s", &h.mesh_motion_s)?;
-        put("transfer_s", &h.transfer_s)?;
-        put("closure_s", &h.closure_s)?;
-        put("observe_s", &h.observe_s)?;
-        put("step_s", &h.step_s)?;
+        self.for_each_signal(|k, v| {
+            if last_only {
+                d.set_item(k, v.last().copied().unwrap_or(f64::NAN))
+            } else {
+                d.set_item(k, PyArray1::from_slice(py, v))
+            }
+        })?;
         Ok(d)
     }
 
@@ -274,21 +263,7 @@ impl PySimulation {
     /// [m/s], ``pressure`` (n,) [Pa], ``fold_nodes`` (deformed, (m, 2)) [m].
     fn fields<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let sim = self.inner.simulation();
-        let flow = sim.flow();
-        let x = flow.coordinates();
-        let y = flow.state();
-        let d = PyDict::new(py);
-        let xs: Vec<f64> = x.iter().flat_map(|p| [p[0], p[1]]).collect();
-        d.set_item(
-            "air_nodes",
-            PyArray1::from_vec(py, xs).reshape([x.len(), 2])?,
-        )?;
-        let v: Vec<f64> = (0..x.len())
-            .flat_map(|n| [y[3 * n], y[3 * n + 1]])
-            .collect();
-        d.set_item("velocity", PyArray1::from_vec(py, v).reshape([x.len(), 2])?)?;
-        let p: Vec<f64> = (0..x.len()).map(|n| y[3 * n + 2]).collect();
-        d.set_item("pressure", PyArray1::from_vec(py, p))?;
+        let d = flow_fields(py, sim.flow(), "air_nodes")?;
         let mesh = sim.solid().model().mesh();
         let u = &sim.solid().state().u;
         let fx: Vec<f64> = (0..mesh.n_nodes())
@@ -330,6 +305,51 @@ impl PySimulation {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulation>()?;
     m.add_class::<PyFsiSimulation>()
+}
+
+impl PySimulation {
+    /// Calls `put` with the name and values of every recorded signal.
+    fn for_each_signal(&self, mut put: impl FnMut(&str, &[f64]) -> PyResult<()>) -> PyResult<()> {
+        let h = self.inner.history();
+        put("t", &h.t_s)?;
+        put("glottal_width_m", &h.glottal_width_m)?;
+        put("width_inferior_m", &h.width_inferior_m)?;
+        put("width_superior_m", &h.width_superior_m)?;
+        put("left_edge_x_m", &h.left_edge_x_m)?;
+        put("right_edge_x_m", &h.right_edge_x_m)?;
+        put("right_inferior_ux_m", &h.right_inferior_ux_m)?;
+        put("right_superior_ux_m", &h.right_superior_ux_m)?;
+        for (k, name) in self.inner.probe_names().iter().enumerate() {
+            put(&format!("p_{name}_pa"), &h.probe_pressure_pa[k])?;
+            put(&format!("v_{name}_m_s"), &h.probe_velocity_m_s[k])?;
+        }
+        put("flow_rate_m2_s", &h.glottal_flow_m2_s)?;
+        put("inlet_flow_m2_s", &h.inlet_flow_m2_s)?;
+        put("max_velocity_m_s", &h.max_velocity_m_s)?;
+        let c = self.inner.sound_speed_m_s();
+        let mach: Vec<f64> = h.max_velocity_m_s.iter().map(|v| v / c).collect();
+        put("mach", &mach)?;
+        put("contact_elements", &h.contact_elements)?;
+        put("contact_length_m", &h.contact_length_m)?;
+        put("closed_rows", &h.closed_rows)?;
+        put("interface_work_j_per_m", &h.interface_work_j_per_m)?;
+        put("damping_work_j_per_m", &h.damping_work_j_per_m)?;
+        put("friction_work_j_per_m", &h.friction_work_j_per_m)?;
+        put("kinetic_energy_j_per_m", &h.kinetic_energy_j_per_m)?;
+        put("strain_energy_j_per_m", &h.strain_energy_j_per_m)?;
+        put("worst_cell_quality", &h.worst_cell_quality)?;
+        put("flow_iterations", &h.flow_iterations)?;
+        put("solid_iterations", &h.solid_iterations)?;
+        put("subiterations", &h.subiterations)?;
+        put("fluid_s", &h.fluid_s)?;
+        put("structure_s", &h.structure_s)?;
+        put("mesh_motion_s", &h.mesh_motion_s)?;
+        put("transfer_s", &h.transfer_s)?;
+        put("closure_s", &h.closure_s)?;
+        put("observe_s", &h.observe_s)?;
+        put("step_s", &h.step_s)?;
+        Ok(())
+    }
 }
 
 /// A general fluid-structure simulation: any fluid mesh and solid model sharing a
@@ -384,14 +404,14 @@ impl PyFsiSimulation {
         };
         let solid_model = solid.borrow().inner.clone();
         let (ftag, stag) = interface;
-        let mut copts = voxrs_coupling::CouplingOptions {
+        let copts = voxrs_coupling::CouplingOptions {
             scheme: Scheme::parse(&coupling).map_err(coupling_err)?,
             predictor: InterfacePredictor::parse(&predictor).map_err(coupling_err)?,
             tolerance,
+            tolerance_m: 0.0,
             max_subiterations,
             ..Default::default()
         };
-        copts.tolerance_m = 0.0;
         let inner = interruptible(py, "building the FSI simulation", move || {
             let build = || -> Result<voxrs_coupling::Simulation, CouplingError> {
                 let flow = FlowSolver::new(mesh.clone(), opts, bcs)?;
@@ -450,19 +470,7 @@ impl PyFsiSimulation {
     }
     /// Fluid node positions [m], velocity [m/s] and pressure [Pa] now.
     fn fields<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let flow = self.inner.flow();
-        let x = flow.coordinates();
-        let y = flow.state();
-        let d = PyDict::new(py);
-        let xs: Vec<f64> = x.iter().flat_map(|p| [p[0], p[1]]).collect();
-        d.set_item("nodes", PyArray1::from_vec(py, xs).reshape([x.len(), 2])?)?;
-        let v: Vec<f64> = (0..x.len())
-            .flat_map(|n| [y[3 * n], y[3 * n + 1]])
-            .collect();
-        d.set_item("velocity", PyArray1::from_vec(py, v).reshape([x.len(), 2])?)?;
-        let p: Vec<f64> = (0..x.len()).map(|n| y[3 * n + 2]).collect();
-        d.set_item("pressure", PyArray1::from_vec(py, p))?;
-        Ok(d)
+        flow_fields(py, self.inner.flow(), "nodes")
     }
     /// `(v_x, v_y, p)` of the fluid at a point [m] now.
     fn probe(&self, x: f64, y: f64) -> PyResult<(f64, f64, f64)> {
