@@ -288,3 +288,52 @@ fn newton_reports_evaluation_failures_at_trial_points() {
     );
     assert_eq!(x[0], 0.0, "the last accepted iterate is kept");
 }
+
+/// `r(x) = x + 0.1 x^3 - b`: mildly nonlinear, its tangent changes little near the root.
+struct MildCubic {
+    b: f64,
+}
+impl NonlinearSystem for MildCubic {
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+    ) -> voxrs_fem::Result<()> {
+        r[0] = x[0] + 0.1 * x[0].powi(3) - self.b;
+        if let Some(j) = jac {
+            j[0] = 1.0 + 0.3 * x[0] * x[0];
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn modified_newton_keeps_factors_across_solves_and_reaches_the_same_root() {
+    let opts = NewtonOptions {
+        reuse_factorization: true,
+        rtol: 1e-12,
+        ..Default::default()
+    };
+    let mut newton = scalar_newton(opts);
+    let mut full = scalar_newton(NewtonOptions {
+        rtol: 1e-12,
+        ..Default::default()
+    });
+    // A sequence of nearby problems, as the steps of a time integration.
+    let (mut x, mut y) = (vec![0.9], vec![0.9]);
+    let mut factorizations = Vec::new();
+    for k in 0..6 {
+        let b = 1.0 + 0.01 * k as f64;
+        let rep = newton.solve(&mut MildCubic { b }, &mut x).unwrap();
+        full.solve(&mut MildCubic { b }, &mut y).unwrap();
+        factorizations.push(rep.factorizations);
+        assert!((x[0] - y[0]).abs() < 1e-10, "{} vs {}", x[0], y[0]);
+    }
+    // The first solve factors; later ones reuse the kept factors (no new one).
+    assert!(factorizations[0] >= 1);
+    assert!(
+        factorizations[1..].iter().all(|&f| f == 0),
+        "{factorizations:?}"
+    );
+}
