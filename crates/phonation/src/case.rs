@@ -117,11 +117,20 @@ pub struct MeshFiles {
     pub air: String,
 }
 
+fn default_plane() -> String {
+    "plane_strain".into()
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Materials {
     /// Solid model: `linear`, `svk` or `neo_hookean`.
     pub model: String,
+    /// The 2D idealization of the folds: `plane_strain` (the default) or
+    /// `plane_stress` (what ANSYS's 2D structural elements assume unless told
+    /// otherwise). See [`Case::layer_materials`].
+    #[serde(default = "default_plane")]
+    pub plane: String,
     pub epithelium: Material,
     pub slp: Material,
     pub ligament: Material,
@@ -531,6 +540,11 @@ impl Case {
             &self.materials.model,
             &["linear", "svk", "neo_hookean"],
         );
+        c.one_of(
+            "materials.plane",
+            &self.materials.plane,
+            &["plane_strain", "plane_stress"],
+        );
         for (name, m) in self.layer_pairs() {
             let g = format!("materials.{name}");
             c.range(
@@ -807,14 +821,34 @@ impl Case {
         FoldCounts::at_density(self.geometry.fold.mesh_density)
     }
 
-    /// Layer materials in the order epithelium, SLP, ligament, muscle.
+    /// Layer materials in the order epithelium, SLP, ligament, muscle, as the
+    /// plane-strain solver takes them.
+    ///
+    /// With `materials.plane = "plane_stress"` each layer's `(E, nu)` is replaced by
+    /// `E' = E (1 + 2 nu) / (1 + nu)^2`, `nu' = nu / (1 + nu)`: the plane-strain
+    /// Lamé constants of these are `mu` and `lambda* = 2 lambda mu / (lambda + 2 mu)`,
+    /// which is plane stress exactly for the linear and the St Venant–Kirchhoff
+    /// models (`S_33 = 0` eliminated from `S = lambda tr(E) I + 2 mu E`), and its
+    /// small-strain limit for neo-Hookean.
     pub fn layer_materials(&self) -> [LayerMaterial; 4] {
-        self.layer_pairs().map(|(_, m)| LayerMaterial {
-            youngs_modulus_pa: m.youngs_modulus_pa,
-            poisson_ratio: m.poisson_ratio,
-            density_kg_m3: m.density_kg_m3,
-            rayleigh_alpha_per_s: m.rayleigh_alpha_per_s,
-            rayleigh_beta_s: m.rayleigh_beta_s,
+        let stress = self.materials.plane == "plane_stress";
+        self.layer_pairs().map(|(_, m)| {
+            let nu = m.poisson_ratio;
+            let (e, nu) = if stress {
+                (
+                    m.youngs_modulus_pa * (1.0 + 2.0 * nu) / ((1.0 + nu) * (1.0 + nu)),
+                    nu / (1.0 + nu),
+                )
+            } else {
+                (m.youngs_modulus_pa, nu)
+            };
+            LayerMaterial {
+                youngs_modulus_pa: e,
+                poisson_ratio: nu,
+                density_kg_m3: m.density_kg_m3,
+                rayleigh_alpha_per_s: m.rayleigh_alpha_per_s,
+                rayleigh_beta_s: m.rayleigh_beta_s,
+            }
         })
     }
 

@@ -296,3 +296,37 @@ fn huge_and_tiny_values_are_printed_in_exponent_form() {
     assert_eq!(voxrs_phonation::case::fmt_number(0.0), "0");
     assert_eq!(voxrs_phonation::case::fmt_number(1.5e20), "1.5e20");
 }
+
+#[test]
+fn plane_stress_gives_the_plane_stress_lame_constant() {
+    let strain = Case::parse(&shipped("vowel_i"), "a.toml", CASES).unwrap();
+    let text = replace(
+        "model = \"svk\"",
+        "model = \"svk\"\nplane = \"plane_stress\"",
+    );
+    let stress = Case::parse(&text, "b.toml", CASES).unwrap();
+    let lame = |e: f64, nu: f64| {
+        (
+            e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+            e / (2.0 * (1.0 + nu)),
+        )
+    };
+    for (a, b) in strain
+        .layer_materials()
+        .iter()
+        .zip(stress.layer_materials().iter())
+    {
+        let (la, mua) = lame(a.youngs_modulus_pa, a.poisson_ratio);
+        let (lb, mub) = lame(b.youngs_modulus_pa, b.poisson_ratio);
+        // Same shear modulus; lambda* = 2 lambda mu / (lambda + 2 mu).
+        assert!((mub - mua).abs() <= 1e-12 * mua, "{mua} {mub}");
+        let want = 2.0 * la * mua / (la + 2.0 * mua);
+        assert!((lb - want).abs() <= 1e-12 * want, "{lb} vs {want}");
+        assert_eq!(a.density_kg_m3, b.density_kg_m3);
+    }
+    let bad = replace("model = \"svk\"", "model = \"svk\"\nplane = \"stress\"");
+    assert_names(
+        &error_of(&bad),
+        &["materials.plane", "stress", "plane_stress"],
+    );
+}
