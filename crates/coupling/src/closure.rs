@@ -34,6 +34,11 @@ pub struct ClosureOptions {
     pub min_rows: usize,
     /// Which rows of a closed run get zero velocity (see [`Seal`]).
     pub seal: Seal,
+    /// Dynamic viscosity of the air [Pa s]: the flow resistance of the real gap in
+    /// [`Seal::Valve`].
+    pub viscosity_pa_s: f64,
+    /// [`Seal::Valve`]: the smallest gap its drag uses, as a fraction of `min_gap_m`.
+    pub valve_floor: f64,
 }
 
 /// Which rows of a run of rows below the minimal gap stop the flow.
@@ -51,6 +56,12 @@ pub enum Seal {
     /// acts on the folds, as the air between folds that are not in contact does, so
     /// that the glottis opens from below.
     Downstream,
+    /// No zero-velocity rows: the air in every clamped row sees the flow resistance of
+    /// the real gap the folds leave there, as a Brinkman drag in the cells next to the
+    /// row (see [`GlottalClosure::cell_drag`]). The glottis then closes as a valve
+    /// whose resistance grows continuously to the contact, instead of by switching
+    /// rows from flow to no flow.
+    Valve,
 }
 
 impl Seal {
@@ -59,10 +70,11 @@ impl Seal {
         match s {
             "whole" => Ok(Seal::Whole),
             "downstream" => Ok(Seal::Downstream),
+            "valve" => Ok(Seal::Valve),
             o => Err(CouplingError::input(
                 "closure seal",
                 format!("'{o}'"),
-                "\"whole\" or \"downstream\"",
+                "\"whole\", \"downstream\" or \"valve\"",
             )),
         }
     }
@@ -74,6 +86,8 @@ impl Default for ClosureOptions {
             min_gap_m: 0.15e-3,
             min_rows: 2,
             seal: Seal::Downstream,
+            viscosity_pa_s: 1.81351e-5,
+            valve_floor: 0.1,
         }
     }
 }
@@ -96,6 +110,8 @@ pub struct ClosureState {
     pub zero_velocity_nodes: Vec<usize>,
     /// Smallest row gap the folds would leave [m] (negative when they overlap in x).
     pub min_gap_m: f64,
+    /// The gap the folds would leave at every row [m] (in row order).
+    pub row_gaps_m: Vec<f64>,
 }
 
 /// The closure of a channel of rows between two interfaces.
@@ -105,6 +121,8 @@ pub struct GlottalClosure {
     left: Vec<usize>,
     right: Vec<usize>,
     is_row_end: Vec<bool>,
+    /// Cells of the region between row `k` and row `k + 1`, per `k`.
+    bands: Vec<Vec<usize>>,
     axis_x: f64,
     /// +1 when the right interface is at larger x.
     orientation: f64,
@@ -126,6 +144,20 @@ impl GlottalClosure {
                 "closure min_gap_m",
                 options.min_gap_m,
                 "a finite gap > 0 [m]",
+            ));
+        }
+        if !(options.viscosity_pa_s.is_finite() && options.viscosity_pa_s > 0.0) {
+            return Err(CouplingError::input(
+                "closure viscosity_pa_s",
+                options.viscosity_pa_s,
+                "a finite viscosity > 0 [Pa s]",
+            ));
+        }
+        if !(options.valve_floor > 0.0 && options.valve_floor <= 1.0) {
+            return Err(CouplingError::input(
+                "closure valve_floor",
+                options.valve_floor,
+                "a fraction of the closure gap in (0, 1]",
             ));
         }
         if options.min_rows < 1 {
@@ -193,15 +225,33 @@ impl GlottalClosure {
             / rows.len() as f64;
         let orientation = (mesh.node(rows[0].right)[0] - mesh.node(rows[0].left)[0]).signum();
         let mut is_row_end = vec![false; mesh.n_nodes()];
-        for r in &rows {
+        let mut row_of = vec![usize::MAX; mesh.n_nodes()];
+        for (k, r) in rows.iter().enumerate() {
             is_row_end[r.left] = true;
             is_row_end[r.right] = true;
+            for &n in &r.nodes {
+                row_of[n] = k;
+            }
+        }
+        let mut bands = vec![Vec::new(); rows.len().saturating_sub(1)];
+        for (c, &r) in regions.iter().enumerate() {
+            if r != region {
+                continue;
+            }
+            let ks: Vec<usize> = mesh.cell(c).iter().map(|&n| row_of[n]).collect();
+            let (lo, hi) = (ks.iter().min().copied(), ks.iter().max().copied());
+            if let (Some(lo), Some(hi)) = (lo, hi) {
+                if hi != usize::MAX && hi == lo + 1 {
+                    bands[lo].push(c);
+                }
+            }
         }
         Ok(GlottalClosure {
             rows,
             left,
             right,
             is_row_end,
+            bands,
             axis_x: mid,
             orientation,
             options,
@@ -266,9 +316,14 @@ impl GlottalClosure {
                 }
             }
         }
-        // Every run of closed rows at least min_rows long.
+        // Every run of closed rows at least min_rows long (the valve closes by drag
+        // in the cells beside every clamped row instead).
         let need = self.options.min_rows.min(self.rows.len());
-        let mut k = 0;
+        let mut k = if self.options.seal == Seal::Valve {
+            closed.len()
+        } else {
+            0
+        };
         while k < closed.len() {
             if !closed[k] {
                 k += 1;
@@ -314,16 +369,55 @@ impl GlottalClosure {
             }
         }
         let closed_rows: Vec<usize> = (0..closed.len()).filter(|&k| closed[k]).collect();
-        let mut zero: Vec<usize> = closed_rows
-            .iter()
-            .flat_map(|&k| self.rows[k].nodes.iter().copied())
-            .collect();
+        let mut zero: Vec<usize> = if self.options.seal == Seal::Valve {
+            Vec::new()
+        } else {
+            closed_rows
+                .iter()
+                .flat_map(|&k| self.rows[k].nodes.iter().copied())
+                .collect()
+        };
         zero.sort_unstable();
         zero.dedup();
         ClosureState {
             closed_rows,
             zero_velocity_nodes: zero,
             min_gap_m: min_gap,
+            row_gaps_m: gaps,
         }
+    }
+
+    /// The Brinkman drag per cell of a mesh of `n_cells` for `state` ([`Seal::Valve`];
+    /// empty for the other seals, and when no row is clamped) [Pa s/m^2].
+    ///
+    /// The cells between rows `k` and `k + 1` form a band of the clamped channel, of
+    /// width `g_c`. With `g` the smaller of the two rows' real gaps, the band gets
+    /// `alpha = 12 mu g_c (1/g^3 - 1/g_c^3)` for `g < g_c` and none above: with it a
+    /// channel of width `g_c` passes, per unit pressure gradient, the plane
+    /// Poiseuille flux `g^3 / (12 mu)` of the real gap (the channel's own viscous
+    /// resistance `12 mu / g_c^2` is what the flow solves for; the drag adds the
+    /// rest). The resistance is continuous at `g = g_c` (drag 0) and grows as
+    /// `1/g^3` to the contact; gaps are floored at `valve_floor g_c` (0.1 by
+    /// default: 1000 times the channel's own resistance).
+    pub fn cell_drag(&self, state: &ClosureState, n_cells: usize) -> Vec<f64> {
+        if self.options.seal != Seal::Valve || state.closed_rows.is_empty() {
+            return Vec::new();
+        }
+        let gc = self.options.min_gap_m;
+        let mu = self.options.viscosity_pa_s;
+        let floor = self.options.valve_floor * gc;
+        let mut drag = vec![0.0; n_cells];
+        for (k, cells) in self.bands.iter().enumerate() {
+            let g = state.row_gaps_m[k].min(state.row_gaps_m[k + 1]);
+            if g >= gc {
+                continue;
+            }
+            let g = g.max(floor);
+            let alpha = 12.0 * mu * gc * (1.0 / (g * g * g) - 1.0 / (gc * gc * gc));
+            for &c in cells {
+                drag[c] = alpha;
+            }
+        }
+        drag
     }
 }

@@ -44,6 +44,8 @@ pub struct PhonationOptions {
     pub solid_rtol: f64,
     /// Which closed glottal rows stop the flow.
     pub seal: Seal,
+    /// The valve seal's smallest gap, as a fraction of the closure gap.
+    pub valve_floor: f64,
     /// Modified Newton for the structure (LU factors kept across iterations and
     /// steps while the residual contracts well; see `NewtonOptions`).
     pub solid_modified_newton: bool,
@@ -64,6 +66,7 @@ impl PhonationOptions {
             dt_s: case.time.step_s,
             solid_rtol: 1e-6,
             seal: Seal::Downstream,
+            valve_floor: 0.1,
             solid_modified_newton: false,
             flow_linear_solver: LinearSolverMode::GmresStaleLu,
             flow_factor_precision: FactorPrecision::Single,
@@ -254,6 +257,8 @@ impl Phonation {
                 min_gap_m: case.boundary.closure_gap_mm * 1e-3,
                 min_rows: 2,
                 seal: options.seal,
+                viscosity_pa_s: case.air.dynamic_viscosity_pa_s,
+                valve_floor: options.valve_floor,
             },
         )?;
         let probes_wanted = &case.output.probes;

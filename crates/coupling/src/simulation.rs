@@ -277,6 +277,10 @@ impl Simulation {
         sim.flow.set_coordinates(&x0)?;
         sim.flow
             .set_zero_velocity_nodes(&sim.closure_state.zero_velocity_nodes)?;
+        if let Some(c) = &sim.closure {
+            let drag = c.cell_drag(&sim.closure_state, sim.flow.mesh().n_cells());
+            sim.flow.set_cell_drag(&drag)?;
+        }
         Ok(sim)
     }
 
@@ -362,6 +366,12 @@ impl Simulation {
             self.flow
                 .set_zero_velocity_nodes(&self.closure_state.zero_velocity_nodes)
                 .map_err(|e| ("closure", e.into()))?;
+            if let Some(c) = &self.closure {
+                let drag = c.cell_drag(&self.closure_state, self.flow.mesh().n_cells());
+                self.flow
+                    .set_cell_drag(&drag)
+                    .map_err(|e| ("closure", e.into()))?;
+            }
             rep.times.closure_s += t.elapsed().as_secs_f64();
             // 2. The fluid on the moving mesh.
             let t = Instant::now();

@@ -102,6 +102,7 @@ fn closure_clamps_gap_and_closes_at_least_two_rows() {
             min_gap_m: 0.15e-3,
             min_rows: 2,
             seal,
+            ..Default::default()
         };
         let c = GlottalClosure::new(&mesh, 0, "left", "right", opts).unwrap();
         assert_eq!(c.n_rows(), 11);
@@ -139,6 +140,7 @@ fn closure_clamps_gap_and_closes_at_least_two_rows() {
         match seal {
             Seal::Whole => assert_eq!(s.closed_rows, (2..=8).collect::<Vec<_>>()),
             Seal::Downstream => assert_eq!(s.closed_rows, vec![7, 8]),
+            Seal::Valve => unreachable!(),
         }
         // Two runs (rows 1-3 and 6-8): the downstream seal closes only the upper one
         // (no trapped pocket between two seals).
@@ -153,6 +155,7 @@ fn closure_clamps_gap_and_closes_at_least_two_rows() {
         match seal {
             Seal::Whole => assert_eq!(s.closed_rows, vec![1, 2, 3, 6, 7, 8]),
             Seal::Downstream => assert_eq!(s.closed_rows, vec![7, 8]),
+            Seal::Valve => unreachable!(),
         }
         let mut u = squeeze(&mesh, |y| {
             if y > 0.5e-3 && y < 2.5e-3 {
@@ -181,6 +184,86 @@ fn closure_clamps_gap_and_closes_at_least_two_rows() {
         let (l, r) = c.row_ends(0);
         let mid = 0.5 * ((x[r][0] + u[r][0]) + (x[l][0] + u[l][0]));
         assert!((mid - 0.45e-3).abs() < 1e-15, "{mid}");
+    }
+}
+
+#[test]
+fn valve_seal_gives_the_real_gap_resistance_and_no_zero_velocity() {
+    let mesh = channel();
+    let x: Vec<[f64; 2]> = (0..mesh.n_nodes()).map(|n| mesh.node(n)).collect();
+    let (gc, mu) = (0.15e-3, 1.8e-5);
+    let opts = ClosureOptions {
+        min_gap_m: gc,
+        seal: Seal::Valve,
+        viscosity_pa_s: mu,
+        valve_floor: 0.1,
+        ..Default::default()
+    };
+    let c = GlottalClosure::new(&mesh, 0, "left", "right", opts).unwrap();
+    let drag_of = |g: f64| 12.0 * mu * gc * (1.0 / g.powi(3) - 1.0 / gc.powi(3));
+    // Open everywhere: no drag at all.
+    let mut u = squeeze(&mesh, |_| 0.1e-3);
+    let s = c.apply(&x, &mut u);
+    assert!(c.cell_drag(&s, mesh.n_cells()).is_empty());
+    // Rows 2..=8 at a real gap of 0.04 mm: clamped to 0.15 mm, no zero velocity, and
+    // the drag of the real gap in every band that touches one of them (bands 1..=8).
+    let mut u = squeeze(&mesh, |y| {
+        if y > 0.5e-3 && y < 2.5e-3 {
+            0.48e-3
+        } else {
+            0.1e-3
+        }
+    });
+    let s = c.apply(&x, &mut u);
+    assert_eq!(s.closed_rows, (2..=8).collect::<Vec<_>>());
+    assert!(s.zero_velocity_nodes.is_empty());
+    for k in 2..=8 {
+        let (l, r) = c.row_ends(k);
+        let gap = (x[r][0] + u[r][0]) - (x[l][0] + u[l][0]);
+        assert!((gap - gc).abs() < 1e-15);
+        assert!((s.row_gaps_m[k] - 0.04e-3).abs() < 1e-15);
+    }
+    let drag = c.cell_drag(&s, mesh.n_cells());
+    assert_eq!(drag.len(), mesh.n_cells());
+    // structured_rectangle numbers cells row by row, 6 per band.
+    for band in 0..10 {
+        for cell in 6 * band..6 * band + 6 {
+            let want = if (1..=8).contains(&band) {
+                drag_of(0.04e-3)
+            } else {
+                0.0
+            };
+            assert!((drag[cell] - want).abs() <= 1e-12 * want, "band {band}");
+        }
+    }
+    // The resistance is continuous at the closure gap and grows as the gap closes,
+    // down to the floor (folds in contact or overlapping use the floor's drag).
+    let drag_at = |gap: f64| {
+        let mut u = squeeze(&mesh, |y| {
+            if (y - 1.5e-3).abs() < 1e-9 {
+                0.5 * (1e-3 - gap)
+            } else {
+                0.1e-3
+            }
+        });
+        let s = c.apply(&x, &mut u);
+        let d = c.cell_drag(&s, mesh.n_cells());
+        if d.is_empty() {
+            0.0
+        } else {
+            d[6 * 5]
+        }
+    };
+    assert_eq!(drag_at(0.2e-3), 0.0);
+    assert!(drag_at(gc * (1.0 - 1e-9)) < 1e-6 * drag_of(0.1 * gc));
+    let mut last = 0.0;
+    for g in [0.14e-3, 0.1e-3, 0.05e-3, 0.02e-3, 0.015e-3] {
+        let d = drag_at(g);
+        assert!(d > last && (d - drag_of(g)).abs() <= 1e-12 * d, "{g}: {d}");
+        last = d;
+    }
+    for g in [0.01e-3, 0.0, -0.05e-3] {
+        assert!((drag_at(g) - drag_of(0.1 * gc)).abs() <= 1e-12 * last);
     }
 }
 
