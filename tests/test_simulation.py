@@ -167,3 +167,16 @@ def test_to_wav_refuses_bad_input(tmp_path):
         Result(rec, {}).to_wav(str(tmp_path / "a.wav"), rate_hz=100)
     with pytest.raises(voxrs.InputError, match="signal"):
         Result(rec, {}).to_wav(str(tmp_path / "a.wav"), signal="p_x_pa")
+
+
+def test_valve_seal_closes_by_drag_not_by_zero_velocity():
+    sim = voxrs.Simulation(CASE, flow="incompressible", seal="valve")
+    res = sim.run(5 * sim.dt)
+    r = res.record
+    # The folds are pressed together: every glottal row is clamped, none has zero
+    # velocity, and the drag of the real gap lets through a leak far below an open
+    # glottis (about 5e-3 m^2/s at 270 Pa).
+    assert np.all(r["closed_rows"][1:] >= 20)
+    assert len(sim.fields()["zero_velocity_nodes"]) == 0
+    assert np.all(np.abs(r["flow_rate_m2_s"]) < 2e-5)
+    assert np.all(np.isfinite(r["p_g_pa"])) and 100.0 < r["p_s_pa"][-1] < 600.0

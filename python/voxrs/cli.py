@@ -240,7 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", default=None, help="output directory (default: the case's output.directory)"
     )
     run.add_argument("--coupling", choices=["explicit", "implicit"], default="explicit")
-    run.add_argument("--seal", choices=["downstream", "whole"], default="downstream")
+    run.add_argument(
+        "--seal", choices=["downstream", "whole", "valve"], default="downstream"
+    )
     run.add_argument(
         "--set",
         action="append",

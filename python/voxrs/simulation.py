@@ -50,7 +50,9 @@ class Simulation:
     position, as the paper) or "linear" (``u + dt v``). ``seal`` says which glottal
     rows below the closure gap stop the flow: "downstream" (the two rows on the
     supraglottal side; the air below them keeps the subglottal pressure on the
-    folds) or "whole" (all of them; docs/coupling.md).
+    folds), "whole" (all of them) or "valve" (none: the cells beside each row below
+    the gap resist the flow as the folds' real gap there would, so the glottis closes
+    as a valve; docs/coupling.md).
 
     Building it runs the pre-adduction and puts the air at rest around the folds with
     the lung pressure at the trachea. Every step records the signals (see
