@@ -241,7 +241,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--coupling", choices=["explicit", "implicit"], default="explicit")
     run.add_argument(
-        "--seal", choices=["downstream", "whole", "valve"], default="downstream"
+        "--seal",
+        choices=["downstream", "whole", "valve"],
+        default=None,
+        help="how the closed glottis stops the flow (default: the case's boundary.closure_seal)",
     )
     run.add_argument(
         "--set",

@@ -48,7 +48,8 @@ class Simulation:
     times its step increment, at most ``max_subiterations``). ``predictor`` says where
     the fluid mesh is taken at the new time level: "previous" (the solid's last
     position, as the paper) or "linear" (``u + dt v``). ``seal`` says which glottal
-    rows below the closure gap stop the flow: "downstream" (the two rows on the
+    rows below the closure gap stop the flow (default: the case's
+    ``[boundary] closure_seal``, itself "downstream" when absent): "downstream" (the two rows on the
     supraglottal side; the air below them keeps the subglottal pressure on the
     folds), "whole" (all of them) or "valve" (none: the cells beside each row below
     the gap resist the flow as the folds' real gap there would, so the glottis closes
@@ -71,7 +72,7 @@ class Simulation:
         hht_alpha: float = -0.05,
         tolerance: float = 1e-3,
         max_subiterations: int = 20,
-        seal: str = "downstream",
+        seal: Optional[str] = None,
     ):
         self.case = _as_case(case)
         self._sim = _core.PhonationSimulation(
@@ -95,7 +96,7 @@ class Simulation:
             "hht_alpha": hht_alpha,
             "tolerance": tolerance,
             "max_subiterations": max_subiterations,
-            "seal": seal,
+            "seal": self._sim.seal,
         }
 
     # -- stepping -----------------------------------------------------------------

@@ -65,6 +65,14 @@ pub enum Seal {
 }
 
 impl Seal {
+    /// The name [`Seal::parse`] reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            Seal::Whole => "whole",
+            Seal::Downstream => "downstream",
+            Seal::Valve => "valve",
+        }
+    }
     /// Parses "whole" / "downstream".
     pub fn parse(s: &str) -> Result<Self> {
         match s {

@@ -65,7 +65,7 @@ impl PhonationOptions {
             rho_inf: 0.8,
             dt_s: case.time.step_s,
             solid_rtol: 1e-6,
-            seal: Seal::Downstream,
+            seal: Seal::parse(&case.boundary.closure_seal)?,
             valve_floor: 0.1,
             solid_modified_newton: false,
             flow_linear_solver: LinearSolverMode::GmresStaleLu,
@@ -376,9 +376,22 @@ impl Phonation {
     }
 
     fn observe(&mut self, rep: &CoupledReport, observe_s: f64) -> Result<()> {
+        // What can fail first, so that a failure records nothing (every signal keeps
+        // one entry per recorded time level).
+        let flow = self.sim.flow();
+        let samples: Vec<[f64; 3]> = self
+            .probes
+            .iter_mut()
+            .map(|p| p.sample(flow).unwrap_or_else(|_| nearest_node_value(flow, p.point)))
+            .collect();
+        let inlet = -voxrs_flow::outputs::flow_rate_tag(flow, "inlet")?;
+        let strain = self
+            .sim
+            .solid()
+            .model()
+            .strain_energy(&self.sim.solid().state().u)?;
         let h = &mut self.history;
         let sim = &self.sim;
-        let flow = sim.flow();
         let u = &sim.solid().state().u;
         let xs = |n: usize| self.solid_ref[n][0] + u[2 * n];
         let left_edge = self
@@ -418,8 +431,7 @@ impl Phonation {
         h.width_superior_m.push(ws);
         h.right_inferior_ux_m.push(uxi);
         h.right_superior_ux_m.push(uxs);
-        for (k, p) in self.probes.iter_mut().enumerate() {
-            let v = p.sample(flow)?;
+        for (k, v) in samples.iter().enumerate() {
             h.probe_pressure_pa[k].push(v[2]);
             h.probe_velocity_m_s[k].push(v[1]);
         }
@@ -438,8 +450,7 @@ impl Phonation {
             q += 0.5 * (va + vb);
         }
         h.glottal_flow_m2_s.push(q);
-        h.inlet_flow_m2_s
-            .push(-voxrs_flow::outputs::flow_rate_tag(flow, "inlet")?);
+        h.inlet_flow_m2_s.push(inlet);
         let vmax = (0..flow.mesh().n_nodes())
             .map(|n| y[3 * n].hypot(y[3 * n + 1]))
             .fold(0.0f64, f64::max);
@@ -475,9 +486,8 @@ impl Phonation {
         let model = sim.solid().model();
         let mut work = vec![0.0; u.len()];
         let ke = model.kinetic_energy(&sim.solid().state().v, &mut work);
-        let se = model.strain_energy(u)?;
         h.kinetic_energy_j_per_m.push(ke);
-        h.strain_energy_j_per_m.push(se);
+        h.strain_energy_j_per_m.push(strain);
         h.worst_cell_quality.push(sim.worst_fluid_cell().1);
         h.flow_iterations.push(rep.flow_iterations as f64);
         h.solid_iterations.push(rep.solid_iterations as f64);
@@ -524,4 +534,20 @@ impl Phonation {
     pub fn time(&self) -> f64 {
         self.sim.time()
     }
+}
+
+/// The flow state (vx, vy, p) at the fluid node nearest to `point`: a probe whose point
+/// has left the air (the glottal probe when the closed glottis, clamped about the
+/// folds' midpoint, has moved off the axis) reads the air next to it.
+fn nearest_node_value(flow: &voxrs_flow::solver::FlowSolver, point: [f64; 2]) -> [f64; 3] {
+    let x = flow.coordinates();
+    let y = flow.state();
+    let n = (0..x.len())
+        .min_by(|&a, &b| {
+            let da = (x[a][0] - point[0]).hypot(x[a][1] - point[1]);
+            let db = (x[b][0] - point[0]).hypot(x[b][1] - point[1]);
+            da.total_cmp(&db)
+        })
+        .unwrap_or(0);
+    [y[3 * n], y[3 * n + 1], y[3 * n + 2]]
 }

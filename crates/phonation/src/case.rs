@@ -168,6 +168,14 @@ pub struct Boundary {
     pub lips_pressure_pa: f64,
     pub closure_gap_mm: f64,
     pub contact_friction: f64,
+    /// How the glottal rows below the closure gap stop the flow: `downstream` (the
+    /// default), `whole` or `valve` (docs/coupling.md).
+    #[serde(default = "default_seal")]
+    pub closure_seal: String,
+}
+
+fn default_seal() -> String {
+    "downstream".into()
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -539,6 +547,11 @@ impl Case {
             "materials.model",
             &self.materials.model,
             &["linear", "svk", "neo_hookean"],
+        );
+        c.one_of(
+            "boundary.closure_seal",
+            &self.boundary.closure_seal,
+            &["downstream", "whole", "valve"],
         );
         c.one_of(
             "materials.plane",

@@ -140,9 +140,9 @@ pub struct PySimulation {
 impl PySimulation {
     /// Builds the model of ``case``, runs the pre-adduction and puts the air at rest
     /// around the folds. ``flow`` overrides the case's ``[flow] model``; ``dt`` its
-    /// ``[time] step_s``.
+    /// ``[time] step_s``; ``seal`` its ``[boundary] closure_seal``.
     #[new]
-    #[pyo3(signature = (case, flow=None, coupling="explicit".to_string(), predictor="previous".to_string(), dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal="downstream".to_string()))]
+    #[pyo3(signature = (case, flow=None, coupling="explicit".to_string(), predictor="previous".to_string(), dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -156,7 +156,7 @@ impl PySimulation {
         #[pyo3(from_py_with = crate::convert::real)] tolerance: f64,
         #[pyo3(from_py_with = crate::convert::non_negative)] max_subiterations: usize,
         #[pyo3(from_py_with = crate::convert::non_negative)] preadduction_load_steps: usize,
-        #[pyo3(from_py_with = crate::convert::text)] seal: String,
+        #[pyo3(from_py_with = crate::convert::text_or_none)] seal: Option<String>,
     ) -> PyResult<Self> {
         let c = case.inner.clone();
         let mut opts = PhonationOptions::from_case(&c).map_err(coupling_err)?;
@@ -173,7 +173,9 @@ impl PySimulation {
         opts.coupling.predictor = InterfacePredictor::parse(&predictor).map_err(coupling_err)?;
         opts.coupling.tolerance = tolerance;
         opts.coupling.max_subiterations = max_subiterations;
-        opts.seal = voxrs_coupling::Seal::parse(&seal).map_err(coupling_err)?;
+        if let Some(seal) = seal {
+            opts.seal = voxrs_coupling::Seal::parse(&seal).map_err(coupling_err)?;
+        }
         let inner = interruptible(py, "building the simulation", move || {
             Phonation::new(&c, opts).map_err(coupling_err)
         })?;
@@ -211,6 +213,11 @@ impl PySimulation {
             FlowModel::Compressible => "compressible",
             FlowModel::Incompressible => "incompressible",
         }
+    }
+    /// How the closed glottis stops the flow: "downstream", "whole" or "valve".
+    #[getter]
+    fn seal(&self) -> &'static str {
+        self.inner.options().seal.name()
     }
     /// Speed of sound [m/s].
     #[getter]
