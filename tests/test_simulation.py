@@ -177,6 +177,7 @@ def test_valve_seal_closes_by_drag_not_by_zero_velocity():
     # velocity, and the drag of the real gap lets through a leak far below an open
     # glottis (about 5e-3 m^2/s at 270 Pa).
     assert np.all(r["closed_rows"][1:] >= 20)
+    assert sim.seal == "valve"
     assert len(sim.fields()["zero_velocity_nodes"]) == 0
     assert np.all(np.abs(r["flow_rate_m2_s"]) < 2e-5)
     assert np.all(np.isfinite(r["p_g_pa"])) and 100.0 < r["p_s_pa"][-1] < 600.0

@@ -123,6 +123,11 @@ class Simulation:
     def flow_model(self) -> str:
         return self._sim.flow_model
 
+    @property
+    def seal(self) -> str:
+        """How the closed glottis stops the flow: "downstream", "whole" or "valve"."""
+        return self._sim.seal
+
     # -- queries (current time level) ---------------------------------------------
     def history(self) -> Dict[str, np.ndarray]:
         """The signals recorded at every time level, initial state first (dict of numpy
