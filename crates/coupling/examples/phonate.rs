@@ -56,11 +56,11 @@ fn main() {
                 let i = h.t_s.len() - 1;
                 if k % every == 0 || k + 1 == steps {
                     println!(
-                        "t={:.2} ms wg={:.4} mm ps={:.1} pg={:.1} pe={:.1} pm={:.2} Ug={:.3e} vmax={:.1} contact={} closed={} q={:.3} | fl {:.0} ms ({} it) st {:.0} ms ({} it {} solves {} lu) mm {:.0} ms tot {:.0} ms",
+                        "t={:.2} ms wg={:.4} mm ps={:.1} pg={:.1} pe={:.1} pm={:.2} Ug={:.3e} vmax={:.1} contact={} closed={} q={:.3} | fl {:.0} ms ({} it) st {:.0} ms ({} it {} solves {} lu {} sub) mm {:.0} ms tot {:.0} ms",
                         h.t_s[i] * 1e3, h.glottal_width_m[i] * 1e3,
                         h.probe_pressure_pa[0][i], h.probe_pressure_pa[1][i], h.probe_pressure_pa[2][i], h.probe_pressure_pa[3][i],
                         h.glottal_flow_m2_s[i], h.max_velocity_m_s[i], h.contact_elements[i], h.closed_rows[i], h.worst_cell_quality[i],
-                        r.times.fluid_s * 1e3, r.flow_iterations, r.times.structure_s * 1e3, r.solid_iterations, r.solid_solves, r.solid_factorizations, r.times.mesh_motion_s * 1e3, r.times.total_s * 1e3
+                        r.times.fluid_s * 1e3, r.flow_iterations, r.times.structure_s * 1e3, r.solid_iterations, r.solid_solves, r.solid_factorizations, r.solid_substeps, r.times.mesh_motion_s * 1e3, r.times.total_s * 1e3
                     );
                     if std::env::var_os("VOXRS_FORCES").is_some() {
                         forces(&ph);

@@ -173,12 +173,23 @@ pub struct CoupledReport {
     /// updated) and factorizations.
     pub solid_solves: usize,
     pub solid_factorizations: usize,
+    /// Structural sub-steps the step needed (1, or 2 or 4 after a failed whole step).
+    pub solid_substeps: usize,
     /// Rows closed and zero-velocity nodes at the new time level.
     pub closed_rows: usize,
     pub zero_velocity_nodes: usize,
     /// Work done by the fluid on the solid over the step [J/m].
     pub interface_work_j_per_m: f64,
     pub times: PhaseTimes,
+}
+
+/// Newton work of one structural step, over its sub-steps.
+#[derive(Debug, Clone, Copy, Default)]
+struct SolidStepReport {
+    newton_iterations: usize,
+    solves: usize,
+    factorizations: usize,
+    substeps: usize,
 }
 
 /// A fluid and a structure coupled on an interface, with optional closure.
@@ -394,13 +405,17 @@ impl Simulation {
                 .set_nodal_forces(&self.f_solid)
                 .map_err(|e| ("transfer", e.into()))?;
             rep.times.transfer_s += t.elapsed().as_secs_f64();
-            // 4. The structure with contact.
+            // 4. The structure with contact (in halved sub-steps under the same loads
+            // if a whole step fails; see `structure_step`).
             let t = Instant::now();
-            let sr = self.solid.step().map_err(|e| ("structure", e.into()))?;
+            let sr = self
+                .structure_step(solid_cp)
+                .map_err(|e| ("structure", e))?;
             rep.times.structure_s += t.elapsed().as_secs_f64();
             rep.solid_iterations += sr.newton_iterations;
             rep.solid_solves += sr.solves;
             rep.solid_factorizations += sr.factorizations;
+            rep.solid_substeps = rep.solid_substeps.max(sr.substeps);
             rep.subiterations = pass + 1;
             if self.options.scheme == Scheme::Explicit {
                 break;
@@ -453,6 +468,61 @@ impl Simulation {
         rep.closed_rows = self.closure_state.closed_rows.len();
         rep.zero_velocity_nodes = self.closure_state.zero_velocity_nodes.len();
         Ok(rep)
+    }
+
+    /// One structural step of `dt` under the loads set. If it fails (a Newton
+    /// iteration that stalls, typically while the contact state cycles between two
+    /// sets, or an element that inverts), the structure goes back to `solid_cp` and
+    /// takes the step as 2, then 4 sub-steps of equal length under the same loads
+    /// (the explicit coupling holds the loads over the step anyway); the error of the
+    /// last try is returned if all fail. `substeps` reports how many were needed.
+    fn structure_step(
+        &mut self,
+        solid_cp: &voxrs_fem::solid::HhtCheckpoint,
+    ) -> Result<SolidStepReport> {
+        let dt = self.solid.options().dt_s;
+        let first = match self.solid.step() {
+            Ok(r) => {
+                return Ok(SolidStepReport {
+                    newton_iterations: r.newton_iterations,
+                    solves: r.solves,
+                    factorizations: r.factorizations,
+                    substeps: 1,
+                })
+            }
+            Err(e) => e,
+        };
+        let mut last = first;
+        for parts in [2usize, 4] {
+            self.solid.restore(solid_cp)?;
+            // The checkpoint holds the loads of t_n: put this step's back.
+            self.solid.model_mut().set_nodal_forces(&self.f_solid)?;
+            self.solid.set_time_step(dt / parts as f64)?;
+            let mut total = SolidStepReport {
+                substeps: parts,
+                ..Default::default()
+            };
+            let mut ok = true;
+            for _ in 0..parts {
+                match self.solid.step() {
+                    Ok(r) => {
+                        total.newton_iterations += r.newton_iterations;
+                        total.solves += r.solves;
+                        total.factorizations += r.factorizations;
+                    }
+                    Err(e) => {
+                        last = e;
+                        ok = false;
+                        break;
+                    }
+                }
+            }
+            self.solid.set_time_step(dt)?;
+            if ok {
+                return Ok(total);
+            }
+        }
+        Err(last.into())
     }
 
     /// Positions of the fluid nodes for the solid displacement `u_solid`: the

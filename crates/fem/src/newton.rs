@@ -138,6 +138,12 @@ impl Newton {
         })
     }
 
+    /// Forgets the stored factorization, so that the next solve factors afresh (for a
+    /// system whose Jacobian changed by more than an iterate does: another time step).
+    pub fn invalidate_factorization(&mut self) {
+        self.factored = false;
+    }
+
     /// Factorizations and solves on the calling thread (`true`) or the Rayon pool.
     pub fn set_sequential(&mut self, sequential: bool) {
         if let LinearSolver::Lu(lu) = &mut self.solver {

@@ -340,3 +340,53 @@ fn large_deformation_free_vibration_energy_drift_is_small() {
     );
     assert!(worst < 0.01, "energy drift {worst}");
 }
+
+#[test]
+fn steps_taken_in_halves_converge_to_the_fine_trajectory() {
+    // The same 8 ms of a pressure-loaded SVK cantilever with dt = 1 ms, then dt/2,
+    // dt/4 (or dt/16, the reference) set on the integrator after 4 steps, as a
+    // coupled step retried in sub-steps does. The difference to the reference falls
+    // with each halving (measured 2.2e-6, 1.1e-6, 3.5e-7 m: the sudden load excites
+    // modes no step here resolves, so the rate is below the asymptotic 4).
+    let run = |parts: usize| {
+        let mut model = cantilever(MaterialModel::StVenantKirchhoff, 5.0, 1e-4);
+        model.add_pressure("top", 500.0).unwrap();
+        let n = model.n_dofs();
+        let mut opts = HhtOptions::new(-0.1, 1e-3);
+        opts.newton = tight_newton();
+        let mut hht = HhtIntegrator::new(model, SolidState::zeros(n), opts).unwrap();
+        for _ in 0..4 {
+            hht.step().unwrap();
+        }
+        hht.set_time_step(1e-3 / parts as f64).unwrap();
+        for _ in 0..4 * parts {
+            hht.step().unwrap();
+        }
+        assert!((hht.state().t_s - 8e-3).abs() < 1e-12);
+        hht.set_time_step(1e-3).unwrap();
+        assert_eq!(hht.options().dt_s, 1e-3);
+        hht.state().u.clone()
+    };
+    let (u1, u2, u4, u8) = (run(1), run(2), run(4), run(16));
+    let diff = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    let (d1, d2) = (diff(&u1, &u8), diff(&u2, &u8));
+    let d4 = diff(&u4, &u8);
+    assert!(d1 > 0.0 && u8.iter().any(|v| v.abs() > 1e-6));
+    assert!(d2 < 0.7 * d1 && d4 < 0.5 * d2, "{d1:e} {d2:e} {d4:e}");
+    // A bad step is refused and changes nothing.
+    let model = cantilever(MaterialModel::LinearElastic, 0.0, 0.0);
+    let n = model.n_dofs();
+    let mut hht =
+        HhtIntegrator::new(model, SolidState::zeros(n), HhtOptions::new(0.0, 1e-3)).unwrap();
+    assert!(hht
+        .set_time_step(0.0)
+        .unwrap_err()
+        .to_string()
+        .contains("time step"));
+    assert_eq!(hht.options().dt_s, 1e-3);
+}

@@ -535,6 +535,18 @@ impl HhtIntegrator {
         &self.options
     }
 
+    /// Changes the time step of the next steps [s] (the state `u, v, a` and the
+    /// previous-step force do not depend on it; a factorization kept for modified
+    /// Newton does, and is dropped).
+    pub fn set_time_step(&mut self, dt_s: f64) -> Result<()> {
+        let mut o = self.options;
+        o.dt_s = dt_s;
+        o.validate()?;
+        self.options = o;
+        self.newton.invalidate_factorization();
+        Ok(())
+    }
+
     /// `(kinetic, strain)` energy [J/m] of the current state.
     pub fn energies(&mut self) -> Result<(f64, f64)> {
         let k = self.model.kinetic_energy(&self.state.v, &mut self.work.tmp);
