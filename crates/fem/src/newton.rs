@@ -8,10 +8,16 @@
 //! fallback, [`NewtonOptions::full_step_fallbacks`]). Divergence (non-finite
 //! residual, stagnating line search, iteration limit) is an error that carries the
 //! history and says what to try.
+//!
+//! Round-off floor: the residual cannot fall below the rounding error of the sums
+//! that make it. [`round_off_floor`] estimates it from the Jacobian of the current
+//! iterate, `factor * eps * || |J| |x| ||` (the size of the terms of each row before
+//! they cancel, times the unit round-off), and a residual below it counts as
+//! converged whatever `rtol` and `atol` ask ([`NewtonOptions::round_off_factor`]).
 
 use crate::error::{FemError, Result};
 use crate::linsolve::{LinearSolver, SolverKind};
-use crate::sparse::{norm2, SparsityPattern};
+use crate::sparse::{abs_mul_vec, norm2, SparsityPattern};
 use std::sync::Arc;
 
 /// A nonlinear system `r(x) = 0` with a Jacobian on a fixed pattern.
@@ -61,6 +67,47 @@ pub struct NewtonOptions {
     pub reuse_factorization: bool,
     /// See `reuse_factorization` (in (0, 1)).
     pub reuse_max_ratio: f64,
+    /// Converged also when `|r| <= round_off_factor * eps * || |J| |x| ||`, the
+    /// round-off floor of the residual ([`round_off_floor`]); 0 switches the test off.
+    /// A residual at that level cannot be reduced further by any iteration (the terms
+    /// it sums are that large), so without the test a tolerance below the floor
+    /// (`atol = 0` and an `rtol` the start leaves out of reach) spends every
+    /// remaining iteration and then reports a failure.
+    pub round_off_factor: f64,
+}
+
+/// Default of [`NewtonOptions::round_off_factor`]. A residual entry sums `k` terms
+/// (cells x quadrature points x terms, of order 100) whose absolute sizes add up to
+/// the row of `|J| |x|`; rounded independently, their error is about
+/// `eps || |J| |x| || / sqrt(k)` (worst case `k eps`); 10 sits above the expected
+/// floor, far below the worst-case bound, and keeps the solution within ten times
+/// the accuracy the rounding of the residual allows.
+pub const ROUND_OFF_FACTOR: f64 = 10.0;
+
+/// The round-off floor of a residual whose Jacobian at `x` is `jac` on `pattern`:
+/// `factor * eps * || |J| |x| ||` over the rows not in `skip` (constrained rows,
+/// whose residual is zeroed). `work` is scratch of any length.
+pub fn round_off_floor(
+    pattern: &SparsityPattern,
+    jac: &[f64],
+    x: &[f64],
+    skip: Option<&dyn Fn(usize) -> bool>,
+    factor: f64,
+    work: &mut Vec<f64>,
+) -> f64 {
+    if factor <= 0.0 {
+        return 0.0;
+    }
+    work.resize(pattern.n(), 0.0);
+    abs_mul_vec(pattern, jac, x, work);
+    if let Some(skip) = skip {
+        for (i, w) in work.iter_mut().enumerate() {
+            if skip(i) {
+                *w = 0.0;
+            }
+        }
+    }
+    factor * f64::EPSILON * norm2(work)
 }
 
 impl Default for NewtonOptions {
@@ -76,6 +123,7 @@ impl Default for NewtonOptions {
             full_step_fallbacks: 4,
             reuse_factorization: false,
             reuse_max_ratio: 0.25,
+            round_off_factor: ROUND_OFF_FACTOR,
         }
     }
 }
@@ -89,11 +137,18 @@ pub struct NewtonReport {
     pub residual_history: Vec<f64>,
     /// Number of numeric factorizations.
     pub factorizations: usize,
+    /// The last residual was at the round-off floor ([`round_off_floor`]) and above
+    /// the tolerances.
+    pub stopped_at_floor: bool,
+    /// The round-off floor of the last Jacobian evaluation (0: not estimated).
+    pub residual_floor: f64,
 }
 
 /// Newton solver owning its linear solver and work vectors.
 pub struct Newton {
     pub options: NewtonOptions,
+    pattern: Arc<SparsityPattern>,
+    floor_work: Vec<f64>,
     solver: LinearSolver,
     jac: Vec<f64>,
     r: Vec<f64>,
@@ -128,7 +183,9 @@ impl Newton {
         let nnz = pattern.nnz();
         Ok(Newton {
             options,
-            solver: LinearSolver::new(kind, pattern)?,
+            solver: LinearSolver::new(kind, pattern.clone())?,
+            pattern,
+            floor_work: Vec::new(),
             jac: vec![0.0; nnz],
             r: vec![0.0; n],
             r_trial: vec![0.0; n],
@@ -136,6 +193,20 @@ impl Newton {
             x_trial: vec![0.0; n],
             factored: false,
         })
+    }
+
+    /// The round-off floor of the residual at `x` from the Jacobian in `self.jac`
+    /// (of `x`); all rows count (constrained rows have zero residual and identity-like
+    /// Jacobian rows: they add `|x_c|`, small against the term sizes).
+    fn floor(&mut self, x: &[f64]) -> f64 {
+        round_off_floor(
+            &self.pattern,
+            &self.jac,
+            x,
+            None,
+            self.options.round_off_factor,
+            &mut self.floor_work,
+        )
     }
 
     /// Factorizations and solves on the calling thread (`true`) or the Rayon pool.
@@ -167,10 +238,12 @@ impl Newton {
         // Factors of an earlier Jacobian in use (modified Newton).
         let mut stale = reuse && self.factored;
         let mut need_factor = !stale;
+        let mut floor = 0.0;
         if stale {
             system.evaluate(x, &mut self.r, None)?;
         } else {
             system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
+            floor = self.floor(x);
         }
         let mut rnorm = norm2(&self.r);
         let r0 = rnorm;
@@ -191,11 +264,14 @@ impl Newton {
         let mut damped_in_a_row = 0;
         for it in 0..o.max_iterations {
             crate::interrupt::check()?;
-            if rnorm <= o.atol || rnorm <= o.rtol * r0 {
+            let tolerance = rnorm <= o.atol || rnorm <= o.rtol * r0;
+            if tolerance || rnorm <= floor {
                 return Ok(NewtonReport {
                     iterations: it,
                     residual_history: history,
                     factorizations,
+                    stopped_at_floor: !tolerance,
+                    residual_floor: floor,
                 });
             }
             let refactor = if reuse {
@@ -206,6 +282,7 @@ impl Newton {
             if refactor {
                 if !jac_fresh {
                     system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
+                    floor = self.floor(x);
                 }
                 self.factored = false;
                 self.solver
@@ -316,18 +393,21 @@ impl Newton {
             }
             let dxn = step * norm2(&self.dx);
             let xn = norm2(x);
-            if rnorm <= o.atol
+            let tolerance = rnorm <= o.atol
                 || rnorm <= o.rtol * r0
-                || (dxn <= o.xtol * (1.0 + xn) && rnorm <= o.rtol.sqrt() * r0)
-            {
+                || (dxn <= o.xtol * (1.0 + xn) && rnorm <= o.rtol.sqrt() * r0);
+            if tolerance {
                 return Ok(NewtonReport {
                     iterations: it + 1,
                     residual_history: history,
                     factorizations,
+                    stopped_at_floor: false,
+                    residual_floor: floor,
                 });
             }
             if !reuse && (o.refactor_every <= 1 || (it + 1) % o.refactor_every == 0) {
                 system.evaluate(x, &mut self.r, Some(&mut self.jac))?;
+                floor = self.floor(x);
                 jac_fresh = true;
             }
         }

@@ -334,6 +334,21 @@ impl ParallelProduct {
     }
 }
 
+/// `y = |A| |x|` (entrywise absolute values) for a CSC matrix given by pattern and
+/// values: the size of the terms of `A x` row by row, before they cancel.
+pub fn abs_mul_vec(pattern: &SparsityPattern, values: &[f64], x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for j in 0..pattern.n {
+        let xj = x[j].abs();
+        if xj == 0.0 {
+            continue;
+        }
+        for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+            y[pattern.row_idx[k]] += values[k].abs() * xj;
+        }
+    }
+}
+
 /// Euclidean norm.
 pub fn norm2(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()

@@ -337,3 +337,56 @@ fn modified_newton_keeps_factors_across_solves_and_reaches_the_same_root() {
         "{factorizations:?}"
     );
 }
+
+/// Newton at the round-off floor (issue 14): started from a converged solution with
+/// tolerances no residual can meet (`rtol = atol = 0`), it stops at the floor
+/// `factor eps || |J| |x| ||` instead of spending its iterations; with the test off the
+/// same solve fails.
+#[test]
+fn newton_stops_at_the_round_off_floor() {
+    let build = || {
+        let mesh = structured_rectangle(16, 16, [0.0, 0.0], [1.0, 1.0], CellKind::Quad4).unwrap();
+        let dm = DofMap::new(mesh.n_nodes(), 1).unwrap();
+        let (flat, off) = dm.cell_dofs(&mesh);
+        let asm = Assembler::new(dm.n_dofs(), &flat, &off, &[]).unwrap();
+        let bc = DirichletBc::new(asm.pattern(), &mesh.exterior_nodes()).unwrap();
+        NonlinearPoisson { mesh, asm, bc }
+    };
+    let mut sys = build();
+    let pattern = sys.asm.pattern().clone();
+    let n = pattern.n();
+    let mut newton =
+        Newton::new(pattern.clone(), SolverKind::Lu, NewtonOptions::default()).unwrap();
+    let mut x = vec![0.0; n];
+    newton.solve(&mut sys, &mut x).unwrap();
+    // Perturb the converged solution by 1e-6 relative, then ask for the impossible.
+    let x0: Vec<f64> = x.iter().map(|v| v * (1.0 + 1e-6)).collect();
+    let strict = NewtonOptions {
+        rtol: 0.0,
+        atol: 0.0,
+        xtol: 0.0,
+        max_iterations: 20,
+        ..Default::default()
+    };
+    let mut newton = Newton::new(pattern.clone(), SolverKind::Lu, strict).unwrap();
+    let mut x = x0.clone();
+    let rep = newton.solve(&mut sys, &mut x).unwrap();
+    println!(
+        "from 1e-6 off the root: {} iterations, history {:?}, floor {:.3e}",
+        rep.iterations, rep.residual_history, rep.residual_floor
+    );
+    assert!(rep.stopped_at_floor && rep.iterations <= 3, "{rep:?}");
+    let mut off = Newton::new(
+        pattern,
+        SolverKind::Lu,
+        NewtonOptions {
+            round_off_factor: 0.0,
+            ..strict
+        },
+    )
+    .unwrap();
+    let mut x = x0;
+    let e = off.solve(&mut sys, &mut x);
+    println!("floor test off: {e:?}");
+    assert!(e.is_err());
+}

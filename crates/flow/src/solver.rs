@@ -316,6 +316,17 @@ pub struct FlowOptions {
     pub stabilization_velocity: StabilizationVelocity,
     /// Fully implicit (Newton) or linearly implicit steps.
     pub linearization: Linearization,
+    /// Newton also stops when the residual is at its round-off floor,
+    /// `round_off_factor * eps * || |J| |y| ||` over the unconstrained rows (the size of
+    /// the terms the residual sums, from the last assembled Jacobian; see
+    /// [`voxrs_fem::newton::round_off_floor`]). 0 switches the test off. Without it a
+    /// step whose tolerances lie below the floor (`atol = 0` from a converged state)
+    /// spends all its iterations and fails.
+    pub round_off_factor: f64,
+    /// Pressure fixed at one node, `(node, value [Pa])`: a strong condition on that
+    /// node's pressure. For enclosed incompressible flows (every boundary a velocity
+    /// condition), whose pressure is otherwise defined only up to a constant.
+    pub pressure_reference: Option<(usize, f64)>,
 }
 
 impl Default for FlowOptions {
@@ -348,6 +359,8 @@ impl Default for FlowOptions {
             max_step_cuts: 4,
             stabilization_velocity: StabilizationVelocity::AlphaLevels,
             linearization: Linearization::Newton,
+            round_off_factor: voxrs_fem::newton::ROUND_OFF_FACTOR,
+            pressure_reference: None,
         }
     }
 }
@@ -399,10 +412,20 @@ impl FlowOptions {
         if self.gmres_max_iterations == 0 {
             return Err(bad("gmres_max_iterations", 0.0, "must be >= 1"));
         }
+        if let Some((_, value)) = self.pressure_reference {
+            if !value.is_finite() {
+                return Err(bad(
+                    "pressure_reference",
+                    value,
+                    "a finite pressure [Pa] at the node",
+                ));
+            }
+        }
         for (f, v) in [
             ("supg_pspg", self.supg_pspg),
             ("lsic", self.lsic),
             ("stabilization_dt", self.stabilization_dt),
+            ("round_off_factor", self.round_off_factor),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(f, v, "must be finite and >= 0"));
@@ -451,6 +474,12 @@ pub struct StepReport {
     pub solve_s: f64,
     /// Wall time of the whole step.
     pub total_s: f64,
+    /// Round-off floor of the residual norm at the last Jacobian assembly
+    /// ([`FlowOptions::round_off_factor`]; 0 when not estimated).
+    pub residual_floor: f64,
+    /// The step stopped because the residual reached `residual_floor` (above `atol`
+    /// and `rtol` times its initial value).
+    pub stopped_at_floor: bool,
 }
 
 struct Scratch {
@@ -572,6 +601,9 @@ pub struct FlowSolver {
     alpha_history: [Vec<[f64; 3]>; 2],
     alpha_history_t: [f64; 2],
     alpha_history_len: usize,
+    /// Round-off floor of the residual from the last assembled Jacobian.
+    residual_floor: f64,
+    floor_work: Vec<f64>,
 }
 
 /// Coordinate of each unknown's node along the principal axis of the node cloud
@@ -660,6 +692,15 @@ impl FlowSolver {
                 natural_edges.push((k, edges.iter().map(|e| mesh.edge_nodes(e)).collect()));
             }
         }
+        if let Some((node, _)) = opts.pressure_reference {
+            if node >= n {
+                return Err(FlowError::InvalidParameter {
+                    field: "pressure_reference",
+                    value: format!("node {node}"),
+                    allowed: format!("a node index < {n}"),
+                });
+            }
+        }
         let x = mesh.nodes().to_vec();
         let nd = dofmap.n_dofs();
         let dirichlet = DirichletBc::new(&pattern, &[]).map_err(fem)?;
@@ -724,6 +765,8 @@ impl FlowSolver {
             p_tau: vec![0.0; n],
             alpha_history_t: [0.0; 2],
             alpha_history_len: 0,
+            residual_floor: 0.0,
+            floor_work: Vec::new(),
             mesh,
         };
         s.rebuild_dirichlet()?;
@@ -744,6 +787,9 @@ impl FlowSolver {
                     dofs.push(self.dofmap.dof(n, f));
                 }
             }
+        }
+        if let Some((n, _)) = self.opts.pressure_reference {
+            dofs.push(self.dofmap.dof(n, 2));
         }
         for &n in &self.closed_nodes {
             dofs.push(self.dofmap.dof(n, 0));
@@ -1080,6 +1126,9 @@ impl FlowSolver {
                 }
             }
         }
+        if let Some((n, p)) = self.opts.pressure_reference {
+            val[3 * n + 2] = p;
+        }
         for &n in &self.closed_nodes {
             val[3 * n] = 0.0;
             val[3 * n + 1] = 0.0;
@@ -1090,6 +1139,41 @@ impl FlowSolver {
         for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
             self.dir_values[k] = val[d];
         }
+    }
+
+    /// Sets or removes the pressure reference `(node, value [Pa])` (see
+    /// [`FlowOptions::pressure_reference`]), from the next step or solve on.
+    pub fn set_pressure_reference(&mut self, reference: Option<(usize, f64)>) -> Result<()> {
+        let n = self.mesh.n_nodes();
+        if let Some((node, value)) = reference {
+            if node >= n || !value.is_finite() {
+                return Err(FlowError::InvalidParameter {
+                    field: "pressure_reference",
+                    value: format!("node {node}, value {value}"),
+                    allowed: format!("a node index < {n} and a finite pressure [Pa]"),
+                });
+            }
+        }
+        if reference != self.opts.pressure_reference {
+            self.opts.pressure_reference = reference;
+            self.rebuild_dirichlet()?;
+        }
+        Ok(())
+    }
+
+    /// The round-off floor of the residual from the Jacobian just assembled into
+    /// `self.jac` (before the strong conditions) at the iterate `self.y`.
+    fn update_floor(&mut self) {
+        let dirichlet = &self.dirichlet;
+        let skip = |i: usize| dirichlet.is_constrained(i);
+        self.residual_floor = voxrs_fem::newton::round_off_floor(
+            self.assembler.pattern(),
+            &self.jac,
+            &self.y,
+            Some(&skip),
+            self.opts.round_off_factor,
+            &mut self.floor_work,
+        );
     }
 
     /// The ideal-gas data when the stagnation-temperature model is on.
@@ -1528,6 +1612,9 @@ impl FlowSolver {
             let joint = krylov && it < self.last_report.iterations.max(1);
             let with_jac = (need_factor && !krylov) || joint;
             self.assemble(with_jac, false, t_af)?;
+            if with_jac {
+                self.update_floor();
+            }
             self.dirichlet.zero_constrained(&mut self.res);
             let mut r = voxrs_fem::sparse::norm2(&self.res);
             rep.assembly_s += ta.elapsed().as_secs_f64();
@@ -1557,6 +1644,12 @@ impl FlowSolver {
                 converged = true;
                 break;
             }
+            // At the round-off floor: no iteration can reduce the residual further.
+            if r <= self.residual_floor {
+                rep.stopped_at_floor = true;
+                converged = true;
+                break;
+            }
             // Round-off floor: the residual no longer contracts after it has fallen by
             // STAGNATION_REDUCTION (a good predictor can leave `rtol r0` below what
             // round-off can reach).
@@ -1579,6 +1672,7 @@ impl FlowSolver {
                     self.update_levels();
                     let ta = Instant::now();
                     self.assemble(true, false, t_af)?;
+                    self.update_floor();
                     self.dirichlet.zero_constrained(&mut self.res);
                     r = voxrs_fem::sparse::norm2(&self.res);
                     rep.assembly_s += ta.elapsed().as_secs_f64();
@@ -1591,6 +1685,7 @@ impl FlowSolver {
                     // Jacobian.
                     let ta = Instant::now();
                     self.assemble(true, false, t_af)?;
+                    self.update_floor();
                     self.dirichlet.zero_constrained(&mut self.res);
                     rep.assembly_s += ta.elapsed().as_secs_f64();
                     need_factor = true;
@@ -1602,6 +1697,7 @@ impl FlowSolver {
                 if !joint {
                     self.assemble_parts(true, false, false, t_af)?;
                 }
+                self.update_floor();
                 let pattern = self.assembler.pattern().clone();
                 self.dirichlet.apply(&pattern, &mut self.jac, None, None);
                 rep.assembly_s += ta.elapsed().as_secs_f64();
@@ -1732,6 +1828,7 @@ impl FlowSolver {
                 history: rep.residual_history,
             }));
         }
+        rep.residual_floor = self.residual_floor;
         // Accept.
         if krylov_mode && self.opts.gmres_guess_steps > 0 {
             let mut inc = if self.increments.len() >= self.opts.gmres_guess_steps {

@@ -175,3 +175,37 @@ pub fn free_stream_deviation(
     }
     worst
 }
+
+/// The lid-driven cavity [0, 1]^2 of n x n cells: lid velocity (1, 0) on `top`,
+/// no-slip on the other sides (they win at the two lid corners), an incompressible
+/// fluid of density 1 and viscosity `1/re` (Reynolds number `re` on the lid speed and
+/// the side).
+pub fn cavity(
+    n: usize,
+    kind: CellKind,
+    re: f64,
+) -> (
+    Arc<Mesh>,
+    voxrs_flow::solver::FlowOptions,
+    Vec<voxrs_flow::bc::BoundaryCondition>,
+) {
+    use voxrs_flow::bc::BoundaryCondition;
+    let mesh = channel(n, n, 1.0, 1.0, kind, 0.0);
+    let opts = voxrs_flow::solver::FlowOptions {
+        model: voxrs_flow::state::FlowModel::Incompressible,
+        air: voxrs_flow::air::Air {
+            density_kg_m3: 1.0,
+            viscosity_pa_s: 1.0 / re,
+            ..Default::default()
+        },
+        linear_solver: voxrs_flow::solver::LinearSolverMode::Direct,
+        ..Default::default()
+    };
+    let bcs = vec![
+        BoundaryCondition::velocity("top", |_, _| [1.0, 0.0]),
+        BoundaryCondition::no_slip("left"),
+        BoundaryCondition::no_slip("right"),
+        BoundaryCondition::no_slip("bottom"),
+    ];
+    (mesh, opts, bcs)
+}
