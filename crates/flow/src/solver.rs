@@ -482,6 +482,57 @@ pub struct StepReport {
     pub stopped_at_floor: bool,
 }
 
+/// Options of [`FlowSolver::solve_steady`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteadyOptions {
+    /// Largest number of Newton iterations.
+    pub max_iterations: usize,
+    /// Converged when the residual norm falls below `rtol` times its initial value ...
+    pub rtol: f64,
+    /// ... or below `atol`, or to its round-off floor
+    /// ([`FlowOptions::round_off_factor`]).
+    pub atol: f64,
+    /// The Jacobian includes the derivative of the stabilization parameters and of
+    /// the SUPG weight with respect to the velocity (they are evaluated at the current
+    /// iterate), by central differences cell by cell; without it Newton holds them
+    /// fixed within each iteration (a Picard-like linearization of those terms) and
+    /// converges linearly.
+    pub consistent_stabilization: bool,
+    /// Largest number of successive halvings of a correction that made the residual
+    /// grow.
+    pub max_backtracks: usize,
+}
+
+impl Default for SteadyOptions {
+    fn default() -> Self {
+        SteadyOptions {
+            max_iterations: 30,
+            rtol: 1e-10,
+            atol: 0.0,
+            consistent_stabilization: true,
+            max_backtracks: 8,
+        }
+    }
+}
+
+/// What [`FlowSolver::solve_steady`] did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SteadyReport {
+    /// Newton iterations (linear solves).
+    pub iterations: usize,
+    /// Residual norm before each iteration and after the last (backtracked trial
+    /// points not included).
+    pub residual_history: Vec<f64>,
+    /// Corrections halved because the residual grew.
+    pub backtracks: usize,
+    /// Round-off floor of the residual at the last iterate.
+    pub residual_floor: f64,
+    /// Stopped because the residual reached the floor (above the tolerances).
+    pub stopped_at_floor: bool,
+    /// Wall time [s].
+    pub total_s: f64,
+}
+
 struct Scratch {
     /// Cell values of linear cells (degree 2) ...
     cv: CellValues,
@@ -494,6 +545,9 @@ struct Scratch {
     vt: Vec<[f64; 2]>,
     pt: Vec<f64>,
     src: Vec<[f64; 3]>,
+    /// Residuals at perturbed stabilization velocities (steady solve).
+    r_plus: Vec<f64>,
+    r_minus: Vec<f64>,
 }
 
 /// What [`FlowSolver::checkpoint`] saves.
@@ -604,6 +658,11 @@ pub struct FlowSolver {
     /// Round-off floor of the residual from the last assembled Jacobian.
     residual_floor: f64,
     floor_work: Vec<f64>,
+    /// The kernel evaluates the steady equations (no time terms, stabilization at the
+    /// iterate): set by `solve_steady`, until the next step.
+    steady: bool,
+    /// With `steady`: add the derivative of tau and the SUPG weight to the Jacobian.
+    steady_consistent: bool,
 }
 
 /// Coordinate of each unknown's node along the principal axis of the node cloud
@@ -767,6 +826,8 @@ impl FlowSolver {
             alpha_history_len: 0,
             residual_floor: 0.0,
             floor_work: Vec::new(),
+            steady: false,
+            steady_consistent: false,
             mesh,
         };
         s.rebuild_dirichlet()?;
@@ -1218,7 +1279,8 @@ impl FlowSolver {
         interior_only: bool,
         t_af: f64,
     ) -> Result<()> {
-        let params = KernelParams {
+        let steady = self.steady;
+        let mut params = KernelParams {
             rho0: self.state_eq.rho0,
             bulk_modulus: self.state_eq.bulk_modulus_pa,
             mu: self.opts.air.viscosity_pa_s,
@@ -1239,6 +1301,27 @@ impl FlowSolver {
             ideal_gas: self.ideal_gas(),
             pspg: 1.0,
             linearized: self.opts.linearization == Linearization::Extrapolated,
+        };
+        if steady {
+            // No time terms; tau without its transient limit ((2/dt)^2 = 0).
+            params.dt = f64::INFINITY;
+            params.c_rate = 0.0;
+            params.c_state = 1.0;
+            params.c_state_p = 1.0;
+            params.linearized = false;
+        }
+        // Steady solve: the derivative of the residual with respect to the
+        // stabilization velocity (= the iterate's velocity) by central differences of
+        // step `fd_step` in each nodal component.
+        let fd = steady && self.steady_consistent && with_jacobian;
+        let fd_step = if fd {
+            let vmax = self
+                .y_af
+                .chunks_exact(3)
+                .fold(0.0f64, |m, y| m.max(y[0].hypot(y[1])));
+            1e-6 * if vmax > 0.0 { vmax } else { 1.0 }
+        } else {
+            0.0
         };
         let closure_cells = &self.closure_cells;
         let cell_drag = &self.cell_drag;
@@ -1276,6 +1359,8 @@ impl FlowSolver {
                     vt: Vec::with_capacity(4),
                     pt: Vec::with_capacity(4),
                     src: Vec::new(),
+                    r_plus: Vec::new(),
+                    r_minus: Vec::new(),
                 },
                 |s, local| {
                     let e = local.element;
@@ -1334,6 +1419,32 @@ impl FlowSolver {
                         None
                     };
                     cell_residual(cv, &params, &input, local.vector, jac);
+                    if fd {
+                        let nd = 3 * nodes.len();
+                        s.r_plus.resize(nd, 0.0);
+                        s.r_minus.resize(nd, 0.0);
+                        let mut vt = s.vt.clone();
+                        for b in 0..nodes.len() {
+                            for j in 0..2 {
+                                let v0 = vt[b][j];
+                                for (sign, out) in [(1.0, &mut s.r_plus), (-1.0, &mut s.r_minus)] {
+                                    vt[b][j] = v0 + sign * fd_step;
+                                    out.iter_mut().for_each(|v| *v = 0.0);
+                                    let inp = CellInput {
+                                        tau_velocity: &vt,
+                                        ..input
+                                    };
+                                    cell_residual(cv, &params, &inp, out, None);
+                                }
+                                vt[b][j] = v0;
+                                let col = 3 * b + j;
+                                for r in 0..nd {
+                                    local.matrix[r * nd + col] +=
+                                        (s.r_plus[r] - s.r_minus[r]) / (2.0 * fd_step);
+                                }
+                            }
+                        }
+                    }
                     Ok(())
                 },
             )
@@ -1498,6 +1609,11 @@ impl FlowSolver {
     /// position `x_next`.
     fn step_single(&mut self) -> Result<StepReport> {
         let t_start = Instant::now();
+        if self.steady {
+            // The levels of the steady solve are not those of a step.
+            self.steady = false;
+            self.factorized = false;
+        }
         let dt = self.opts.dt;
         if dt != self.lu_dt {
             // The Jacobian's rate coefficient changed: stale factors would not do.
@@ -1880,6 +1996,146 @@ impl FlowSolver {
         ratio(dv, vmax).max(ratio(dp, pmax))
     }
 
+    /// Solves the steady equations on the current mesh at the current time (boundary
+    /// data at `t`, no mesh velocity) by Newton's method from the current state, and
+    /// makes the solution the current state (rates zero; the next time step starts
+    /// from it as from a state set by [`FlowSolver::set_state`]).
+    ///
+    /// The steady residual is the time-dependent one without the rate terms: the same
+    /// Galerkin, SUPG, PSPG and LSIC terms with `tau_M = [(2|a|/h_UGN)^2 + (4 nu /
+    /// h^2)^2]^(-1/2)` (no transient limit) and `tau_C`, both, like the SUPG weight,
+    /// evaluated at the current iterate's velocity. With
+    /// [`SteadyOptions::consistent_stabilization`] their derivative is in the Jacobian
+    /// (central differences per cell), so Newton converges quadratically (to the
+    /// accuracy of the differences). A correction that makes the residual grow is
+    /// halved (up to `max_backtracks` times). The time-dependent steps are unchanged.
+    /// On failure the state is left as it was.
+    pub fn solve_steady(&mut self, o: SteadyOptions) -> Result<SteadyReport> {
+        let t_start = Instant::now();
+        let bad = |field: &'static str, v: String, allowed: &str| FlowError::InvalidParameter {
+            field,
+            value: v,
+            allowed: allowed.into(),
+        };
+        if o.max_iterations == 0 {
+            return Err(bad("max_iterations", "0".into(), "must be >= 1"));
+        }
+        for (f, v) in [("rtol", o.rtol), ("atol", o.atol)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(f, format!("{v}"), "must be finite and >= 0"));
+            }
+        }
+        let t = self.time;
+        // The current mesh, at rest.
+        self.x_next.copy_from_slice(&self.x_n);
+        self.x_af.copy_from_slice(&self.x_n);
+        self.w.iter_mut().for_each(|w| *w = [0.0; 2]);
+        self.y.copy_from_slice(&self.y_n);
+        self.update_dirichlet_values(t);
+        for (k, &d) in self.dirichlet.dofs().iter().enumerate() {
+            self.y[d] = self.dir_values[k];
+        }
+        self.yd_am.iter_mut().for_each(|v| *v = 0.0);
+        self.yd.iter_mut().for_each(|v| *v = 0.0);
+        self.steady = true;
+        self.steady_consistent = o.consistent_stabilization;
+        self.factorized = false;
+        let mut rep = SteadyReport::default();
+        let (mut r0, mut r_prev) = (f64::NAN, f64::NAN);
+        let mut halvings = 0;
+        let mut converged = false;
+        let mut failure = String::new();
+        for it in 0..=o.max_iterations + o.max_backtracks * o.max_iterations {
+            voxrs_fem::interrupt::check().map_err(fem)?;
+            self.y_af.copy_from_slice(&self.y);
+            for (vt, y) in self.v_tau.iter_mut().zip(self.y.chunks_exact(3)) {
+                *vt = [y[0], y[1]];
+            }
+            self.assemble(true, false, t)?;
+            self.update_floor();
+            self.dirichlet.zero_constrained(&mut self.res);
+            let r = voxrs_fem::sparse::norm2(&self.res);
+            if !r.is_finite() {
+                failure = format!(
+                    "the residual is not finite after {} iterations",
+                    rep.iterations
+                );
+                break;
+            }
+            if it == 0 {
+                r0 = r;
+            }
+            if it > 0 && r > r_prev {
+                if halvings < o.max_backtracks {
+                    halvings += 1;
+                    rep.backtracks += 1;
+                    for (y, d) in self.y.iter_mut().zip(self.dy.iter_mut()) {
+                        *d *= 0.5;
+                        *y -= *d;
+                    }
+                    continue;
+                }
+                failure = format!(
+                    "iteration {}: the residual grew although the correction was halved {} times",
+                    rep.iterations, o.max_backtracks
+                );
+                break;
+            }
+            halvings = 0;
+            rep.residual_history.push(r);
+            if r <= o.atol || (rep.iterations > 0 && r <= o.rtol * r0) {
+                converged = true;
+                break;
+            }
+            if r <= self.residual_floor {
+                rep.stopped_at_floor = true;
+                converged = true;
+                break;
+            }
+            if rep.iterations == o.max_iterations {
+                failure = format!("no convergence in {} iterations", o.max_iterations);
+                break;
+            }
+            let pattern = self.assembler.pattern().clone();
+            self.dirichlet.apply(&pattern, &mut self.jac, None, None);
+            if let Err(e) = self.lu.factorize(&self.jac) {
+                failure = format!("iteration {}: {e}", rep.iterations);
+                break;
+            }
+            for (d, r) in self.dy.iter_mut().zip(&self.res) {
+                *d = -r;
+            }
+            self.lu.solve_in_place(&mut self.dy).map_err(fem)?;
+            self.dirichlet.zero_constrained(&mut self.dy);
+            for (y, d) in self.y.iter_mut().zip(&self.dy) {
+                *y += d;
+            }
+            rep.iterations += 1;
+            r_prev = r;
+        }
+        self.factorized = false;
+        rep.residual_floor = self.residual_floor;
+        rep.total_s = t_start.elapsed().as_secs_f64();
+        if !converged {
+            self.steady = false;
+            self.y.copy_from_slice(&self.y_n);
+            return Err(FlowError::Fem(FemError::NewtonDiverged {
+                reason: format!(
+                    "steady solve at t = {t:.6e} s: {failure}; try a start closer to the \
+                     solution (time steps first), a lower Reynolds number to continue from, \
+                     or more iterations"
+                ),
+                history: rep.residual_history,
+            }));
+        }
+        self.y_n.copy_from_slice(&self.y);
+        self.yd_n.iter_mut().for_each(|v| *v = 0.0);
+        self.start_pending = true;
+        self.alpha_history_len = 0;
+        self.increments.clear();
+        Ok(rep)
+    }
+
     /// Consistent nodal forces [N/m] that the fluid exerts on the boundary `tag`
     /// (pressure and viscous, at t_{n+alpha_f} of the last step), as a vector with two
     /// entries per mesh node (zero off the tag): `F_a = -R_a`, the momentum residual
@@ -1892,7 +2148,11 @@ impl FlowSolver {
         let nodes = self.mesh.tag_nodes(tag).map_err(fem)?;
         // Re-evaluate the interior residual at the converged levels of the last step.
         let saved = self.res.clone();
-        let t_af = self.time - (1.0 - self.step_ga.alpha_f) * self.opts.dt;
+        let t_af = if self.steady {
+            self.time
+        } else {
+            self.time - (1.0 - self.step_ga.alpha_f) * self.opts.dt
+        };
         self.assemble(false, false, t_af)?;
         let mut f = vec![0.0; 2 * self.mesh.n_nodes()];
         for &n in &nodes {
