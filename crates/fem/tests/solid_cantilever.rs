@@ -35,19 +35,29 @@ fn gravity_loaded_slender_cantilever_converges_with_the_default_line_search() {
         ..NewtonOptions::default()
     };
     let rep_off = solve_static(&mut m, &mut u_off, 8, off).unwrap();
-    // the monotone line search alone (no full steps) crawls and fails: the bug pinned
+    let mut u = vec![0.0; n];
+    let rep = solve_static(&mut m, &mut u, 8, NewtonOptions::default()).unwrap();
+    // the monotone line search alone (no full steps) crawls: the bug pinned. It used to
+    // fail outright; since Newton stops at the round-off floor (issue 14) the crawl
+    // ends there, after the load steps were cut many times (measured: 4289 iterations
+    // in 256 load steps against 56 in 8 with the default options).
     let monotone = NewtonOptions {
         full_step_fallbacks: 0,
         ..NewtonOptions::default()
     };
     let mut u_mono = vec![0.0; n];
     let mono = solve_static(&mut m, &mut u_mono, 8, monotone);
+    if let Ok(r) = &mono {
+        eprintln!(
+            "monotone line search: {} iterations in {} load steps",
+            r.total_iterations(),
+            r.steps.len()
+        );
+    }
     assert!(
-        mono.is_err(),
-        "the monotone line search converged: the test lost its bite"
+        mono.map_or(true, |r| r.total_iterations() > 10 * rep.total_iterations()),
+        "the monotone line search converged without crawling: the test lost its bite"
     );
-    let mut u = vec![0.0; n];
-    let rep = solve_static(&mut m, &mut u, 8, NewtonOptions::default()).unwrap();
     let tip = (0..m.mesh().n_nodes())
         .max_by(|&a, &b| {
             m.mesh().node(a)[0]
