@@ -23,10 +23,13 @@ AIR_IDS = {"subglottal": 10, "glottis": 11, "supraglottal": 12}
 def read_gmsh(path: str, region_ids: Optional[Dict[str, int]] = None) -> "_core.Mesh":
     """Reads a 2D Gmsh mesh into a ``voxrs.Mesh``.
 
-    Triangles and quads become cells; the physical surface of each cell gives its
-    region (id from ``region_ids`` by physical name, else the physical tag); each
-    physical curve becomes a boundary tag of its name (every edge of
-    a tagged curve must be a face of a cell). Needs ``meshio`` (``pip install meshio``).
+    Triangles and quads become cells, also Gmsh's second-order ones (6-node
+    triangles and 9-node quads, with their mid nodes where Gmsh put them, e.g. on a
+    curved boundary; a mesh mixing first- and second-order cells is refused); the
+    physical surface of each cell gives its region (id from ``region_ids`` by physical
+    name, else the physical tag); each physical curve (2- or 3-node lines) becomes a
+    boundary tag of its name (every edge of a tagged curve must be a face of a cell).
+    Needs ``meshio`` (``pip install meshio``).
     """
     try:
         import meshio
@@ -47,31 +50,55 @@ def read_gmsh(path: str, region_ids: Optional[Dict[str, int]] = None) -> "_core.
     cells: List[List[int]] = []
     regions: List[int] = []
     edges: Dict[str, List[Tuple[int, int]]] = {}
+    # meshio name -> (width of the voxrs cell row, padding)
+    kinds = {"triangle": 3, "quad": 4, "triangle6": 6, "quad9": 9}
+    orders = set()
     for block, tags in zip(m.cells, phys):
-        if block.type in ("triangle", "quad"):
+        if block.type in kinds:
+            orders.add(2 if block.type in ("triangle6", "quad9") else 1)
+            pad = [-1] if block.type == "triangle" else []
             for conn, t in zip(block.data, tags):
                 name = names_by_tag.get((2, int(t)), f"region {int(t)}")
                 rid = (region_ids or {}).get(name, int(t))
-                cells.append([int(v) for v in conn] + ([-1] if block.type == "triangle" else []))
+                cells.append([int(v) for v in conn] + pad)
                 regions.append(rid)
-        elif block.type == "line":
+        elif block.type in ("line", "line3"):
             for conn, t in zip(block.data, tags):
                 name = names_by_tag.get((1, int(t)), f"curve {int(t)}")
                 edges.setdefault(name, []).append((int(conn[0]), int(conn[1])))
+        elif block.type in ("quad8", "triangle10", "quad16"):
+            raise _core.MeshError(
+                f"{path}: cells of type {block.type!r}; allowed: triangle, quad, triangle6, "
+                "quad9 (Gmsh: Mesh.ElementOrder = 2 with Mesh.SecondOrderIncomplete = 0)"
+            )
     if not cells:
         raise _core.MeshError(f"{path}: no triangles or quads in physical surfaces")
+    if len(orders) > 1:
+        raise _core.MeshError(
+            f"{path}: first- and second-order cells mixed; allowed: one order for the mesh"
+        )
+    width = max(len(c) for c in cells)
+    cells = [c + [-1] * (width - len(c)) for c in cells]
     used = np.unique(np.array([v for c in cells for v in c if v >= 0]))
     remap = -np.ones(len(m.points), dtype=np.int64)
     remap[used] = np.arange(len(used))
     pts = np.asarray(m.points)[used, :2]
     arr = np.array([[remap[v] if v >= 0 else -1 for v in c] for c in cells], dtype=np.int64)
-    # Gmsh orders cells counter-clockwise in the xy plane; flip any that are not.
+    # Gmsh orders cells counter-clockwise in the xy plane; flip any that are not
+    # (corners reversed; quadratic cells: their edge mid nodes with them).
+    flips = {
+        3: [0, 2, 1],
+        4: [0, 3, 2, 1],
+        6: [0, 2, 1, 5, 4, 3],
+        9: [0, 3, 2, 1, 7, 6, 5, 4, 8],
+    }
     for k, c in enumerate(arr):
         c = c[c >= 0]
-        p = pts[c]
-        area = 0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
+        corners = pts[c[: 3 if len(c) in (3, 6) else 4]]
+        x, y = corners[:, 0], corners[:, 1]
+        area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
         if area < 0:
-            arr[k, : len(c)] = c[[0] + list(range(len(c) - 1, 0, -1))]
+            arr[k, : len(c)] = c[flips[len(c)]]
     mesh = _core.Mesh(pts, arr, np.asarray(regions, dtype=np.int64))
     for name, pairs in edges.items():
         want = {(int(remap[a]), int(remap[b])) for a, b in pairs}

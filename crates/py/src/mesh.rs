@@ -66,6 +66,39 @@ impl PyMesh {
     }
 }
 
+/// `Mesh::curve_tag` with a Python projection (its exceptions are passed on).
+fn curve(m: &Mesh, tag: &str, project: &Bound<'_, PyAny>) -> PyResult<Mesh> {
+    if !project.is_callable() {
+        return Err(InputError::new_err(format!(
+            "curving tag `{tag}`: the projection must be a callable project(x, y) -> (x', y')"
+        )));
+    }
+    let mut raised: Option<PyErr> = None;
+    let out = m.curve_tag(tag, |x| {
+        let out = project.call1((x[0], x[1])).and_then(|r| {
+            r.extract::<(f64, f64)>().map_err(|_| {
+                InputError::new_err(format!(
+                    "curving tag `{tag}`: project({}, {}) returned {r}; allowed: two numbers (x', y')",
+                    x[0], x[1]
+                ))
+            })
+        });
+        match out {
+            Ok((a, b)) => Ok([a, b]),
+            Err(e) => {
+                let msg = format!("the projection of ({}, {}) on tag `{tag}` failed: {e}", x[0], x[1]);
+                raised = Some(e);
+                Err(voxrs_fem::FemError::InvalidInput(msg))
+            }
+        }
+    });
+    match (out, raised) {
+        (Ok(m), _) => Ok(m),
+        (Err(_), Some(e)) => Err(e),
+        (Err(e), None) => Err(fem_err(e)),
+    }
+}
+
 #[pymethods]
 impl PyMesh {
     /// Builds a mesh from ``nodes`` (n x 2, metres), ``cells`` (m x 3 or m x 4, or
@@ -276,8 +309,62 @@ impl PyMesh {
     /// The straight-sided quadratic mesh (tri3 -> tri6, quad4 -> quad9) on the same
     /// corners: mid nodes at edge midpoints, quad9 centres at the corner mean; corner
     /// indices, regions, tags and node sets kept (see the core's ``Mesh::to_quadratic``).
-    fn to_quadratic(&self, py: Python<'_>) -> PyResult<Self> {
-        let m = self.inner.to_quadratic().map_err(fem_err)?;
+    ///
+    /// ``curved``: a dict ``{tag: project}`` with ``project(x, y) -> (x', y')`` the
+    /// projection onto the curve the tag approximates (a circle of centre ``c`` and
+    /// radius ``r``: ``c + r (p - c)/|p - c|``): the mid nodes of that tag's edges are
+    /// put on the curve and the quad9 centres next to them follow (see
+    /// :meth:`curve_boundary`).
+    #[pyo3(signature = (curved=None))]
+    fn to_quadratic(&self, py: Python<'_>, curved: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let mut m = self.inner.to_quadratic().map_err(fem_err)?;
+        if let Some(d) = curved {
+            for (k, f) in d.iter() {
+                let tag: String = k.extract().map_err(|_| {
+                    InputError::new_err(format!(
+                        "Mesh.to_quadratic: curved: key {k} is not a tag name (str)"
+                    ))
+                })?;
+                m = curve(&m, &tag, &f)?;
+            }
+        }
+        PyMesh::from_mesh(py, m)
+    }
+    /// A new mesh with the mid nodes of the quadratic edges tagged ``tag`` moved to
+    /// ``project(x, y) -> (x', y')`` (the curve the tag approximates) and the centres
+    /// of the quad9 cells on them moved to the transfinite blend of their edges. Raises
+    /// ``MeshError`` naming the cell if one would fold, ``InputError`` if ``project``
+    /// does not return two finite numbers.
+    fn curve_boundary(
+        &self,
+        py: Python<'_>,
+        #[pyo3(from_py_with = crate::convert::text)] tag: String,
+        project: Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let m = curve(&self.inner, &tag, &project)?;
+        PyMesh::from_mesh(py, m)
+    }
+    /// A new mesh with the node coordinates ``nodes`` (shape ``(n_nodes, 2)``) and the
+    /// same cells, tags and node sets; raises ``MeshError`` naming the first cell that
+    /// would be inverted, degenerate or (quadratic cells) folded.
+    fn with_nodes(&self, py: Python<'_>, nodes: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let what = "Mesh.with_nodes: nodes";
+        let a = f64_array(nodes, what)?;
+        check_shape(&a, what, "(n_nodes, 2)", 2, Some(&[2]))?;
+        let a = a
+            .as_array()
+            .into_dimensionality::<Ix2>()
+            .map_err(|e| InputError::new_err(e.to_string()))?;
+        if let Some(bad) = a.iter().position(|v| !v.is_finite()) {
+            return Err(InputError::new_err(format!(
+                "{what}: coordinate {} of node {} is not finite; allowed: finite numbers",
+                bad % 2,
+                bad / 2
+            )));
+        }
+        let pts: Vec<[f64; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+        let mut m = (*self.inner).clone();
+        m.set_nodes(pts).map_err(fem_err)?;
         PyMesh::from_mesh(py, m)
     }
     /// Per-cell quality: array (n_cells, 2) of (edge aspect ratio, minimum angle in degrees).

@@ -753,6 +753,62 @@ impl Mesh {
         Ok(())
     }
 
+    /// The mesh with the mid nodes of the quadratic edges tagged `name` moved to
+    /// `project(mid)` (a projection onto the curved boundary the tag approximates, e.g.
+    /// `c + r (x - c)/|x - c|` for a circle), and the centre of each quad9 cell with
+    /// such an edge moved to the transfinite (Gordon-Hall) blend of its edges,
+    /// `x_c = (sum of mid nodes)/2 - (sum of corners)/4` (the corner mean where no edge
+    /// moved), so the curvature spreads into the cell. Corners stay where they are
+    /// (they should lie on the curve already). Fails if an edge of the tag is not
+    /// quadratic, if `project` fails or gives a non-finite point, or if a cell would
+    /// invert (the error names it; nothing changes).
+    pub fn curve_tag<F>(&self, name: &str, mut project: F) -> Result<Mesh>
+    where
+        F: FnMut([f64; 2]) -> Result<[f64; 2]>,
+    {
+        let edges = self.edges_with_tag(name)?;
+        let mut nodes = self.nodes.clone();
+        let mut touched = Vec::new();
+        for e in &edges {
+            let en = self.edge_nodes(e);
+            if en.len() != 3 {
+                return Err(FemError::InvalidMesh(format!(
+                    "curve_tag: edge ({}, {}) of tag `{name}` belongs to cell {} of kind {:?}, \
+                     not a quadratic cell (call to_quadratic first)",
+                    e.nodes[0], e.nodes[1], e.cell, self.cell_kinds[e.cell]
+                )));
+            }
+            let m = en[2];
+            let x = project(self.nodes[m])?;
+            if !(x[0].is_finite() && x[1].is_finite()) {
+                return Err(FemError::InvalidInput(format!(
+                    "curve_tag: the projection of node {m} at ({}, {}) on tag `{name}` is \
+                     ({}, {}); allowed: finite coordinates",
+                    self.nodes[m][0], self.nodes[m][1], x[0], x[1]
+                )));
+            }
+            nodes[m] = x;
+            touched.push(e.cell);
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        for &c in &touched {
+            if self.cell_kinds[c] == CellKind::Quad9 {
+                let conn = self.cell(c);
+                let mut x = [0.0; 2];
+                for k in 0..4 {
+                    for d in 0..2 {
+                        x[d] += 0.5 * nodes[conn[4 + k]][d] - 0.25 * nodes[conn[k]][d];
+                    }
+                }
+                nodes[conn[8]] = x;
+            }
+        }
+        let mut m = self.clone();
+        m.set_nodes(nodes)?;
+        Ok(m)
+    }
+
     /// Total area of the mesh (sum of cell areas, by the shoelace formula on corners).
     pub fn area(&self) -> f64 {
         (0..self.n_cells()).map(|c| self.cell_area(c)).sum()
