@@ -252,7 +252,51 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
     d.set_item("factorization_s", r.factorization_s)?;
     d.set_item("solve_s", r.solve_s)?;
     d.set_item("total_s", r.total_s)?;
+    d.set_item("residual_floor", r.residual_floor)?;
+    d.set_item("stopped_at_floor", r.stopped_at_floor)?;
     Ok(d)
+}
+
+/// The pressure reference from ``fix_pressure``: ``(node, value)`` or ``((x, y),
+/// value)`` (the node nearest to the point), or None.
+fn parse_fix_pressure(
+    v: Option<&Bound<'_, PyAny>>,
+    mesh: &voxrs_fem::Mesh,
+) -> PyResult<Option<(usize, f64)>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else {
+        return Ok(None);
+    };
+    let usage = "fix_pressure: allowed: (node, value) or ((x, y), value) [Pa], or None";
+    let (at, value): (Bound<'_, PyAny>, Bound<'_, PyAny>) = v
+        .extract()
+        .map_err(|_| InputError::new_err(format!("fix_pressure: got {v}; {usage}")))?;
+    let value = crate::convert::real(&value)?;
+    if !value.is_finite() {
+        return Err(InputError::new_err(format!(
+            "fix_pressure: value {value}; {usage} (finite)"
+        )));
+    }
+    let node = if let Ok(n) = at.extract::<i64>() {
+        usize::try_from(n)
+            .ok()
+            .filter(|&n| n < mesh.n_nodes())
+            .ok_or_else(|| {
+                InputError::new_err(format!(
+                    "fix_pressure: node {n}; allowed: 0 to {}",
+                    mesh.n_nodes() - 1
+                ))
+            })?
+    } else if let Ok((x, y)) = at.extract::<(f64, f64)>() {
+        let d2 = |p: [f64; 2]| (p[0] - x).powi(2) + (p[1] - y).powi(2);
+        (0..mesh.n_nodes())
+            .min_by(|&a, &b| d2(mesh.node(a)).total_cmp(&d2(mesh.node(b))))
+            .unwrap_or(0)
+    } else {
+        return Err(InputError::new_err(format!(
+            "fix_pressure: node or point {at}; {usage}"
+        )));
+    };
+    Ok(Some((node, value)))
 }
 
 /// A flow-only simulation (ALE Navier–Stokes, compressible or incompressible air).
@@ -290,7 +334,16 @@ fn report_dict<'py>(py: Python<'py>, r: &StepReport) -> PyResult<Bound<'py, PyDi
 ///
 /// ``atol`` is the absolute Newton tolerance on the residual norm (default 1e-14);
 /// flows with very small loads (a Poiseuille channel at dp = 0.01 Pa has residuals of
-/// order 1e-5 N/m) need ``atol=0`` to converge to round-off.
+/// order 1e-5 N/m) need ``atol=0`` to converge to round-off. Whatever the
+/// tolerances, Newton stops when the residual reaches its round-off floor,
+/// ``round_off_factor * eps * || |J| |y| ||`` (default factor 10; 0: off; the report
+/// has ``residual_floor`` and ``stopped_at_floor``).
+///
+/// ``fix_pressure``: ``(node, value)`` or ``((x, y), value)`` (the nearest node) fixes
+/// the pressure [Pa] there: for enclosed flows (velocity given on the whole boundary),
+/// whose pressure is otherwise defined only up to a constant.
+///
+/// ``solve_steady()`` solves the steady equations by Newton's method (see there).
 #[pyclass(name = "FlowSimulation", module = "voxrs._core")]
 pub struct PyFlowSimulation {
     inner: FlowSolver,
@@ -299,7 +352,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic".to_string(), xtol=1e-12, predictor="constant_state".to_string(), linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single".to_string(), atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels".to_string(), linearization="newton".to_string()))]
+    #[pyo3(signature = (mesh, conditions, model="compressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic".to_string(), xtol=1e-12, predictor="constant_state".to_string(), linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single".to_string(), atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels".to_string(), linearization="newton".to_string(), fix_pressure=None, round_off_factor=voxrs_fem::newton::ROUND_OFF_FACTOR))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -325,7 +378,10 @@ impl PyFlowSimulation {
         #[pyo3(from_py_with = crate::convert::non_negative)] max_step_cuts: usize,
         #[pyo3(from_py_with = crate::convert::text)] stabilization_velocity: String,
         #[pyo3(from_py_with = crate::convert::text)] linearization: String,
+        fix_pressure: Option<&Bound<'_, PyAny>>,
+        #[pyo3(from_py_with = crate::convert::real)] round_off_factor: f64,
     ) -> PyResult<Self> {
+        let pressure_reference = parse_fix_pressure(fix_pressure, &mesh.inner)?;
         let linearization = Linearization::parse(&linearization).map_err(flow_err)?;
         let stabilization_velocity =
             StabilizationVelocity::parse(&stabilization_velocity).map_err(flow_err)?;
@@ -369,6 +425,8 @@ impl PyFlowSimulation {
             max_step_cuts,
             stabilization_velocity,
             linearization,
+            pressure_reference,
+            round_off_factor,
             ..Default::default()
         };
         let mut bcs = Vec::new();
@@ -399,6 +457,62 @@ impl PyFlowSimulation {
             Ok(last)
         })?;
         report_dict(py, &rep)
+    }
+
+    /// Solves the steady equations on the current mesh at the current time by Newton's
+    /// method from the current state (the GIL is released), and makes the solution
+    /// the current state. The stabilization parameters and the SUPG weight are those of
+    /// the iterate, with their derivative in the Jacobian
+    /// (``consistent_stabilization``, default on: quadratic convergence); a correction
+    /// that makes the residual grow is halved. Converged at ``rtol`` times the initial
+    /// residual, ``atol``, or the round-off floor. Returns a dict: ``iterations``,
+    /// ``residual_history``, ``backtracks``, ``residual_floor``,
+    /// ``stopped_at_floor``, ``total_s``. Raises ``ConvergenceError`` (state
+    /// unchanged) if it does not converge: start closer (a few time steps, or the
+    /// solution at a lower Reynolds number).
+    #[pyo3(signature = (max_iterations=30, rtol=1e-10, atol=0.0, consistent_stabilization=true, max_backtracks=8))]
+    fn solve_steady<'py>(
+        &mut self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::non_negative)] max_iterations: usize,
+        #[pyo3(from_py_with = crate::convert::real)] rtol: f64,
+        #[pyo3(from_py_with = crate::convert::real)] atol: f64,
+        #[pyo3(from_py_with = crate::convert::flag)] consistent_stabilization: bool,
+        #[pyo3(from_py_with = crate::convert::non_negative)] max_backtracks: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let o = voxrs_flow::solver::SteadyOptions {
+            max_iterations,
+            rtol,
+            atol,
+            consistent_stabilization,
+            max_backtracks,
+        };
+        let inner = &mut self.inner;
+        let r = interruptible(py, "the steady solve", || {
+            inner.solve_steady(o).map_err(flow_err)
+        })?;
+        let d = PyDict::new(py);
+        d.set_item("iterations", r.iterations)?;
+        d.set_item("residual_history", r.residual_history)?;
+        d.set_item("backtracks", r.backtracks)?;
+        d.set_item("residual_floor", r.residual_floor)?;
+        d.set_item("stopped_at_floor", r.stopped_at_floor)?;
+        d.set_item("total_s", r.total_s)?;
+        Ok(d)
+    }
+
+    /// Fixes the pressure [Pa] at a node from the next step or solve on:
+    /// ``fix_pressure(node, value)`` or ``fix_pressure((x, y), value)`` (the nearest
+    /// node); ``fix_pressure(None)`` removes it.
+    #[pyo3(signature = (at, value=0.0))]
+    fn fix_pressure(&mut self, py: Python<'_>, at: Bound<'_, PyAny>, value: f64) -> PyResult<()> {
+        let r = if at.is_none() {
+            None
+        } else {
+            let t = pyo3::types::PyTuple::new(py, [at, value.into_pyobject(py)?.into_any()])?;
+            parse_fix_pressure(Some(t.as_any()), self.inner.mesh())?
+        };
+        self.inner.set_pressure_reference(r).map_err(flow_err)
     }
 
     /// Report of the last step (iterations, factorizations, timings in s).
