@@ -130,10 +130,11 @@ def build_mesh(level: int = 1, kind: str = "quad9", curved: bool = True) -> voxr
     return mesh.to_quadratic(curved={"cylinder": on_circle} if curved else None)
 
 
-def run(level: int = 1, kind: str = "quad9", curved: bool = True) -> dict:
-    """Solves the benchmark on ``build_mesh(level, kind)``; returns the drag and lift
-    coefficients, the pressure difference, their relative errors, the unknowns, the
-    Newton iterations and the wall times [s]."""
+def run(level: int = 1, kind: str = "quad9", curved: bool = True, **options) -> dict:
+    """Solves the benchmark on ``build_mesh(level, kind, curved)``; returns the drag
+    and lift coefficients, the pressure difference, their relative errors, the
+    unknowns, the Newton iterations and the wall times [s]. ``options`` go to
+    ``FlowSimulation`` (e.g. ``lsic=0.0`` for a study)."""
     t0 = time.perf_counter()
     mesh = build_mesh(level, kind, curved)
     t_mesh = time.perf_counter() - t0
@@ -149,6 +150,7 @@ def run(level: int = 1, kind: str = "quad9", curved: bool = True) -> dict:
         model="incompressible",
         air={"density_kg_m3": RHO, "viscosity_pa_s": RHO * NU},
         reuse_factorization=False,
+        **options,
     )
     t1 = time.perf_counter()
     rep = sim.solve_steady()

@@ -98,6 +98,8 @@ class FlowSimulation:
         linearization: str = ...,
         fix_pressure: Optional[Tuple[Any, float]] = ...,
         round_off_factor: float = ...,
+        supg_pspg: float = ...,
+        lsic: float = ...,
     ) -> None: ...
     def step(self, n: int = ...) -> Dict[str, Any]: ...
     def solve_steady(

@@ -327,6 +327,15 @@ pub fn flow_rate_line(s: &FlowSolver, a: [f64; 2], b: [f64; 2], n_segments: usiz
 /// Direct integral of the force per unit depth [N/m] that the fluid exerts on the
 /// boundary `tag`: `F = -int (mu grad v · n - p n) ds`, with the gradient of the
 /// adjacent cell (the viscous form the solver uses).
+///
+/// **For wall forces (drag, lift, the load on a structure) use
+/// [`FlowSolver::boundary_forces`] instead** (summed over the nodes for the total): the
+/// consistent reaction of the discrete momentum equation, which converges at twice
+/// the order of this direct integral (the boundary gradient converges at the order of
+/// the velocity's gradient only). Measured: 1.2% low against the consistent force on a
+/// fine linear mesh (issue 14); Poiseuille on Q1 8.806e-6 against 9.9996e-6 N/m
+/// (docs/flow.md); the Re 20 cylinder drag of docs/cfd.md comes from the consistent
+/// forces. This integral is kept as an independent check.
 pub fn traction_integral(s: &FlowSolver, tag: &str) -> Result<[f64; 2]> {
     let mesh = s.mesh();
     let edges = mesh.edges_with_tag(tag).map_err(FlowError::Fem)?;

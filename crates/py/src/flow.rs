@@ -344,6 +344,9 @@ fn parse_fix_pressure(
 /// whose pressure is otherwise defined only up to a constant.
 ///
 /// ``solve_steady()`` solves the steady equations by Newton's method (see there).
+///
+/// ``supg_pspg`` and ``lsic`` scale the stabilization terms (default 1; for studies
+/// only: equal-order elements need PSPG, and the verified numbers are at 1).
 #[pyclass(name = "FlowSimulation", module = "voxrs._core")]
 pub struct PyFlowSimulation {
     inner: FlowSolver,
@@ -352,7 +355,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic".to_string(), xtol=1e-12, predictor="constant_state".to_string(), linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single".to_string(), atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels".to_string(), linearization="newton".to_string(), fix_pressure=None, round_off_factor=voxrs_fem::newton::ROUND_OFF_FACTOR))]
+    #[pyo3(signature = (mesh, conditions, model="compressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic".to_string(), xtol=1e-12, predictor="constant_state".to_string(), linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single".to_string(), atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels".to_string(), linearization="newton".to_string(), fix_pressure=None, round_off_factor=voxrs_fem::newton::ROUND_OFF_FACTOR, supg_pspg=1.0, lsic=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -380,6 +383,8 @@ impl PyFlowSimulation {
         #[pyo3(from_py_with = crate::convert::text)] linearization: String,
         fix_pressure: Option<&Bound<'_, PyAny>>,
         #[pyo3(from_py_with = crate::convert::real)] round_off_factor: f64,
+        #[pyo3(from_py_with = crate::convert::real)] supg_pspg: f64,
+        #[pyo3(from_py_with = crate::convert::real)] lsic: f64,
     ) -> PyResult<Self> {
         let pressure_reference = parse_fix_pressure(fix_pressure, &mesh.inner)?;
         let linearization = Linearization::parse(&linearization).map_err(flow_err)?;
@@ -427,6 +432,8 @@ impl PyFlowSimulation {
             linearization,
             pressure_reference,
             round_off_factor,
+            supg_pspg,
+            lsic,
             ..Default::default()
         };
         let mut bcs = Vec::new();
