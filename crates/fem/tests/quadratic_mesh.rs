@@ -237,3 +237,66 @@ fn neighbours_must_share_mid_nodes_and_be_of_the_same_order() {
         .to_string();
     assert!(e.contains("non-conforming"), "{e}");
 }
+
+/// `curve_tag` (issue 14): the mid nodes of the tag land on the projection, the quad9
+/// centres of the cells on it move to the Gordon-Hall blend, nothing else moves; a
+/// projection that folds a cell, or a linear mesh, is refused.
+#[test]
+fn curve_tag_moves_mid_nodes_onto_the_curve() {
+    // the top side y = 1 of [0, 2] x [0, 1] bent to y = 1 + 0.1 sin(pi x) (through the
+    // corners at x = 0, 1, 2)
+    let curve = |x: [f64; 2]| Ok([x[0], 1.0 + 0.1 * (std::f64::consts::PI * x[0]).sin()]);
+    for kind in [CellKind::Quad4, CellKind::Tri3] {
+        let m = rect(kind, 2, 2).to_quadratic().unwrap();
+        let c = m.curve_tag("top", curve).unwrap();
+        let top = m.tag_nodes("top").unwrap();
+        let mut moved = Vec::new();
+        for n in 0..m.n_nodes() {
+            let (a, b) = (m.node(n), c.node(n));
+            if a != b {
+                moved.push(n);
+            }
+        }
+        for &n in &top {
+            let x = c.node(n);
+            assert!(
+                (x[1] - curve(x).unwrap()[1]).abs() < 1e-15,
+                "{kind:?} node {n}"
+            );
+        }
+        for c_ in 0..c.n_cells() {
+            if c.cell_kind(c_) == CellKind::Quad9 {
+                let conn = c.cell(c_);
+                let mut x = [0.0; 2];
+                for k in 0..4 {
+                    for d in 0..2 {
+                        x[d] += 0.5 * c.node(conn[4 + k])[d] - 0.25 * c.node(conn[k])[d];
+                    }
+                }
+                let xc = c.node(conn[8]);
+                assert!((x[0] - xc[0]).abs() < 1e-15 && (x[1] - xc[1]).abs() < 1e-15);
+            }
+        }
+        // only the two top mid nodes and (quads) the two top cells' centres moved
+        let expect = if kind == CellKind::Quad4 { 4 } else { 2 };
+        assert_eq!(moved.len(), expect, "{kind:?}: {moved:?}");
+        // a projection that pushes the mid nodes through the cells is refused
+        let e = m
+            .curve_tag("top", |x| Ok([x[0], x[1] - 0.9]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cell"), "{e}");
+    }
+    let e = rect(CellKind::Quad4, 2, 2)
+        .curve_tag("top", curve)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a quadratic cell"), "{e}");
+    let e = rect(CellKind::Quad4, 2, 2)
+        .to_quadratic()
+        .unwrap()
+        .curve_tag("top", |_| Ok([f64::NAN, 0.0]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("finite"), "{e}");
+}
