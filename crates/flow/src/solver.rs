@@ -663,6 +663,9 @@ pub struct FlowSolver {
     steady: bool,
     /// With `steady`: add the derivative of tau and the SUPG weight to the Jacobian.
     steady_consistent: bool,
+    /// Double-precision factors of the steady solve when the step's factors are in
+    /// single precision (built on first use).
+    steady_lu: Option<AnyLu>,
 }
 
 /// Coordinate of each unknown's node along the principal axis of the node cloud
@@ -828,6 +831,7 @@ impl FlowSolver {
             floor_work: Vec::new(),
             steady: false,
             steady_consistent: false,
+            steady_lu: None,
             mesh,
         };
         s.rebuild_dirichlet()?;
@@ -2098,14 +2102,32 @@ impl FlowSolver {
             }
             let pattern = self.assembler.pattern().clone();
             self.dirichlet.apply(&pattern, &mut self.jac, None, None);
-            if let Err(e) = self.lu.factorize(&self.jac) {
+            // Newton's corrections in double precision (the factors of the modified
+            // Newton and GMRES modes may be single: too coarse for a full Newton step).
+            let single = self.opts.effective_linear_solver() != LinearSolverMode::Direct
+                && self.opts.factor_precision != FactorPrecision::Double;
+            if single && self.steady_lu.is_none() {
+                let key = self
+                    .opts
+                    .split_factorization
+                    .then(|| principal_axis_key(self.mesh.nodes(), 3));
+                self.steady_lu = Some(
+                    AnyLu::new(pattern.clone(), FactorPrecision::Double, key.as_deref())
+                        .map_err(fem)?,
+                );
+            }
+            let lu = match (&mut self.steady_lu, single) {
+                (Some(lu), true) => lu,
+                _ => &mut self.lu,
+            };
+            if let Err(e) = lu.factorize(&self.jac) {
                 failure = format!("iteration {}: {e}", rep.iterations);
                 break;
             }
             for (d, r) in self.dy.iter_mut().zip(&self.res) {
                 *d = -r;
             }
-            self.lu.solve_in_place(&mut self.dy).map_err(fem)?;
+            lu.solve_in_place(&mut self.dy).map_err(fem)?;
             self.dirichlet.zero_constrained(&mut self.dy);
             for (y, d) in self.y.iter_mut().zip(&self.dy) {
                 *y += d;

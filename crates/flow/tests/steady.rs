@@ -128,3 +128,34 @@ fn steady_poiseuille_is_exact_on_quadratic_cells() {
     assert!(err < 1e-10 * umax);
     assert!(rep.iterations <= 4);
 }
+
+/// With the step's factors in single precision (GMRES or modified-Newton modes) the
+/// steady solve factors in double precision: the same iterations and solution as with
+/// the direct mode.
+#[test]
+fn steady_solve_with_single_precision_step_factors() {
+    let (mesh, mut opts, bcs) = cavity(12, CellKind::Quad9, 100.0);
+    opts.pressure_reference = Some((0, 0.0));
+    let mut a = FlowSolver::new(mesh.clone(), opts, bcs.clone()).unwrap();
+    let ra = a.solve_steady(SteadyOptions::default()).unwrap();
+    for mode in [
+        voxrs_flow::solver::LinearSolverMode::GmresStaleLu,
+        voxrs_flow::solver::LinearSolverMode::ModifiedNewton,
+    ] {
+        opts.linear_solver = mode;
+        opts.factor_precision = voxrs_fem::FactorPrecision::Single;
+        let mut b = FlowSolver::new(mesh.clone(), opts, bcs.clone()).unwrap();
+        let rb = b.solve_steady(SteadyOptions::default()).unwrap();
+        let (dv, vmax) = max_diff(a.state(), b.state(), 0);
+        println!(
+            "{mode:?}: {} iterations against {}; velocity difference {:.2e}",
+            rb.iterations,
+            ra.iterations,
+            dv / vmax
+        );
+        assert_eq!(rb.iterations, ra.iterations);
+        assert!(dv < 1e-12 * vmax);
+        // and the time steps after it still run
+        b.step().unwrap();
+    }
+}
