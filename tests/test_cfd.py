@@ -81,6 +81,12 @@ def test_fix_pressure_sets_the_level_and_rejects_bad_input():
     for bad in [(mesh.n_nodes, 0.0), ("a", 0.0), (0, float("nan")), 3]:
         with pytest.raises(voxrs.InputError, match="fix_pressure"):
             cavity(fix_pressure=bad)
+    with pytest.raises(voxrs.InputError):
+        sim.fix_pressure(0, "high")
+    with pytest.raises(voxrs.InputError, match="fix_pressure"):
+        sim.fix_pressure(-1, 0.0)
+    sim.fix_pressure(None)  # removed: the level is free again (a time step still runs)
+    sim.step()
 
 
 def test_steady_solve_failure_raises_and_keeps_the_state():

@@ -512,7 +512,12 @@ impl PyFlowSimulation {
     /// ``fix_pressure(node, value)`` or ``fix_pressure((x, y), value)`` (the nearest
     /// node); ``fix_pressure(None)`` removes it.
     #[pyo3(signature = (at, value=0.0))]
-    fn fix_pressure(&mut self, py: Python<'_>, at: Bound<'_, PyAny>, value: f64) -> PyResult<()> {
+    fn fix_pressure(
+        &mut self,
+        py: Python<'_>,
+        at: Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] value: f64,
+    ) -> PyResult<()> {
         let r = if at.is_none() {
             None
         } else {
