@@ -2013,7 +2013,9 @@ impl FlowSolver {
     /// (central differences per cell), so Newton converges quadratically (to the
     /// accuracy of the differences). A correction that makes the residual grow is
     /// halved (up to `max_backtracks` times). The time-dependent steps are unchanged.
-    /// On failure the state is left as it was.
+    /// On failure the state is left as it was. Node positions given by
+    /// [`FlowSolver::set_next_coordinates`] and not yet stepped to are dropped (the
+    /// solve is on the current mesh); set them again before the next step.
     pub fn solve_steady(&mut self, o: SteadyOptions) -> Result<SteadyReport> {
         let t_start = Instant::now();
         let bad = |field: &'static str, v: String, allowed: &str| FlowError::InvalidParameter {
