@@ -109,7 +109,15 @@ def test_curved_to_quadratic_puts_the_mid_nodes_on_the_circle():
     d = np.hypot(straight.nodes[nodes, 0] - cx, straight.nodes[nodes, 1] - cy)
     assert d.min() < cylinder_re20.R * (1 - 1e-3)
     # the quad9 centres of the cells on the cylinder moved with them (Gordon-Hall)
-    assert not np.allclose(mesh.nodes, straight.nodes)
+    # the area of the fluid (isoparametric det J): the hole's area error falls as h^4
+    # when curved, h^2 on chords (measured 4.9e-5, 3.1e-6, 1.9e-7 at levels 1, 2, 4
+    # against 2.6e-2, 6.4e-3, 1.6e-3)
+    hole = np.pi * cylinder_re20.R**2
+    exact = cylinder_re20.L * cylinder_re20.H - hole
+    e1 = abs(mesh.area() - exact) / hole
+    e2 = abs(cylinder_re20.build_mesh(2, "quad9").area() - exact) / hole
+    assert e2 < e1 / 12 and e1 < 1e-4
+    assert abs(straight.area() - exact) / hole > 1e-2
 
 
 def test_curving_refuses_folded_cells_and_bad_projections():
