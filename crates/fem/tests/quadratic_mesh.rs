@@ -269,8 +269,9 @@ fn curve_tag_moves_mid_nodes_onto_the_curve() {
                 let conn = c.cell(c_);
                 let mut x = [0.0; 2];
                 for k in 0..4 {
-                    for d in 0..2 {
-                        x[d] += 0.5 * c.node(conn[4 + k])[d] - 0.25 * c.node(conn[k])[d];
+                    let (m, e) = (c.node(conn[4 + k]), c.node(conn[k]));
+                    for (d, xd) in x.iter_mut().enumerate() {
+                        *xd += 0.5 * m[d] - 0.25 * e[d];
                     }
                 }
                 let xc = c.node(conn[8]);
