@@ -14,7 +14,15 @@
 //! projects (`0 <= xi <= 1`) and that face it (slave and master normals opposed),
 //! the one with the smallest `|g|` (segments take nodes up to 5% of their length
 //! beyond their ends with a force that fades out there, so that no force jumps at
-//! a free end or a convex corner).
+//! a free end or a convex corner); a node that still projects within the segment of
+//! its committed state (to 0.1% of its length) keeps it, so that a node on a master
+//! node does not flip between its two segments with round-off.
+//!
+//! **Time steps.** The first Newton iterate of a step, at the constant-velocity
+//! predictor, takes each element closed at the committed state linearized there
+//! ([`SolidContribution::add_force_predicted`]): at the predictor, surfaces in
+//! contact have moved by `dt` times their relative velocity, much more than a
+//! penalty penetration, and the active set seen there is noise.
 //!
 //! **Penalty and tolerance from the model.** For each surface, `k = mean over its
 //! segments of E* / h` with `E* = E / (1 - nu^2)` (plane strain) of the cell behind
@@ -47,6 +55,11 @@ use voxrs_fem::FemError;
 /// out of contact when it moves by a round-off, and its force would jump between
 /// Newton iterates (which then cycle).
 const XI_MARGIN: f64 = 0.05;
+
+/// How far beyond its ends [fraction of its length] a node still counts as projecting
+/// within the master segment of its committed state, which then keeps it (the tolerance
+/// of [`NodeEval::in_segment`]).
+const XI_KEEP: f64 = 1e-3;
 
 /// Options of a contact pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -251,6 +264,8 @@ struct NodeState {
     /// Projection point at the last commit (rigid master).
     prev_point: Option<[f64; 2]>,
     traction_pa: f64,
+    /// Closed at the last commit.
+    closed: bool,
 }
 
 /// Per slave node: the last evaluation.
@@ -268,7 +283,7 @@ impl NodeEval {
     /// (a node on a master node, at `xi` = 1 of one segment and 0 of the next, must
     /// not flip in and out with round-off).
     fn in_segment(&self) -> bool {
-        self.segment.is_none() || (-1e-3..=1.0 + 1e-3).contains(&self.out.xi)
+        self.segment.is_none() || (-XI_KEEP..=1.0 + XI_KEEP).contains(&self.out.xi)
     }
 }
 
@@ -512,15 +527,21 @@ impl ContactPair {
 
     /// Evaluates all passes at `u`: fills `eval`, the side resultants and, if given,
     /// adds `-F` to `force` and `-dF/du` to `tangent`.
+    ///
+    /// With `reference` (the displacement of the committed state), the element of each
+    /// node closed there is its committed one (the same master segment) linearized
+    /// about `reference`: force `F(x_ref) + dF/dx(x_ref) (x - x_ref)`, tangent
+    /// `dF/dx(x_ref)` (see [`SolidContribution::add_force_predicted`]).
     fn evaluate(
         &mut self,
         model: &SolidModel,
         u: &[f64],
+        reference: Option<&[f64]>,
         mut force: Option<&mut [f64]>,
         mut tangent: Option<&mut [f64]>,
     ) -> Result<()> {
         let n_dofs = model.n_dofs();
-        if u.len() != n_dofs {
+        if u.len() != n_dofs || reference.is_some_and(|r| r.len() != n_dofs) {
             return Err(ContactError::InvalidInput(format!(
                 "displacement of length {} for a model with {n_dofs} dofs",
                 u.len()
@@ -530,6 +551,11 @@ impl ContactPair {
         let x = |n: usize| {
             let p = mesh.node(n);
             [p[0] + u[2 * n], p[1] + u[2 * n + 1]]
+        };
+        let u_ref = reference.unwrap_or(u);
+        let x_ref = |n: usize| {
+            let p = mesh.node(n);
+            [p[0] + u_ref[2 * n], p[1] + u_ref[2 * n + 1]]
         };
         let pattern = model.pattern().clone();
         let mu = self.options.friction_coefficient;
@@ -584,6 +610,7 @@ impl ContactPair {
                     }
                     Some(m) => {
                         let ms = &self.sides[m];
+                        let committed = self.passes[pi].state[k].prev_segment.map(|(s, _)| s);
                         let mut best: Option<(usize, f64)> = None;
                         for s in self.grid.candidates(xs) {
                             let (a, b) = self.ends[s];
@@ -606,6 +633,18 @@ impl ContactPair {
                             if g.abs() > self.radius_m {
                                 continue;
                             }
+                            // The segment of the committed state keeps the node while
+                            // it projects within it: a node on a master node (matching
+                            // meshes, the mirrored folds) would otherwise flip between
+                            // the two segments with round-off, from one Newton iterate
+                            // to the next, and its friction slip would be measured from
+                            // a point of another segment, held fixed (an inconsistent
+                            // tangent: Newton then converged linearly, by a factor of
+                            // about 0.45 an iteration, in the fold transient).
+                            if committed == Some(s) && (-XI_KEEP..=1.0 + XI_KEEP).contains(&xi) {
+                                best = Some((s, g));
+                                break;
+                            }
                             let closer = match best {
                                 None => true,
                                 Some((_, gb)) => g.abs() < gb.abs(),
@@ -622,9 +661,27 @@ impl ContactPair {
                 };
                 let pass = &self.passes[pi];
                 let st = pass.state[k];
-                let Some((seg, x1, x2)) = found else {
-                    self.passes[pi].eval[k] = NodeEval::default();
-                    continue;
+                // closed at the committed state: its element there, linearized
+                // (positions at the reference, and the current ones of the same nodes)
+                let linearized = match (reference.is_some() && st.closed, master) {
+                    (false, _) => None,
+                    (true, Some(m)) => st.prev_segment.map(|(ps, _)| {
+                        let [a, b] = self.sides[m].segments[ps];
+                        (Some(ps), x_ref(node), x_ref(a), x_ref(b), [x(a), x(b)])
+                    }),
+                    (true, None) => self.rigid.as_ref().map(|r| {
+                        let tau = [-r.normal[1], r.normal[0]];
+                        let x2 = [r.point_m[0] + tau[0], r.point_m[1] + tau[1]];
+                        (None, x_ref(node), r.point_m, x2, [r.point_m, x2])
+                    }),
+                };
+                let (seg, xs_eval, x1, x2, masters_now) = match (linearized, found) {
+                    (Some(l), _) => l,
+                    (None, Some((seg, x1, x2))) => (seg, xs, x1, x2, [x1, x2]),
+                    (None, None) => {
+                        self.passes[pi].eval[k] = NodeEval::default();
+                        continue;
+                    }
                 };
                 let prev = match (seg, st.prev_segment, st.prev_point) {
                     (None, _, Some(p)) => PrevPoint::Fixed(p),
@@ -650,9 +707,20 @@ impl ContactPair {
                     t_prev_pa: st.traction_pa,
                     margin: if master.is_some() { XI_MARGIN } else { 0.0 },
                 };
-                let xk = [xs[0], xs[1], x1[0], x1[1], x2[0], x2[1]];
+                let xk = [xs_eval[0], xs_eval[1], x1[0], x1[1], x2[0], x2[1]];
                 let mut jac = [[0.0; 6]; 6];
-                let out = node_segment(xk, &params, tangent.as_ref().map(|_| &mut jac));
+                let want_jac = tangent.is_some() || linearized.is_some();
+                let out = node_segment(xk, &params, want_jac.then_some(&mut jac));
+                let mut f6 = out.force;
+                if linearized.is_some() {
+                    let [m1, m2] = masters_now;
+                    let now = [xs[0], xs[1], m1[0], m1[1], m2[0], m2[1]];
+                    for i in 0..6 {
+                        for j in 0..6 {
+                            f6[i] += jac[i][j] * (now[j] - xk[j]);
+                        }
+                    }
+                }
                 let xi = out.xi;
                 let point = [x1[0] + xi * (x2[0] - x1[0]), x1[1] + xi * (x2[1] - x1[1])];
                 self.passes[pi].eval[k] = NodeEval {
@@ -672,13 +740,13 @@ impl ContactPair {
                     let [a, b] = self.sides[m].segments[s];
                     dofs[2..].copy_from_slice(&[2 * a, 2 * a + 1, 2 * b, 2 * b + 1]);
                     let fs = &mut self.side_force[m];
-                    fs[0] += out.force[2] + out.force[4];
-                    fs[1] += out.force[3] + out.force[5];
+                    fs[0] += f6[2] + f6[4];
+                    fs[1] += f6[3] + f6[5];
                     for (j, nd) in [a, b].into_iter().enumerate() {
                         if let Ok(km) = self.sides[m].nodes.binary_search(&nd) {
                             let f = &mut self.node_force[m][km];
-                            f[0] += out.force[2 + 2 * j];
-                            f[1] += out.force[3 + 2 * j];
+                            f[0] += f6[2 + 2 * j];
+                            f[1] += f6[3 + 2 * j];
                             let ms = &mut self.node_master_status[m][km];
                             if *ms != ContactStatus::Slip {
                                 *ms = out.status;
@@ -687,15 +755,15 @@ impl ContactPair {
                     }
                 }
                 let fs = &mut self.side_force[slave];
-                fs[0] += out.force[0];
-                fs[1] += out.force[1];
+                fs[0] += f6[0];
+                fs[1] += f6[1];
                 let f = &mut self.node_force[slave][k];
-                f[0] += out.force[0];
-                f[1] += out.force[1];
+                f[0] += f6[0];
+                f[1] += f6[1];
                 let nk = if master.is_some() { 6 } else { 2 };
                 if let Some(f) = force.as_deref_mut() {
                     for i in 0..nk {
-                        f[dofs[i]] -= out.force[i];
+                        f[dofs[i]] -= f6[i];
                     }
                 }
                 if let Some(t) = tangent.as_deref_mut() {
@@ -850,12 +918,24 @@ impl SolidContribution for ContactPair {
         force: &mut [f64],
         tangent: Option<&mut [f64]>,
     ) -> voxrs_fem::Result<()> {
-        self.evaluate(model, u, Some(force), tangent)
+        self.evaluate(model, u, None, Some(force), tangent)
+            .map_err(FemError::from)
+    }
+
+    fn add_force_predicted(
+        &mut self,
+        model: &SolidModel,
+        u_committed: &[f64],
+        u: &[f64],
+        force: &mut [f64],
+        tangent: Option<&mut [f64]>,
+    ) -> voxrs_fem::Result<()> {
+        self.evaluate(model, u, Some(u_committed), Some(force), tangent)
             .map_err(FemError::from)
     }
 
     fn augment(&mut self, model: &SolidModel, u: &[f64], dt_s: f64) -> voxrs_fem::Result<bool> {
-        self.evaluate(model, u, None, None)?;
+        self.evaluate(model, u, None, None, None)?;
         if dt_s > 0.0 && !self.options.augment_in_time_steps {
             return Ok(true);
         }
@@ -897,7 +977,7 @@ impl SolidContribution for ContactPair {
     }
 
     fn commit(&mut self, model: &SolidModel, u: &[f64], dt_s: f64) -> voxrs_fem::Result<()> {
-        self.evaluate(model, u, None, None)?;
+        self.evaluate(model, u, None, None, None)?;
         let eps_t = self.eps_t;
         let mut work = 0.0;
         for p in &mut self.passes {
@@ -910,6 +990,7 @@ impl SolidContribution for ContactPair {
                     work += p.weight * ss.tributary_m[k] * (-e.out.traction_pa * dgp);
                 }
                 st.traction_pa = if closed { e.out.traction_pa } else { 0.0 };
+                st.closed = closed;
                 // A static load step starts from the last multipliers (fewer updates).
                 // A time step starts from none: a multiplier carried into a step in
                 // which the bodies separate pushes them on until g = lambda / eps_N,

@@ -42,6 +42,25 @@ pub trait SolidContribution: Send + Sync {
         tangent: Option<&mut [f64]>,
     ) -> Result<()>;
 
+    /// The first Newton iterate of a time step, at a predictor `u` of the step that
+    /// started from the committed state `u_committed`: adds the force and tangent as
+    /// [`SolidContribution::add_force`] does (the default). A contribution with an
+    /// active set that the predictor does not resolve (a penalty contact, whose
+    /// surfaces move by `dt` times their relative velocity at the predictor, more than
+    /// their penetration) may instead linearize its committed state about
+    /// `u_committed` here, so that the first Newton correction is built on it.
+    fn add_force_predicted(
+        &mut self,
+        model: &SolidModel,
+        u_committed: &[f64],
+        u: &[f64],
+        force: &mut [f64],
+        tangent: Option<&mut [f64]>,
+    ) -> Result<()> {
+        let _ = u_committed;
+        self.add_force(model, u, force, tangent)
+    }
+
     /// Called at a converged `u`: returns `true` if the contribution accepts it,
     /// `false` if it changed its own parameters (multipliers) so that Newton must
     /// solve again. It must return an error rather than `false` forever. `dt_s` is

@@ -27,7 +27,10 @@
 //! contact force weighted like `g` would act on (`-alpha f_c(u_n)`) through the step
 //! after the bodies separate and push them apart with energy they never had.
 //! After Newton converges each contribution is asked to `augment` (Newton solves
-//! again while one updates its multipliers) and then to `commit` the step.
+//! again while one updates its multipliers) and then to `commit` the step. In the
+//! first iterate from the predictor the contributions are evaluated by
+//! [`super::SolidContribution::add_force_predicted`], where a contact linearizes its
+//! committed state ([`HhtOptions::contribution_predictor`]).
 
 // Index loops over several same-length vectors at once.
 #![allow(clippy::needless_range_loop)]
@@ -52,6 +55,16 @@ pub struct HhtOptions {
     /// 11 272 unknowns, 43.6 against 33.4 ms a factorization on 2 cores
     /// (`crates/coupling/examples/solid_cost.rs`); the assembly stays parallel.
     pub parallel_factorization: bool,
+    /// In the first Newton iterate from the constant-velocity predictor, evaluate the
+    /// extra contributions by [`SolidContribution::add_force_predicted`] (default
+    /// `true`; `false`: by `add_force`, at the predictor like any iterate). A contact
+    /// pair there linearizes the elements closed at `u_n` about `u_n`: at the
+    /// predictor, surfaces in contact have moved apart or into each other by `dt` times
+    /// their relative velocity, which exceeds the penetration of a penalty contact by
+    /// orders of magnitude, so the active set seen there is noise (in the fold
+    /// transient all 64 closed nodes were open at the predictor of one step in three),
+    /// and the first Newton correction, built on it, gained little.
+    pub contribution_predictor: bool,
 }
 
 impl HhtOptions {
@@ -62,6 +75,7 @@ impl HhtOptions {
             dt_s,
             newton: NewtonOptions::default(),
             parallel_factorization: false,
+            contribution_predictor: true,
         }
     }
     /// Newmark `(gamma, beta)` of this alpha.
@@ -175,6 +189,9 @@ struct HhtSystem<'a> {
     c1: f64,
     c2: f64,
     damped: bool,
+    /// The next evaluation is the first iterate from the constant-velocity predictor:
+    /// the contributions are asked for `add_force_predicted` (cleared by it).
+    predicted: bool,
 }
 
 impl NonlinearSystem for HhtSystem<'_> {
@@ -211,13 +228,19 @@ impl NonlinearSystem for HhtSystem<'_> {
         }
         if !self.contributions.is_empty() {
             w.fc.iter_mut().for_each(|v| *v = 0.0);
-            super::contribution::add_all(
-                self.contributions,
-                self.model,
-                x,
-                &mut w.fc,
-                jac.as_deref_mut(),
-            )?;
+            if std::mem::take(&mut self.predicted) {
+                for c in self.contributions.iter_mut() {
+                    c.add_force_predicted(self.model, &s.u, x, &mut w.fc, jac.as_deref_mut())?;
+                }
+            } else {
+                super::contribution::add_all(
+                    self.contributions,
+                    self.model,
+                    x,
+                    &mut w.fc,
+                    jac.as_deref_mut(),
+                )?;
+            }
             for i in 0..x.len() {
                 r[i] += w.fc[i];
             }
@@ -374,6 +397,7 @@ impl HhtIntegrator {
                     c1: 1.0 / (beta * dt),
                     c2: 0.5 / beta - 1.0,
                     damped,
+                    predicted: predictor && solves == 0 && self.options.contribution_predictor,
                 };
                 let rep = self.newton.solve(&mut sys, &mut self.x);
                 let Ok(rep) = rep else { break rep };
