@@ -1,7 +1,9 @@
 """Benchmark of contact in the fold transient: the mean wall time of an HHT-alpha step
 (dt = 1e-4 s, the paper's) of both [i:] folds of the shipped case, with and without the
 medial contact pair, from the pre-adducted state under a constant subglottal-like
-pressure on the fold surfaces. Writes ``benchmarks/results/bench_contact.json``.
+pressure on the fold surfaces. The steps of the two are timed in turn (one of each),
+so that a load drifting over the run weighs on both alike. Writes
+``benchmarks/results/bench_contact.json``.
 
     python benchmarks/bench_contact.py [--steps 40]
 """
@@ -50,13 +52,17 @@ def fold_model(case):
     return model, cfg
 
 
-def timed_steps(tr, n):
-    iters, times = [], []
+def timed_interleaved(transients, n):
+    """Times ``n`` steps of each transient, one step of each in turn, so that a load
+    that drifts over the run (a machine shared with other builds) weighs on all alike."""
+    iters = [[] for _ in transients]
+    times = [[] for _ in transients]
     for _ in range(n):
-        t0 = time.perf_counter()
-        rep = tr.step()
-        times.append(time.perf_counter() - t0)
-        iters.append(rep["newton_iterations"])
+        for k, tr in enumerate(transients):
+            t0 = time.perf_counter()
+            rep = tr.step()
+            times[k].append(time.perf_counter() - t0)
+            iters[k].append(rep["newton_iterations"])
     return times, iters
 
 
@@ -85,15 +91,19 @@ def main() -> None:
     # settle the pair on the pre-adducted state (its multipliers and friction history)
     contact.static_solve(model, [pair])
     dt = cfg["time"]["step_s"]
-    results = {}
-    for label, pairs in (("without_contact", []), ("with_contact", [pair])):
+    cases = (("without_contact", []), ("with_contact", [pair]))
+    transients = []
+    for _, pairs in cases:
         tr = (
             contact.transient(model, pairs, dt=dt, alpha=-0.05)
             if pairs
             else model.transient(dt=dt, alpha=-0.05)
         )
         tr.step()  # the first step pays the symbolic factorization
-        times, iters = timed_steps(tr, args.steps)
+        transients.append(tr)
+    all_times, all_iters = timed_interleaved(transients, args.steps)
+    results = {}
+    for (label, pairs), tr, times, iters in zip(cases, transients, all_times, all_iters):
         entry = {
             "mean_step_s": float(np.mean(times)),
             "median_step_s": float(np.median(times)),
@@ -105,6 +115,7 @@ def main() -> None:
             entry["fold_surface_elements_in_contact_at_end"] = r["surfaces"][0]["contact_elements"]
             entry["max_penetration_m"] = r["max_penetration_m"]
         results[label] = entry
+    ratios = np.asarray(all_times[1]) / np.asarray(all_times[0])
     w, c = results["without_contact"], results["with_contact"]
     out = {
         "benchmark": "fold transient step with/without medial contact (HHT alpha -0.05)",
@@ -116,6 +127,8 @@ def main() -> None:
         "preadduction_newton_iterations": pre["newton_iterations"],
         **results,
         "extra_step_time_fraction": c["mean_step_s"] / w["mean_step_s"] - 1.0,
+        "extra_step_time_fraction_median": c["median_step_s"] / w["median_step_s"] - 1.0,
+        "step_time_ratio_of_neighbouring_steps_median": float(np.median(ratios)),
         "extra_time_per_newton_iteration_fraction": c["mean_time_per_newton_iteration_s"]
         / w["mean_time_per_newton_iteration_s"]
         - 1.0,
