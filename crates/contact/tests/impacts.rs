@@ -1,7 +1,8 @@
 //! Dynamics: two elastic blocks, each clamped at its far face, thrown at each other
 //! and colliding once per period under HHT-alpha, for more than 100 impacts. At
-//! every step the penetration stays within the augmented-Lagrangian tolerance and
-//! Newton converges; the energy change over each impact is reported.
+//! every step Newton converges and the penetration stays within a bound stated
+//! before the run (from the initial energy and the penalty); the energy change over
+//! each impact stays within the error bound of the steps in which nodes open.
 
 mod common;
 use common::*;
@@ -15,11 +16,58 @@ fn pair_of(it: &HhtIntegrator) -> &ContactPair {
         .unwrap()
 }
 
-/// Runs the colliding blocks with HHT `alpha` and friction `mu`; returns
-/// (impacts, largest relative energy change over an impact (positive = gain),
-/// Newton iterations per step (max, mean), solves per step (max), the relative
-/// energy change of each impact followed by the final energy [J/m]).
-fn collide(alpha: f64, mu: f64, steps: usize) -> (usize, f64, (usize, f64), usize, Vec<f64>) {
+/// Reference tributary length of each node of each surface of `pair`'s results [m].
+fn tributaries(it: &HhtIntegrator) -> Vec<Vec<f64>> {
+    let mesh = it.model().mesh();
+    pair_of(it)
+        .results()
+        .surfaces
+        .iter()
+        .map(|s| {
+            let mut t = vec![0.0; s.nodes.len()];
+            for seg in &s.segments {
+                let (a, b) = (mesh.node(seg[0]), mesh.node(seg[1]));
+                let l = (b[0] - a[0]).hypot(b[1] - a[1]);
+                for n in seg {
+                    t[s.nodes.binary_search(n).unwrap()] += 0.5 * l;
+                }
+            }
+            t
+        })
+        .collect()
+}
+
+/// What a run of the colliding blocks measures.
+struct Run {
+    impacts: usize,
+    /// Relative energy change over each impact (positive = gain).
+    per_impact: Vec<f64>,
+    /// The a-priori bound of each impact's gain, relative to its energy before.
+    gain_bound: Vec<f64>,
+    energy_end: f64,
+    max_iterations: usize,
+    mean_iterations: f64,
+    max_solves: usize,
+    max_penetration_m: f64,
+    /// The penetration bound from the initial energy [m].
+    penetration_bound_m: f64,
+}
+
+/// Runs the colliding blocks with HHT `alpha` and friction `mu` for `steps` steps.
+///
+/// In time steps the contact is the penalty alone (`lambda = 0`): a slave node is
+/// closed where its gap `g < 0`, and its pass stores the energy `eps_N W g^2 / 2`
+/// (`W` = half its tributary length). The penalty energy `Pi` cannot exceed the
+/// energy the blocks had before the impact, `E_b`, as long as the step does not gain
+/// energy: so no node penetrates beyond `sqrt(2 E_0 / (eps_N W_min))` (`E_0` the
+/// initial energy, `W_min` the smallest weight), the tolerance stated before the run,
+/// and at every closed step `Pi <= E_b` is checked too. The energy gained over an
+/// impact is bounded by the error of the steps in which nodes open: with the contact
+/// force in full at `t_{n+1}`, Newmark's update releases `(1 - gamma) F_n` times the
+/// opening displacement, `eps_N W |g_n| (|g_n| + g_{n+1}) (1 - gamma)`, against the
+/// stored `eps_N W g_n^2 / 2`, a gain of at most `eps_N W |g_n| g_{n+1} / 2` per node
+/// for `gamma >= 1/2` (the trapezoidal rule's; HHT's dissipation only lowers it).
+fn collide(alpha: f64, mu: f64, steps: usize) -> Run {
     let gap = 0.002;
     let mesh = two_blocks(4, 5, 4, 1.0, 1.0, gap);
     let mat = SolidMaterial::undamped(MaterialModel::StVenantKirchhoff, 1e4, 0.3, 1000.0).unwrap();
@@ -30,15 +78,15 @@ fn collide(alpha: f64, mu: f64, steps: usize) -> (usize, f64, (usize, f64), usiz
     // into corner-on-corner impacts
     m.fix("low_left", &[0]).unwrap();
     m.fix("low_right", &[0]).unwrap();
-    // in time steps the contact is the default penalty alone (no multiplier
-    // updates); the corners, which strike first, penetrate most: the tolerance is
-    // 2.5% of the cell depth (6.25 mm; measured: up to 5.5 mm)
-    let opts = ContactOptions {
-        gap_tolerance_m: Some(6.25e-3),
-        ..ContactOptions::with_friction(mu)
-    };
-    let pair = ContactPair::surfaces(&m, "low_top", "up_bottom", opts).unwrap();
-    let tol = pair.gap_tolerance_m();
+    // the default options: in time steps the contact is the penalty alone
+    let pair = ContactPair::surfaces(
+        &m,
+        "low_top",
+        "up_bottom",
+        ContactOptions::with_friction(mu),
+    )
+    .unwrap();
+    let eps_n = pair.normal_penalty_pa_m();
     // velocities towards each other, growing linearly from the clamps (0.2 m/s at the faces)
     let mut s0 = SolidState::zeros(m.n_dofs());
     for n in 0..m.mesh().n_nodes() {
@@ -58,12 +106,23 @@ fn collide(alpha: f64, mu: f64, steps: usize) -> (usize, f64, (usize, f64), usiz
         let (k, w) = it.energies().unwrap();
         k + w
     };
-    let (mut impacts, mut worst, mut max_its, mut sum_its, mut max_solves) =
-        (0, f64::NEG_INFINITY, 0, 0, 0);
+    let weights: Vec<Vec<f64>> = tributaries(&it)
+        .into_iter()
+        .map(|t| t.into_iter().map(|l| 0.5 * l).collect())
+        .collect();
+    let w_min = weights
+        .iter()
+        .flatten()
+        .fold(f64::INFINITY, |a, &b| a.min(b));
+    let e0 = energy(&mut it);
+    let penetration_bound_m = (2.0 * e0 / (eps_n * w_min)).sqrt();
+    let (mut impacts, mut max_its, mut sum_its, mut max_solves) = (0, 0, 0, 0);
     let mut was_closed = false;
     let mut max_pen: f64 = 0.0;
-    let mut e_before = energy(&mut it);
-    let mut per_impact = Vec::new();
+    let mut e_before = e0;
+    let (mut per_impact, mut gain_bound) = (Vec::new(), Vec::new());
+    let mut opening_error = 0.0;
+    let mut gaps_prev: Vec<Vec<f64>> = weights.iter().map(|w| vec![f64::NAN; w.len()]).collect();
     for _ in 0..steps {
         let rep = it
             .step()
@@ -74,10 +133,24 @@ fn collide(alpha: f64, mu: f64, steps: usize) -> (usize, f64, (usize, f64), usiz
         let r = pair_of(&it).results();
         max_pen = max_pen.max(r.max_penetration_m);
         assert!(
-            r.max_penetration_m <= tol,
-            "penetration {} beyond {tol}",
+            r.max_penetration_m <= penetration_bound_m,
+            "penetration {} beyond {penetration_bound_m}",
             r.max_penetration_m
         );
+        let mut penalty_energy = 0.0;
+        for (k, s) in r.surfaces.iter().enumerate() {
+            for (i, &g) in s.gap_m.iter().enumerate() {
+                let w = weights[k][i];
+                if g < 0.0 {
+                    penalty_energy += 0.5 * eps_n * w * g * g;
+                }
+                let g_prev = gaps_prev[k][i];
+                if g_prev < 0.0 && g >= 0.0 {
+                    opening_error += 0.5 * eps_n * w * g_prev.abs() * g;
+                }
+            }
+            gaps_prev[k].copy_from_slice(&s.gap_m);
+        }
         let closed = r
             .surfaces
             .iter()
@@ -86,49 +159,78 @@ fn collide(alpha: f64, mu: f64, steps: usize) -> (usize, f64, (usize, f64), usiz
         if closed && !was_closed {
             impacts += 1;
         }
+        if closed {
+            assert!(
+                penalty_energy <= e_before,
+                "penalty energy {penalty_energy} J/m beyond the energy before the impact, {e_before}"
+            );
+        }
         if !closed && was_closed {
-            let change = (e - e_before) / e_before;
-            per_impact.push(change);
-            worst = worst.max(change);
+            per_impact.push((e - e_before) / e_before);
+            gain_bound.push(opening_error / e_before);
         }
         if !closed {
             e_before = e;
+            opening_error = 0.0;
         }
         was_closed = closed;
     }
-    per_impact.push(energy(&mut it));
-    eprintln!("largest penetration {max_pen:.3e} m (tolerance {tol:.1e} m)");
-    (
+    Run {
         impacts,
-        worst,
-        (max_its, sum_its as f64 / steps as f64),
-        max_solves,
         per_impact,
-    )
+        gain_bound,
+        energy_end: energy(&mut it),
+        max_iterations: max_its,
+        mean_iterations: sum_its as f64 / steps as f64,
+        max_solves,
+        max_penetration_m: max_pen,
+        penetration_bound_m,
+    }
 }
 
 /// The energy over an impact is measured between the last open step before it and
-/// the first open step after it (kinetic + strain; no contact energy is stored
-/// then). HHT's alpha dissipation outweighs the energy error of the penalty force
-/// switching on and off within a step at all but a few impacts, where a gain of
-/// at most 0.5% is allowed (measured: one impact of 171 gains 0.19% without
-/// friction, none with mu = 1; see docs/contact.md); over the run the energy falls.
+/// the first open step after it (kinetic + strain; no contact energy is stored then):
+/// it may not grow by more than the bound of [`collide`] (the opening steps' error,
+/// from the run's own gaps), and over the run it falls. No node penetrates beyond the
+/// bound from the initial energy, and the penalty energy never exceeds the energy
+/// before the impact.
 #[test]
 fn hundred_impacts_within_tolerance_with_newton_converging() {
     for mu in [0.0, 1.0] {
         let alpha = -0.1;
-        let (impacts, worst, (max_its, mean_its), max_solves, mut per_impact) =
-            collide(alpha, mu, 3000);
-        let e_end = per_impact.pop().unwrap();
-        let gains = per_impact.iter().filter(|c| **c > 0.0).count();
+        let run = collide(alpha, mu, 3000);
+        let gains = run.per_impact.iter().filter(|c| **c > 0.0).count();
+        let (worst, worst_k) =
+            run.per_impact
+                .iter()
+                .enumerate()
+                .fold(
+                    (f64::NEG_INFINITY, 0),
+                    |a, (k, &c)| if c > a.0 { (c, k) } else { a },
+                );
+        let e0 = 0.2f64.powi(2) * 1000.0 / 3.0;
         eprintln!(
-            "alpha {alpha}, mu {mu}: {impacts} impacts, energy change per impact: worst {worst:+.3e}, \
-             {gains} of {} with a gain; energy 13.333 J/m -> {e_end:.3} J/m; Newton iterations per \
-             step max {max_its}, mean {mean_its:.2}; solves per step max {max_solves}",
-            per_impact.len()
+            "alpha {alpha}, mu {mu}: {} impacts, energy change per impact: worst {worst:+.3e} \
+             (bound there {:+.3e}), {gains} of {} with a gain; energy {e0:.3} J/m -> {:.3} J/m; \
+             largest penetration {:.3e} m (bound {:.3e} m); Newton iterations per step max {}, \
+             mean {:.2}; solves per step max {}",
+            run.impacts,
+            run.gain_bound[worst_k],
+            run.per_impact.len(),
+            run.energy_end,
+            run.max_penetration_m,
+            run.penetration_bound_m,
+            run.max_iterations,
+            run.mean_iterations,
+            run.max_solves
         );
-        assert!(impacts >= 100, "{impacts} impacts");
-        assert!(worst <= 5e-3, "energy gained over an impact: {worst}");
-        assert!(e_end < 13.0, "{e_end}");
+        assert!(run.impacts >= 100, "{} impacts", run.impacts);
+        for (k, (c, b)) in run.per_impact.iter().zip(&run.gain_bound).enumerate() {
+            assert!(
+                c <= b,
+                "impact {k}: energy change {c:+.3e} beyond the bound {b:+.3e}"
+            );
+        }
+        assert!(run.energy_end < e0, "{}", run.energy_end);
     }
 }
