@@ -28,5 +28,7 @@ pub use egg::{egg_raw, egg_signal, gaussian_smooth};
 pub use error::{ContactError, Result};
 pub use geometry::{closest_point_on_segment, ContactSurface, Projection};
 pub use kernel::ContactStatus;
-pub use pair::{ContactOptions, ContactPair, ContactResults, RigidLine, SurfaceResults};
+pub use pair::{
+    ContactOptions, ContactPair, ContactResults, ContactState, PassState, RigidLine, SurfaceResults,
+};
 pub use search::SegmentGrid;

@@ -326,6 +326,38 @@ pub struct ContactPair {
     node_master_status: Vec<Vec<ContactStatus>>,
 }
 
+/// The history of one pass of a pair (its slave surface's nodes, in the order of
+/// [`SurfaceResults::nodes`]), as its last commit left it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassState {
+    /// The slave surface's tag.
+    pub slave_tag: String,
+    /// Augmented-Lagrangian multiplier of each node [Pa] (0 after a time step: the
+    /// penalty alone acts there).
+    pub multiplier_pa: Vec<f64>,
+    /// Master segment (index into the master surface's segments) and parameter `xi`
+    /// the node projected on (deformable master), the point of friction's slip.
+    pub segment: Vec<Option<(usize, f64)>>,
+    /// Projection point [m] (rigid master).
+    pub point_m: Vec<Option<[f64; 2]>>,
+    /// Friction traction [Pa].
+    pub traction_pa: Vec<f64>,
+    /// Closed at the commit.
+    pub closed: Vec<bool>,
+}
+
+/// The committed history of a pair: what a static solve or a time step hands to the
+/// next one (multipliers, friction's stick points and tractions, the closed set), and
+/// the frictional work so far. [`ContactPair::state`] and [`ContactPair::set_state`]
+/// carry it from one pair to a copy (e.g. from the pre-adduction to a transient).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactState {
+    /// One per pass (two for two surfaces, one against a rigid line).
+    pub passes: Vec<PassState>,
+    /// Energy dissipated by friction so far [J/m].
+    pub frictional_work_j_per_m: f64,
+}
+
 /// Results of one surface of a pair at the last evaluation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SurfaceResults {
@@ -514,6 +546,128 @@ impl ContactPair {
     pub fn augmentations(&self) -> usize {
         self.augmentations
     }
+    /// The committed history (see [`ContactState`]).
+    pub fn state(&self) -> ContactState {
+        ContactState {
+            passes: self
+                .passes
+                .iter()
+                .map(|p| PassState {
+                    slave_tag: self.sides[p.slave].tag.clone(),
+                    multiplier_pa: p.state.iter().map(|s| s.lambda_pa).collect(),
+                    segment: p.state.iter().map(|s| s.prev_segment).collect(),
+                    point_m: p.state.iter().map(|s| s.prev_point).collect(),
+                    traction_pa: p.state.iter().map(|s| s.traction_pa).collect(),
+                    closed: p.state.iter().map(|s| s.closed).collect(),
+                })
+                .collect(),
+            frictional_work_j_per_m: self.frictional_work_j_per_m,
+        }
+    }
+
+    /// Takes over a committed history from [`ContactPair::state`] of a pair of the same
+    /// surfaces (the results stay those of the last evaluation until the next one).
+    pub fn set_state(&mut self, state: &ContactState) -> Result<()> {
+        let bad = |what: String| Err(ContactError::InvalidInput(format!("contact state: {what}")));
+        if state.passes.len() != self.passes.len() {
+            return bad(format!(
+                "{} passes for a pair of {}",
+                state.passes.len(),
+                self.passes.len()
+            ));
+        }
+        if !(state.frictional_work_j_per_m.is_finite() && state.frictional_work_j_per_m >= 0.0) {
+            return bad(format!(
+                "frictional_work_j_per_m = {} (must be finite and >= 0)",
+                state.frictional_work_j_per_m
+            ));
+        }
+        for (p, ps) in self.passes.iter().zip(&state.passes) {
+            let side = &self.sides[p.slave];
+            if ps.slave_tag != side.tag {
+                return bad(format!(
+                    "pass of slave surface '{}' where this pair has '{}'",
+                    ps.slave_tag, side.tag
+                ));
+            }
+            let n = side.nodes.len();
+            let lens = [
+                ("multiplier_pa", ps.multiplier_pa.len()),
+                ("segment", ps.segment.len()),
+                ("point_m", ps.point_m.len()),
+                ("traction_pa", ps.traction_pa.len()),
+                ("closed", ps.closed.len()),
+            ];
+            for (name, len) in lens {
+                if len != n {
+                    return bad(format!(
+                        "'{}': {name} has {len} values for {n} nodes",
+                        side.tag
+                    ));
+                }
+            }
+            let n_master = p.master.map_or(0, |m| self.sides[m].segments.len());
+            for k in 0..n {
+                if !(ps.multiplier_pa[k].is_finite() && ps.multiplier_pa[k] >= 0.0) {
+                    return bad(format!(
+                        "'{}': multiplier_pa[{k}] = {} (must be finite and >= 0)",
+                        side.tag, ps.multiplier_pa[k]
+                    ));
+                }
+                if !ps.traction_pa[k].is_finite() {
+                    return bad(format!("'{}': traction_pa[{k}] is not finite", side.tag));
+                }
+                match (p.master, ps.segment[k]) {
+                    (Some(_), Some((s, xi))) if s >= n_master || !xi.is_finite() => {
+                        return bad(format!(
+                            "'{}': segment[{k}] = ({s}, {xi}) (the master surface has \
+                             {n_master} segments)",
+                            side.tag
+                        ))
+                    }
+                    (None, Some(_)) => {
+                        return bad(format!(
+                            "'{}': segment[{k}] given against a rigid line",
+                            side.tag
+                        ))
+                    }
+                    _ => {}
+                }
+                if ps.point_m[k].is_some_and(|q| !(q[0].is_finite() && q[1].is_finite())) {
+                    return bad(format!("'{}': point_m[{k}] is not finite", side.tag));
+                }
+            }
+        }
+        for (p, ps) in self.passes.iter_mut().zip(&state.passes) {
+            for (k, st) in p.state.iter_mut().enumerate() {
+                *st = NodeState {
+                    lambda_pa: ps.multiplier_pa[k],
+                    prev_segment: ps.segment[k],
+                    prev_point: ps.point_m[k],
+                    traction_pa: ps.traction_pa[k],
+                    closed: ps.closed[k],
+                };
+            }
+        }
+        self.frictional_work_j_per_m = state.frictional_work_j_per_m;
+        Ok(())
+    }
+
+    /// Sets every multiplier to 0: the contact is then the penalty alone, the
+    /// formulation of time steps (with `augment_in_time_steps` off). A static solve
+    /// ends with the multipliers of its last update (`lambda = p_N`), which a time step
+    /// would add to the penalty force at the same gaps: to start a transient in
+    /// equilibrium from a static state, clear them, solve the static step again (the
+    /// penalty alone holds the bodies, within the gap tolerance if the penalty
+    /// suffices) and clear them once more, as the pre-adduction does.
+    pub fn clear_multipliers(&mut self) {
+        for p in &mut self.passes {
+            for st in &mut p.state {
+                st.lambda_pa = 0.0;
+            }
+        }
+    }
+
     /// Changes the friction coefficient (>= 0).
     pub fn set_friction(&mut self, mu: f64) -> Result<()> {
         let o = ContactOptions {

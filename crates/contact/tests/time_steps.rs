@@ -152,3 +152,88 @@ fn sticking_matched_meshes_converge_quadratically_in_time_steps() {
         .contains(&voxrs_contact::ContactStatus::Stick));
     println!("at most {worst} Newton iterations a step");
 }
+
+/// A pair of the same surfaces that takes over `state()` continues exactly as the
+/// original: pressed, sheared while sticking, its multipliers cleared and the static
+/// step solved again with the penalty alone (the time steps' formulation), the
+/// contact force after a first time step from there is the static one; a pair
+/// without that history (no stick points: no friction in its first step) lets the
+/// shear go.
+#[test]
+fn a_pair_continues_from_the_committed_state_of_another() {
+    let (mut m, mut u, mut pair) = pressed_blocks(0.5, 0.05);
+    let top = m.mesh().nodes_named("up_top").unwrap();
+    m.prescribe_nodes(&top, 0, 5e-4).unwrap();
+    let opts = NewtonOptions::default();
+    solve_static_with(&mut m, &mut u, 1, opts, &mut [&mut pair]).unwrap();
+    pair.clear_multipliers();
+    solve_static_with(&mut m, &mut u, 1, opts, &mut [&mut pair]).unwrap();
+    pair.clear_multipliers();
+    let static_force = pair.results().surfaces[0].force_n_per_m;
+    let n = m.n_dofs();
+    let first_step_force = |p: ContactPair| {
+        let state = SolidState {
+            u: u.clone(),
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            t_s: 0.0,
+        };
+        let mut it = HhtIntegrator::with_contributions(
+            m.clone(),
+            state,
+            HhtOptions::new(-0.05, 0.01),
+            vec![Box::new(p) as Box<dyn SolidContribution>],
+        )
+        .unwrap();
+        it.step().unwrap();
+        let p = it.contributions()[0]
+            .as_any()
+            .downcast_ref::<ContactPair>()
+            .unwrap();
+        p.results().surfaces[0].force_n_per_m
+    };
+    let fresh = || {
+        ContactPair::surfaces(
+            &m,
+            "low_top",
+            "up_bottom",
+            ContactOptions::with_friction(0.5),
+        )
+        .unwrap()
+    };
+    let mut taken = fresh();
+    taken.set_state(&pair.state()).unwrap();
+    assert_eq!(taken.state(), pair.state());
+    let (f_orig, f_taken, f_fresh) = (
+        first_step_force(pair.clone()),
+        first_step_force(taken),
+        first_step_force(fresh()),
+    );
+    eprintln!("static {static_force:?}, after a step {f_orig:?}, fresh pair {f_fresh:?}");
+    assert_eq!(f_orig, f_taken);
+    let scale = static_force[0].hypot(static_force[1]);
+    assert!(
+        static_force[0].abs() > 1e-2 * scale,
+        "no shear: {static_force:?}"
+    );
+    for c in 0..2 {
+        assert!((f_orig[c] - static_force[c]).abs() <= 1e-6 * scale);
+    }
+    assert!(
+        (f_fresh[0] - static_force[0]).abs() > 0.1 * static_force[0].abs(),
+        "{f_fresh:?} vs {static_force:?}"
+    );
+    // a state of another pair is refused, naming what is wrong
+    let mut other = pair.state();
+    other.passes[0].multiplier_pa.pop();
+    let e = fresh().set_state(&other).unwrap_err().to_string();
+    assert!(e.contains("multiplier_pa has"), "{e}");
+    let mut other = pair.state();
+    other.passes.pop();
+    let e = fresh().set_state(&other).unwrap_err().to_string();
+    assert!(e.contains("1 passes for a pair of 2"), "{e}");
+    let mut other = pair.state();
+    other.passes[1].segment[0] = Some((99, 0.5));
+    let e = fresh().set_state(&other).unwrap_err().to_string();
+    assert!(e.contains("segment[0]"), "{e}");
+}

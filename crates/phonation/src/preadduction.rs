@@ -147,13 +147,27 @@ pub fn preadduction(case: &Case, load_steps: usize) -> Result<Preadduction> {
             u[2 * n] = sign * touch;
         }
     }
-    let rep = solve_static_with(
+    let mut rep = solve_static_with(
         &mut model,
         &mut u,
         load_steps,
         NewtonOptions::default(),
         &mut [&mut pair],
     )?;
+    // The transient's contact is the penalty alone: solve the last step again without
+    // multipliers, so that the state handed on is in equilibrium in that formulation
+    // (a first time step from it sees the same contact force), and hand on no
+    // multipliers.
+    pair.clear_multipliers();
+    let settle = solve_static_with(
+        &mut model,
+        &mut u,
+        1,
+        NewtonOptions::default(),
+        &mut [&mut pair],
+    )?;
+    pair.clear_multipliers();
+    rep.steps.extend(settle.steps);
     let contact = pair.results();
     let (l, r) = (&contact.surfaces[0], &contact.surfaces[1]);
     let medial = |side: &str, s: &voxrs_contact::SurfaceResults| -> Result<(usize, f64)> {
