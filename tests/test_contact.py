@@ -149,6 +149,59 @@ def test_preadduction_of_the_shipped_case(pre):
     assert pre["cell_cauchy_stress_pa"].shape == (mesh.n_cells, 4)
 
 
+def test_transient_continues_from_the_preadducted_state(pre):
+    """The pre-adduction hands on its model and its pair with the committed contact
+    state: a transient started from them (no extra load) keeps the contact closed on
+    the same nodes with the same contact force after its first step, to the Newton
+    tolerance (rtol 1e-10 of the force scale: 1e-6 is far above it)."""
+    model, pair = pre["model"], pre["pair"]
+    assert isinstance(model, voxrs.SolidModel) and isinstance(pair, voxrs.ContactPair)
+    np.testing.assert_array_equal(model.displacement, pre["displacement_m"])
+    tr = contact.transient(model, [pair], dt=1e-4, alpha=-0.05)
+    rep = tr.step()
+    assert rep["newton_iterations"] <= 3
+    r = contact.transient_results(tr)
+    for k, side in enumerate(("left", "right")):
+        f0 = np.array(pre[f"{side}_force_vector_n_per_m"])
+        f1 = np.array(r["surfaces"][k]["force_n_per_m"])
+        assert np.linalg.norm(f1 - f0) <= 1e-6 * np.linalg.norm(f0), (side, f0, f1)
+        closed0 = pre["contact"]["surfaces"][k]["status"] > 0
+        np.testing.assert_array_equal(r["surfaces"][k]["status"] > 0, closed0)
+    assert r["surfaces"][0]["contact_elements"] == pre["contact"]["surfaces"][0]["contact_elements"]
+
+
+def test_contact_state_round_trip_and_errors(pre):
+    pair = pre["pair"]
+    st = pair.state()
+    assert [p["slave"] for p in st["passes"]] == ["left_fold_surface", "right_fold_surface"]
+    p0 = st["passes"][0]
+    n = len(pre["contact"]["surfaces"][0]["nodes"])
+    assert p0["multiplier_pa"].shape == (n,) and p0["point_m"].shape == (n, 2)
+    assert np.all(p0["multiplier_pa"] == 0.0)  # handed on for time steps: the penalty alone
+    assert p0["closed"].dtype == bool and p0["closed"].any()
+    closed = p0["closed"]
+    assert np.all(p0["segment"][closed] >= 0)
+    # a copy of the pair of the same surfaces takes it over
+    other = voxrs.ContactPair(
+        pre["model"], "left_fold_surface", "right_fold_surface", friction=1.0, reach=2e-3
+    )
+    other.set_state(st)
+    st2 = other.state()
+    for a, b in zip(st["passes"], st2["passes"]):
+        for key in ("multiplier_pa", "segment", "xi", "point_m", "traction_pa", "closed"):
+            np.testing.assert_array_equal(a[key], b[key])
+    bad = pair.state()
+    bad["passes"][0]["traction_pa"] = bad["passes"][0]["traction_pa"][:-1]
+    with pytest.raises(voxrs.InputError, match="traction_pa has"):
+        other.set_state(bad)
+    bad = pair.state()
+    bad["passes"][1]["segment"][0] = 10**6
+    with pytest.raises(voxrs.InputError, match="segment"):
+        other.set_state(bad)
+    with pytest.raises(voxrs.InputError, match="must be a dict"):
+        other.set_state([1, 2])
+
+
 def test_plot_of_medial_pressure(pre, tmp_path):
     path = tmp_path / "p.png"
     ax = voxrs.plot_contact_pressure(pre, path=str(path))

@@ -177,9 +177,20 @@ class Case:
         ``left_force_n`` and ``right_force_n`` (magnitudes of the contact resultant on
         each fold per unit depth, N/m; ``*_force_vector_n_per_m`` and
         ``*_clamp_reaction_n_per_m`` give the vectors), ``newton_iterations`` (per
-        Newton solve), and the state: ``displacement_m`` (n_nodes, 2) on
-        ``fold_mesh()``, ``cell_cauchy_stress_pa`` (n_cells, 4: xx, yy, xy, zz) and
-        ``contact`` (per-node results, see ``voxrs.contact``).
+        Newton solve; the last is the settling solve with the penalty alone), and the
+        state: ``displacement_m`` (n_nodes, 2) on ``fold_mesh()``,
+        ``cell_cauchy_stress_pa`` (n_cells, 4: xx, yy, xy, zz), ``contact`` (per-node
+        results, see ``voxrs.contact``), and, ready to continue, ``model`` (a
+        :class:`voxrs.SolidModel` of both folds with their materials and clamps, its
+        ``displacement`` at the pre-adducted state) and ``pair`` (the
+        :class:`voxrs.ContactPair` of the fold surfaces with its committed state:
+        friction's stick points and tractions, the closed set; no multipliers, as in
+        time steps). A transient from them starts in equilibrium with the contact
+        closed::
+
+            r = case.preadduction()
+            tr = voxrs.contact.transient(r["model"], [r["pair"]], dt=1e-4)
+            tr.step()   # same contact force as r["left_force_vector_n_per_m"]
         """
         return dict(_core.preadduction(self.data, load_steps))
 

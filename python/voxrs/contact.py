@@ -13,6 +13,16 @@ surface: ``tag``, ``nodes``, ``reference_xy_m`` (n, 2), ``gap_m``, ``pressure_pa
 (m, 2), ``segment_pressure_pa``, ``segment_status``, ``contact_elements``,
 ``contact_length_m``, ``force_n_per_m``), ``max_penetration_m`` and
 ``frictional_work_j_per_m``. Forces are per unit depth (plane strain).
+
+A pair carries a committed history from one solve to the next (multipliers,
+friction's stick points and tractions, the closed set): ``ContactPair.state()``
+returns it as a dict of numpy arrays and ``ContactPair.set_state(state)`` hands it
+to a pair of the same surfaces. :func:`transient` copies the pairs with their state.
+In time steps the contact is the penalty alone, while a static solve ends with the
+multipliers of its last update: to start a transient in equilibrium from a static
+state, call ``pair.clear_multipliers()``, solve the static step again and clear
+them once more (the pre-adduction does this; its ``model`` and ``pair`` are ready
+to continue, see :meth:`voxrs.Case.preadduction`).
 """
 
 from __future__ import annotations
@@ -43,8 +53,9 @@ def static_solve(model, pairs: Sequence, load_steps: int = 1, **newton) -> dict:
 
 def transient(model, pairs: Sequence, dt: float, alpha: float = -0.05, **kwargs):
     """An HHT-alpha :class:`voxrs.SolidTransient` of a copy of ``model`` with copies
-    of the contact ``pairs`` (``u0``, ``v0``, ``max_iterations``, ``rtol``,
-    ``line_search`` as ``SolidModel.transient``). Read the pairs' results with
+    of the contact ``pairs`` and their committed state (``u0``, default
+    ``model.displacement``, ``v0``, ``max_iterations``, ``rtol``, ``line_search`` as
+    ``SolidModel.transient``). Read the pairs' results with
     :func:`transient_results`."""
     return _core.transient_with_contact(model, list(pairs), dt, alpha, **kwargs)
 

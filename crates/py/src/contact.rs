@@ -10,7 +10,9 @@ use crate::solid::{PySolidModel, PySolidTransient};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use voxrs_contact::{ContactOptions, ContactPair, ContactResults, ContactStatus};
+use voxrs_contact::{
+    ContactOptions, ContactPair, ContactResults, ContactState, ContactStatus, PassState,
+};
 use voxrs_fem::newton::NewtonOptions;
 use voxrs_fem::solid::{
     solve_static_with, HhtIntegrator, HhtOptions, SolidContribution, SolidModel, SolidState,
@@ -100,6 +102,135 @@ impl PyContactPair {
     fn results<'py>(&self, py: Python<'py>, model: &PySolidModel) -> PyResult<Bound<'py, PyDict>> {
         results_dict(py, &self.inner.results(), &model.inner)
     }
+
+    /// The committed history of the pair, which a solve hands to the next: a dict
+    /// with ``passes`` (one dict per pass, that is per slave surface, its nodes in the
+    /// order of ``results()``: ``slave`` (tag), ``multiplier_pa``, ``segment`` (index
+    /// of the master segment the node was on, -1 for none), ``xi`` (its parameter on
+    /// it, NaN for none), ``point_m`` (n, 2; the point on a rigid line, NaN for
+    /// none), ``traction_pa`` (friction), ``closed`` (bool)) and
+    /// ``frictional_work_j_per_m``. ``set_state`` takes it back.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let st = self.inner.state();
+        let d = PyDict::new(py);
+        let passes = PyList::empty(py);
+        for p in &st.passes {
+            let pd = PyDict::new(py);
+            let n = p.multiplier_pa.len();
+            pd.set_item("slave", &p.slave_tag)?;
+            pd.set_item(
+                "multiplier_pa",
+                PyArray1::from_vec(py, p.multiplier_pa.clone()),
+            )?;
+            let seg: Vec<i64> = p
+                .segment
+                .iter()
+                .map(|s| s.map_or(-1, |(k, _)| k as i64))
+                .collect();
+            let xi: Vec<f64> = p
+                .segment
+                .iter()
+                .map(|s| s.map_or(f64::NAN, |(_, x)| x))
+                .collect();
+            pd.set_item("segment", PyArray1::from_vec(py, seg))?;
+            pd.set_item("xi", PyArray1::from_vec(py, xi))?;
+            let pts: Vec<f64> = p
+                .point_m
+                .iter()
+                .flat_map(|q| q.unwrap_or([f64::NAN; 2]))
+                .collect();
+            pd.set_item("point_m", PyArray1::from_vec(py, pts).reshape([n, 2])?)?;
+            pd.set_item("traction_pa", PyArray1::from_vec(py, p.traction_pa.clone()))?;
+            pd.set_item("closed", PyArray1::from_vec(py, p.closed.clone()))?;
+            passes.append(pd)?;
+        }
+        d.set_item("passes", passes)?;
+        d.set_item("frictional_work_j_per_m", st.frictional_work_j_per_m)?;
+        Ok(d)
+    }
+
+    /// Takes over a history from ``state()`` of a pair of the same surfaces (e.g. the
+    /// pair of the pre-adduction), so that a solve continues from it. Checked: the
+    /// passes and their lengths, the segment indices, finite values.
+    fn set_state(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
+        let st = state_from_py(state)?;
+        self.inner.set_state(&st).map_err(contact_err)
+    }
+
+    /// Sets every multiplier to 0 (the penalty alone, as in time steps); see
+    /// ``voxrs.contact`` on starting a transient from a static state.
+    fn clear_multipliers(&mut self) {
+        self.inner.clear_multipliers();
+    }
+}
+
+/// A `ContactState` from the dict of `ContactPair.state()`.
+fn state_from_py(obj: &Bound<'_, PyAny>) -> PyResult<ContactState> {
+    let d = obj.cast::<PyDict>().map_err(|_| {
+        InputError::new_err("a contact state must be a dict, as ContactPair.state() gives it")
+    })?;
+    fn item<'py>(d: &Bound<'py, PyDict>, key: &str, what: &str) -> PyResult<Bound<'py, PyAny>> {
+        d.get_item(key)?
+            .ok_or_else(|| InputError::new_err(format!("contact state: {what} has no '{key}'")))
+    }
+    let work = crate::convert::real(&item(d, "frictional_work_j_per_m", "the state")?)?;
+    let list = item(d, "passes", "the state")?;
+    let list = list
+        .cast::<PyList>()
+        .map_err(|_| InputError::new_err("contact state: 'passes' must be a list of dicts"))?;
+    let mut passes = Vec::new();
+    for (k, p) in list.iter().enumerate() {
+        let what = format!("pass {k}");
+        let p = p
+            .cast::<PyDict>()
+            .map_err(|_| InputError::new_err(format!("contact state: {what} must be a dict")))?;
+        let floats = |key: &str| -> PyResult<Vec<f64>> {
+            let a = crate::convert::f64_array(&item(p, key, &what)?, &format!("{what} '{key}'"))?;
+            Ok(a.as_array().iter().copied().collect())
+        };
+        let slave_tag = crate::convert::text(&item(p, "slave", &what)?)?;
+        let seg =
+            crate::convert::i64_array(&item(p, "segment", &what)?, &format!("{what} 'segment'"))?;
+        let seg: Vec<i64> = seg.as_array().iter().copied().collect();
+        let xi = floats("xi")?;
+        let pts = floats("point_m")?;
+        let closed: Vec<bool> = item(p, "closed", &what)?
+            .call_method0("tolist")
+            .or_else(|_| item(p, "closed", &what))?
+            .extract()
+            .map_err(|_| {
+                InputError::new_err(format!("contact state: {what} 'closed' must be booleans"))
+            })?;
+        if xi.len() != seg.len() || pts.len() != 2 * seg.len() {
+            return Err(InputError::new_err(format!(
+                "contact state: {what}: segment, xi and point_m (n, 2) must have the same n; got {}, {}, {} values",
+                seg.len(),
+                xi.len(),
+                pts.len()
+            )));
+        }
+        let segment = seg
+            .iter()
+            .zip(&xi)
+            .map(|(&s, &x)| (s >= 0).then_some((s as usize, x)))
+            .collect();
+        let point_m = pts
+            .chunks(2)
+            .map(|q| (!(q[0].is_nan() && q[1].is_nan())).then_some([q[0], q[1]]))
+            .collect();
+        passes.push(PassState {
+            slave_tag,
+            multiplier_pa: floats("multiplier_pa")?,
+            segment,
+            point_m,
+            traction_pa: floats("traction_pa")?,
+            closed,
+        });
+    }
+    Ok(ContactState {
+        passes,
+        frictional_work_j_per_m: work,
+    })
 }
 
 /// The results of a pair as a dict of numpy arrays (one entry per surface).
@@ -332,6 +463,23 @@ fn preadduction<'py>(
         PyArray1::from_vec(py, cauchy).reshape([nc, 4])?,
     )?;
     d.set_item("contact", results_dict(py, &p.contact, &p.model)?)?;
+    // ready to continue: the pair with its committed state, the model at the state
+    d.set_item(
+        "pair",
+        Py::new(
+            py,
+            PyContactPair {
+                inner: p.pair.clone(),
+            },
+        )?,
+    )?;
+    d.set_item(
+        "model",
+        Py::new(
+            py,
+            PySolidModel::from_model(py, p.model.clone(), p.displacement_m.clone())?,
+        )?,
+    )?;
     Ok(d)
 }
 

@@ -147,6 +147,23 @@ pub struct PySolidModel {
     last_static_iterations: Vec<usize>,
 }
 
+impl PySolidModel {
+    /// Wraps a core model (with its loads and constraints) at `displacement` [m].
+    pub(crate) fn from_model(
+        py: Python<'_>,
+        inner: SolidModel,
+        displacement: Vec<f64>,
+    ) -> PyResult<Self> {
+        let mesh = Py::new(py, PyMesh::from_mesh(py, (**inner.mesh()).clone())?)?;
+        Ok(PySolidModel {
+            inner,
+            mesh,
+            displacement,
+            last_static_iterations: Vec::new(),
+        })
+    }
+}
+
 #[pymethods]
 impl PySolidModel {
     #[new]
