@@ -72,24 +72,39 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=40)
+    ap.add_argument(
+        "--pair",
+        choices=("preadduction", "fresh"),
+        default="preadduction",
+        help="the pre-adduction's model and pair as handed on (default; the phonation "
+        "model's pair: tangential penalty 0.1 of the normal), or a new Python pair "
+        "(tangential penalty = normal) settled on the pre-adducted state by a static "
+        "solve, the setup of the first runs",
+    )
     args = ap.parse_args()
     case = voxrs.load_case(str(ROOT / "cases" / "vowel_i.toml"))
     t0 = time.perf_counter()
     pre = case.preadduction()
     t_pre = time.perf_counter() - t0
-    model, cfg = fold_model(case)
-    model.displacement = pre["displacement_m"]
-    model.add_pressure("fold_surface", cfg["boundary"]["lung_pressure_pa"])
-    # the pair of the pre-adduction: the fold surfaces within 2 mm of each other
-    pair = voxrs.ContactPair(
-        model,
-        "left_fold_surface",
-        "right_fold_surface",
-        friction=cfg["boundary"]["contact_friction"],
-        reach=2e-3,
-    )
-    # settle the pair on the pre-adducted state (its multipliers and friction history)
-    contact.static_solve(model, [pair])
+    cfg = case.config
+    if args.pair == "preadduction":
+        model, pair = pre["model"], pre["pair"]
+        model.add_pressure("fold_surface", cfg["boundary"]["lung_pressure_pa"])
+    else:
+        model, cfg = fold_model(case)
+        model.displacement = pre["displacement_m"]
+        model.add_pressure("fold_surface", cfg["boundary"]["lung_pressure_pa"])
+        # the pair of the pre-adduction: the fold surfaces within 2 mm of each other
+        pair = voxrs.ContactPair(
+            model,
+            "left_fold_surface",
+            "right_fold_surface",
+            friction=cfg["boundary"]["contact_friction"],
+            reach=2e-3,
+        )
+        # settle the pair on the pre-adducted state (its multipliers and friction
+        # history; the multipliers of this static solve stay in the first time step)
+        contact.static_solve(model, [pair])
     dt = cfg["time"]["step_s"]
     cases = (("without_contact", []), ("with_contact", [pair]))
     transients = []
@@ -120,6 +135,7 @@ def main() -> None:
     out = {
         "benchmark": "fold transient step with/without medial contact (HHT alpha -0.05)",
         "case": case.name,
+        "pair": args.pair,
         "dt_s": dt,
         "steps_timed": args.steps,
         "n_dofs": model.n_dofs,
