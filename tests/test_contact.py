@@ -77,6 +77,31 @@ def test_static_contact_of_two_blocks_gives_the_uniform_pressure():
     assert low["contact_length_m"] == pytest.approx(1.0)
 
 
+def test_settled_static_state_starts_a_transient_in_equilibrium():
+    """After ``settle`` (no multipliers left, the penalty alone as in time steps) a
+    transient from the static state keeps its contact force; straight after the
+    static solve (its multipliers still there) the first step's force is not it."""
+    model = pressed_blocks()
+    pair = voxrs.ContactPair(model, "low_top", "up_bottom")
+    contact.static_solve(model, [pair], load_steps=2)
+
+    def first_step_force(p):
+        tr = contact.transient(model, [p], dt=0.01, alpha=-0.05)
+        tr.step()
+        return np.array(contact.transient_results(tr)["surfaces"][0]["force_n_per_m"])
+
+    unsettled = first_step_force(pair)
+    its = pair.settle(model, stages=2)
+    assert len(its) == 2 and all(isinstance(i, int) for i in its)
+    assert all(np.all(p["multiplier_pa"] == 0.0) for p in pair.state()["passes"])
+    f_static = np.array(pair.results(model)["surfaces"][0]["force_n_per_m"])
+    f_step = first_step_force(pair)
+    assert np.linalg.norm(f_step - f_static) <= 1e-6 * np.linalg.norm(f_static)
+    assert np.linalg.norm(unsettled - f_static) > 1e-2 * np.linalg.norm(f_static)
+    with pytest.raises(voxrs.InputError, match="stages"):
+        pair.settle(model, stages=0)
+
+
 def test_transient_with_contact_keeps_penetration_within_tolerance():
     model = voxrs.SolidModel(two_blocks(0.005), {0: MAT})
     model.fix("low_bottom", "xy")

@@ -19,10 +19,11 @@ friction's stick points and tractions, the closed set): ``ContactPair.state()``
 returns it as a dict of numpy arrays and ``ContactPair.set_state(state)`` hands it
 to a pair of the same surfaces. :func:`transient` copies the pairs with their state.
 In time steps the contact is the penalty alone, while a static solve ends with the
-multipliers of its last update: to start a transient in equilibrium from a static
-state, call ``pair.clear_multipliers()``, solve the static step again and clear
-them once more (the pre-adduction does this; its ``model`` and ``pair`` are ready
-to continue, see :meth:`voxrs.Case.preadduction`).
+multipliers of its last update, which a time step would add to the penalty force:
+to start a transient in equilibrium from a static state, ``pair.settle(model,
+stages)`` solves it again with the multipliers taken away in stages and leaves none
+(the pre-adduction does this; its ``model`` and ``pair`` are ready to continue, see
+:meth:`voxrs.Case.preadduction`).
 """
 
 from __future__ import annotations

@@ -656,16 +656,57 @@ impl ContactPair {
     /// Sets every multiplier to 0: the contact is then the penalty alone, the
     /// formulation of time steps (with `augment_in_time_steps` off). A static solve
     /// ends with the multipliers of its last update (`lambda = p_N`), which a time step
-    /// would add to the penalty force at the same gaps: to start a transient in
-    /// equilibrium from a static state, clear them, solve the static step again (the
-    /// penalty alone holds the bodies, within the gap tolerance if the penalty
-    /// suffices) and clear them once more, as the pre-adduction does.
+    /// would add to the penalty force at the same gaps: [`ContactPair::settle`] solves
+    /// the static state again without them, so that a transient starts from it in
+    /// equilibrium.
     pub fn clear_multipliers(&mut self) {
+        self.scale_multipliers(0.0);
+    }
+
+    fn scale_multipliers(&mut self, factor: f64) {
         for p in &mut self.passes {
             for st in &mut p.state {
-                st.lambda_pa = 0.0;
+                st.lambda_pa *= factor;
             }
         }
+    }
+
+    /// Solves the static equilibrium of `model` at `u` (overwritten) again with this
+    /// pair's multipliers taken away in `stages` equal parts (each stage one static
+    /// solve from the last: removing them at once drops the normal pressure at the
+    /// current gaps, and a sticking contact then slips in the first iterates), and
+    /// leaves none: the state, displacement and friction history of the penalty alone,
+    /// in which time steps continue in equilibrium. If the penalty alone penetrates
+    /// beyond the gap tolerance, the static solve's own multiplier updates bring some
+    /// back, and they are cleared at the end all the same (the first time step then
+    /// starts slightly out of equilibrium). Returns the Newton reports of the solves.
+    pub fn settle(
+        &mut self,
+        model: &mut SolidModel,
+        u: &mut [f64],
+        stages: usize,
+        options: voxrs_fem::NewtonOptions,
+    ) -> voxrs_fem::Result<Vec<voxrs_fem::NewtonReport>> {
+        if stages == 0 {
+            return Err(FemError::InvalidInput(
+                "contact settle: stages = 0 is not allowed (must be >= 1)".into(),
+            ));
+        }
+        let mut reports = Vec::new();
+        for k in 1..=stages {
+            // after the last commit lambda = p_N: keep the fraction 1 - k / stages of it
+            self.scale_multipliers(1.0 - k as f64 / stages as f64);
+            let rep = voxrs_fem::solid::solve_static_with(
+                model,
+                u,
+                1,
+                options,
+                &mut [self as &mut dyn SolidContribution],
+            )?;
+            reports.extend(rep.steps);
+        }
+        self.clear_multipliers();
+        Ok(reports)
     }
 
     /// Changes the friction coefficient (>= 0).

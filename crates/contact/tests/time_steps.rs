@@ -154,8 +154,8 @@ fn sticking_matched_meshes_converge_quadratically_in_time_steps() {
 }
 
 /// A pair of the same surfaces that takes over `state()` continues exactly as the
-/// original: pressed, sheared while sticking, its multipliers cleared and the static
-/// step solved again with the penalty alone (the time steps' formulation), the
+/// original: pressed, sheared while sticking, and settled (the static state solved
+/// again with the multipliers taken away in stages: the time steps' formulation), the
 /// contact force after a first time step from there is the static one; a pair
 /// without that history (no stick points: no friction in its first step) lets the
 /// shear go.
@@ -163,12 +163,22 @@ fn sticking_matched_meshes_converge_quadratically_in_time_steps() {
 fn a_pair_continues_from_the_committed_state_of_another() {
     let (mut m, mut u, mut pair) = pressed_blocks(0.5, 0.05);
     let top = m.mesh().nodes_named("up_top").unwrap();
-    m.prescribe_nodes(&top, 0, 5e-4).unwrap();
+    m.prescribe_nodes(&top, 0, 2e-3).unwrap();
     let opts = NewtonOptions::default();
     solve_static_with(&mut m, &mut u, 1, opts, &mut [&mut pair]).unwrap();
-    pair.clear_multipliers();
-    solve_static_with(&mut m, &mut u, 1, opts, &mut [&mut pair]).unwrap();
-    pair.clear_multipliers();
+    // taking the multipliers away at once fails here (the stick nodes slip in the
+    // first iterates, and Newton does not recover within 1/32 load cuts); in 4 stages
+    // it settles
+    assert!(pair
+        .clone()
+        .settle(&mut m.clone(), &mut u.clone(), 1, opts)
+        .is_err());
+    pair.settle(&mut m, &mut u, 4, opts).unwrap();
+    assert!(pair
+        .state()
+        .passes
+        .iter()
+        .all(|p| p.multiplier_pa.iter().all(|&l| l == 0.0)));
     let static_force = pair.results().surfaces[0].force_n_per_m;
     let n = m.n_dofs();
     let first_step_force = |p: ContactPair| {
@@ -212,7 +222,7 @@ fn a_pair_continues_from_the_committed_state_of_another() {
     eprintln!("static {static_force:?}, after a step {f_orig:?}, fresh pair {f_fresh:?}");
     assert_eq!(f_orig, f_taken);
     let scale = static_force[0].hypot(static_force[1]);
-    // the precondition: the blocks are sheared (0.4 of 222 N/m)
+    // the precondition: the blocks are sheared
     assert!(
         static_force[0].abs() > 1e-3 * scale,
         "no shear: {static_force:?}"

@@ -154,20 +154,11 @@ pub fn preadduction(case: &Case, load_steps: usize) -> Result<Preadduction> {
         NewtonOptions::default(),
         &mut [&mut pair],
     )?;
-    // The transient's contact is the penalty alone: solve the last step again without
+    // The transient's contact is the penalty alone: solve the state again without
     // multipliers, so that the state handed on is in equilibrium in that formulation
-    // (a first time step from it sees the same contact force), and hand on no
-    // multipliers.
-    pair.clear_multipliers();
-    let settle = solve_static_with(
-        &mut model,
-        &mut u,
-        1,
-        NewtonOptions::default(),
-        &mut [&mut pair],
-    )?;
-    pair.clear_multipliers();
-    rep.steps.extend(settle.steps);
+    // (a first time step from it sees the same contact force).
+    let settle = pair.settle(&mut model, &mut u, 1, NewtonOptions::default())?;
+    rep.steps.extend(settle);
     let contact = pair.results();
     let (l, r) = (&contact.surfaces[0], &contact.surfaces[1]);
     let medial = |side: &str, s: &voxrs_contact::SurfaceResults| -> Result<(usize, f64)> {

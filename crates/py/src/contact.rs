@@ -158,9 +158,31 @@ impl PyContactPair {
     }
 
     /// Sets every multiplier to 0 (the penalty alone, as in time steps); see
-    /// ``voxrs.contact`` on starting a transient from a static state.
+    /// ``settle``.
     fn clear_multipliers(&mut self) {
         self.inner.clear_multipliers();
+    }
+
+    /// Solves the static equilibrium of ``model`` (from and into its displacement)
+    /// again with this pair's multipliers taken away in ``stages`` equal parts, and
+    /// leaves none: the state of the penalty alone, from which a transient (whose
+    /// contact is the penalty alone) starts in equilibrium. Returns the Newton
+    /// iterations of each stage. (A static solve ends with the multipliers of its last
+    /// update, which a time step would add to the penalty force at the same gaps; a
+    /// sticking contact may need several stages.)
+    #[pyo3(signature = (model, stages=1))]
+    fn settle(
+        &mut self,
+        py: Python<'_>,
+        model: &mut PySolidModel,
+        #[pyo3(from_py_with = crate::convert::non_negative)] stages: usize,
+    ) -> PyResult<Vec<usize>> {
+        let (inner, u, pair) = (&mut model.inner, &mut model.displacement, &mut self.inner);
+        let reps = interruptible(py, "settle", move || {
+            pair.settle(inner, u, stages, NewtonOptions::default())
+                .map_err(fem_err)
+        })?;
+        Ok(reps.iter().map(|r| r.iterations).collect())
     }
 }
 
