@@ -1,7 +1,9 @@
 """Benchmark of contact in the fold transient: the mean wall time of an HHT-alpha step
 (dt = 1e-4 s, the paper's) of both [i:] folds of the shipped case, with and without the
 medial contact pair, from the pre-adducted state under a constant subglottal-like
-pressure on the fold surfaces. Writes ``benchmarks/results/bench_contact.json``.
+pressure on the fold surfaces. The steps of the two are timed in turn (one of each),
+so that a load drifting over the run weighs on both alike. Writes
+``benchmarks/results/bench_contact.json``.
 
     python benchmarks/bench_contact.py [--steps 40]
 """
@@ -50,13 +52,17 @@ def fold_model(case):
     return model, cfg
 
 
-def timed_steps(tr, n):
-    iters, times = [], []
+def timed_interleaved(transients, n):
+    """Times ``n`` steps of each transient, one step of each in turn, so that a load
+    that drifts over the run (a machine shared with other builds) weighs on all alike."""
+    iters = [[] for _ in transients]
+    times = [[] for _ in transients]
     for _ in range(n):
-        t0 = time.perf_counter()
-        rep = tr.step()
-        times.append(time.perf_counter() - t0)
-        iters.append(rep["newton_iterations"])
+        for k, tr in enumerate(transients):
+            t0 = time.perf_counter()
+            rep = tr.step()
+            times[k].append(time.perf_counter() - t0)
+            iters[k].append(rep["newton_iterations"])
     return times, iters
 
 
@@ -66,34 +72,53 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=40)
+    ap.add_argument(
+        "--pair",
+        choices=("preadduction", "fresh"),
+        default="preadduction",
+        help="the pre-adduction's model and pair as handed on (default; the phonation "
+        "model's pair: tangential penalty 0.1 of the normal), or a new Python pair "
+        "(tangential penalty = normal) settled on the pre-adducted state by a static "
+        "solve, the setup of the first runs",
+    )
     args = ap.parse_args()
     case = voxrs.load_case(str(ROOT / "cases" / "vowel_i.toml"))
     t0 = time.perf_counter()
     pre = case.preadduction()
     t_pre = time.perf_counter() - t0
-    model, cfg = fold_model(case)
-    model.displacement = pre["displacement_m"]
-    model.add_pressure("fold_surface", cfg["boundary"]["lung_pressure_pa"])
-    # the pair of the pre-adduction: the fold surfaces within 2 mm of each other
-    pair = voxrs.ContactPair(
-        model,
-        "left_fold_surface",
-        "right_fold_surface",
-        friction=cfg["boundary"]["contact_friction"],
-        reach=2e-3,
-    )
-    # settle the pair on the pre-adducted state (its multipliers and friction history)
-    contact.static_solve(model, [pair])
+    cfg = case.config
+    if args.pair == "preadduction":
+        model, pair = pre["model"], pre["pair"]
+        model.add_pressure("fold_surface", cfg["boundary"]["lung_pressure_pa"])
+    else:
+        model, cfg = fold_model(case)
+        model.displacement = pre["displacement_m"]
+        model.add_pressure("fold_surface", cfg["boundary"]["lung_pressure_pa"])
+        # the pair of the pre-adduction: the fold surfaces within 2 mm of each other
+        pair = voxrs.ContactPair(
+            model,
+            "left_fold_surface",
+            "right_fold_surface",
+            friction=cfg["boundary"]["contact_friction"],
+            reach=2e-3,
+        )
+        # settle the pair on the pre-adducted state (its multipliers and friction
+        # history; the multipliers of this static solve stay in the first time step)
+        contact.static_solve(model, [pair])
     dt = cfg["time"]["step_s"]
-    results = {}
-    for label, pairs in (("without_contact", []), ("with_contact", [pair])):
+    cases = (("without_contact", []), ("with_contact", [pair]))
+    transients = []
+    for _, pairs in cases:
         tr = (
             contact.transient(model, pairs, dt=dt, alpha=-0.05)
             if pairs
             else model.transient(dt=dt, alpha=-0.05)
         )
         tr.step()  # the first step pays the symbolic factorization
-        times, iters = timed_steps(tr, args.steps)
+        transients.append(tr)
+    all_times, all_iters = timed_interleaved(transients, args.steps)
+    results = {}
+    for (label, pairs), tr, times, iters in zip(cases, transients, all_times, all_iters):
         entry = {
             "mean_step_s": float(np.mean(times)),
             "median_step_s": float(np.median(times)),
@@ -105,10 +130,12 @@ def main() -> None:
             entry["fold_surface_elements_in_contact_at_end"] = r["surfaces"][0]["contact_elements"]
             entry["max_penetration_m"] = r["max_penetration_m"]
         results[label] = entry
+    ratios = np.asarray(all_times[1]) / np.asarray(all_times[0])
     w, c = results["without_contact"], results["with_contact"]
     out = {
         "benchmark": "fold transient step with/without medial contact (HHT alpha -0.05)",
         "case": case.name,
+        "pair": args.pair,
         "dt_s": dt,
         "steps_timed": args.steps,
         "n_dofs": model.n_dofs,
@@ -116,6 +143,8 @@ def main() -> None:
         "preadduction_newton_iterations": pre["newton_iterations"],
         **results,
         "extra_step_time_fraction": c["mean_step_s"] / w["mean_step_s"] - 1.0,
+        "extra_step_time_fraction_median": c["median_step_s"] / w["median_step_s"] - 1.0,
+        "step_time_ratio_of_neighbouring_steps_median": float(np.median(ratios)),
         "extra_time_per_newton_iteration_fraction": c["mean_time_per_newton_iteration_s"]
         / w["mean_time_per_newton_iteration_s"]
         - 1.0,

@@ -77,6 +77,31 @@ def test_static_contact_of_two_blocks_gives_the_uniform_pressure():
     assert low["contact_length_m"] == pytest.approx(1.0)
 
 
+def test_settled_static_state_starts_a_transient_in_equilibrium():
+    """After ``settle`` (no multipliers left, the penalty alone as in time steps) a
+    transient from the static state keeps its contact force; straight after the
+    static solve (its multipliers still there) the first step's force is not it."""
+    model = pressed_blocks()
+    pair = voxrs.ContactPair(model, "low_top", "up_bottom")
+    contact.static_solve(model, [pair], load_steps=2)
+
+    def first_step_force(p):
+        tr = contact.transient(model, [p], dt=0.01, alpha=-0.05)
+        tr.step()
+        return np.array(contact.transient_results(tr)["surfaces"][0]["force_n_per_m"])
+
+    unsettled = first_step_force(pair)
+    its = pair.settle(model, stages=2)
+    assert len(its) == 2 and all(isinstance(i, int) for i in its)
+    assert all(np.all(p["multiplier_pa"] == 0.0) for p in pair.state()["passes"])
+    f_static = np.array(pair.results(model)["surfaces"][0]["force_n_per_m"])
+    f_step = first_step_force(pair)
+    assert np.linalg.norm(f_step - f_static) <= 1e-6 * np.linalg.norm(f_static)
+    assert np.linalg.norm(unsettled - f_static) > 1e-2 * np.linalg.norm(f_static)
+    with pytest.raises(voxrs.InputError, match="stages"):
+        pair.settle(model, stages=0)
+
+
 def test_transient_with_contact_keeps_penetration_within_tolerance():
     model = voxrs.SolidModel(two_blocks(0.005), {0: MAT})
     model.fix("low_bottom", "xy")
@@ -147,6 +172,59 @@ def test_preadduction_of_the_shipped_case(pre):
     mesh = voxrs.load_case(VOWEL_I).fold_mesh()
     assert pre["displacement_m"].shape == (mesh.n_nodes, 2)
     assert pre["cell_cauchy_stress_pa"].shape == (mesh.n_cells, 4)
+
+
+def test_transient_continues_from_the_preadducted_state(pre):
+    """The pre-adduction hands on its model and its pair with the committed contact
+    state: a transient started from them (no extra load) keeps the contact closed on
+    the same nodes with the same contact force after its first step, to the Newton
+    tolerance (rtol 1e-10 of the force scale: 1e-6 is far above it)."""
+    model, pair = pre["model"], pre["pair"]
+    assert isinstance(model, voxrs.SolidModel) and isinstance(pair, voxrs.ContactPair)
+    np.testing.assert_array_equal(model.displacement, pre["displacement_m"])
+    tr = contact.transient(model, [pair], dt=1e-4, alpha=-0.05)
+    rep = tr.step()
+    assert rep["newton_iterations"] <= 3
+    r = contact.transient_results(tr)
+    for k, side in enumerate(("left", "right")):
+        f0 = np.array(pre[f"{side}_force_vector_n_per_m"])
+        f1 = np.array(r["surfaces"][k]["force_n_per_m"])
+        assert np.linalg.norm(f1 - f0) <= 1e-6 * np.linalg.norm(f0), (side, f0, f1)
+        closed0 = pre["contact"]["surfaces"][k]["status"] > 0
+        np.testing.assert_array_equal(r["surfaces"][k]["status"] > 0, closed0)
+    assert r["surfaces"][0]["contact_elements"] == pre["contact"]["surfaces"][0]["contact_elements"]
+
+
+def test_contact_state_round_trip_and_errors(pre):
+    pair = pre["pair"]
+    st = pair.state()
+    assert [p["slave"] for p in st["passes"]] == ["left_fold_surface", "right_fold_surface"]
+    p0 = st["passes"][0]
+    n = len(pre["contact"]["surfaces"][0]["nodes"])
+    assert p0["multiplier_pa"].shape == (n,) and p0["point_m"].shape == (n, 2)
+    assert np.all(p0["multiplier_pa"] == 0.0)  # handed on for time steps: the penalty alone
+    assert p0["closed"].dtype == bool and p0["closed"].any()
+    closed = p0["closed"]
+    assert np.all(p0["segment"][closed] >= 0)
+    # a copy of the pair of the same surfaces takes it over
+    other = voxrs.ContactPair(
+        pre["model"], "left_fold_surface", "right_fold_surface", friction=1.0, reach=2e-3
+    )
+    other.set_state(st)
+    st2 = other.state()
+    for a, b in zip(st["passes"], st2["passes"]):
+        for key in ("multiplier_pa", "segment", "xi", "point_m", "traction_pa", "closed"):
+            np.testing.assert_array_equal(a[key], b[key])
+    bad = pair.state()
+    bad["passes"][0]["traction_pa"] = bad["passes"][0]["traction_pa"][:-1]
+    with pytest.raises(voxrs.InputError, match="traction_pa has"):
+        other.set_state(bad)
+    bad = pair.state()
+    bad["passes"][1]["segment"][0] = 10**6
+    with pytest.raises(voxrs.InputError, match="segment"):
+        other.set_state(bad)
+    with pytest.raises(voxrs.InputError, match="must be a dict"):
+        other.set_state([1, 2])
 
 
 def test_plot_of_medial_pressure(pre, tmp_path):

@@ -14,7 +14,15 @@
 //! projects (`0 <= xi <= 1`) and that face it (slave and master normals opposed),
 //! the one with the smallest `|g|` (segments take nodes up to 5% of their length
 //! beyond their ends with a force that fades out there, so that no force jumps at
-//! a free end or a convex corner).
+//! a free end or a convex corner); a node that still projects within the segment of
+//! its committed state (to 0.1% of its length) keeps it, so that a node on a master
+//! node does not flip between its two segments with round-off.
+//!
+//! **Time steps.** The first Newton iterate of a step, at the constant-velocity
+//! predictor, takes each element closed at the committed state linearized there
+//! ([`SolidContribution::add_force_predicted`]): at the predictor, surfaces in
+//! contact have moved by `dt` times their relative velocity, much more than a
+//! penalty penetration, and the active set seen there is noise.
 //!
 //! **Penalty and tolerance from the model.** For each surface, `k = mean over its
 //! segments of E* / h` with `E* = E / (1 - nu^2)` (plane strain) of the cell behind
@@ -47,6 +55,11 @@ use voxrs_fem::FemError;
 /// out of contact when it moves by a round-off, and its force would jump between
 /// Newton iterates (which then cycle).
 const XI_MARGIN: f64 = 0.05;
+
+/// How far beyond its ends [fraction of its length] a node still counts as projecting
+/// within the master segment of its committed state, which then keeps it (the tolerance
+/// of [`NodeEval::in_segment`]).
+const XI_KEEP: f64 = 1e-3;
 
 /// Options of a contact pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -251,6 +264,8 @@ struct NodeState {
     /// Projection point at the last commit (rigid master).
     prev_point: Option<[f64; 2]>,
     traction_pa: f64,
+    /// Closed at the last commit.
+    closed: bool,
 }
 
 /// Per slave node: the last evaluation.
@@ -268,7 +283,7 @@ impl NodeEval {
     /// (a node on a master node, at `xi` = 1 of one segment and 0 of the next, must
     /// not flip in and out with round-off).
     fn in_segment(&self) -> bool {
-        self.segment.is_none() || (-1e-3..=1.0 + 1e-3).contains(&self.out.xi)
+        self.segment.is_none() || (-XI_KEEP..=1.0 + XI_KEEP).contains(&self.out.xi)
     }
 }
 
@@ -309,6 +324,38 @@ pub struct ContactPair {
     /// Status of the closed contact elements acting on each node as a master node
     /// (slip if any slips).
     node_master_status: Vec<Vec<ContactStatus>>,
+}
+
+/// The history of one pass of a pair (its slave surface's nodes, in the order of
+/// [`SurfaceResults::nodes`]), as its last commit left it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassState {
+    /// The slave surface's tag.
+    pub slave_tag: String,
+    /// Augmented-Lagrangian multiplier of each node [Pa] (0 after a time step: the
+    /// penalty alone acts there).
+    pub multiplier_pa: Vec<f64>,
+    /// Master segment (index into the master surface's segments) and parameter `xi`
+    /// the node projected on (deformable master), the point of friction's slip.
+    pub segment: Vec<Option<(usize, f64)>>,
+    /// Projection point [m] (rigid master).
+    pub point_m: Vec<Option<[f64; 2]>>,
+    /// Friction traction [Pa].
+    pub traction_pa: Vec<f64>,
+    /// Closed at the commit.
+    pub closed: Vec<bool>,
+}
+
+/// The committed history of a pair: what a static solve or a time step hands to the
+/// next one (multipliers, friction's stick points and tractions, the closed set), and
+/// the frictional work so far. [`ContactPair::state`] and [`ContactPair::set_state`]
+/// carry it from one pair to a copy (e.g. from the pre-adduction to a transient).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactState {
+    /// One per pass (two for two surfaces, one against a rigid line).
+    pub passes: Vec<PassState>,
+    /// Energy dissipated by friction so far [J/m].
+    pub frictional_work_j_per_m: f64,
 }
 
 /// Results of one surface of a pair at the last evaluation.
@@ -499,6 +546,169 @@ impl ContactPair {
     pub fn augmentations(&self) -> usize {
         self.augmentations
     }
+    /// The committed history (see [`ContactState`]).
+    pub fn state(&self) -> ContactState {
+        ContactState {
+            passes: self
+                .passes
+                .iter()
+                .map(|p| PassState {
+                    slave_tag: self.sides[p.slave].tag.clone(),
+                    multiplier_pa: p.state.iter().map(|s| s.lambda_pa).collect(),
+                    segment: p.state.iter().map(|s| s.prev_segment).collect(),
+                    point_m: p.state.iter().map(|s| s.prev_point).collect(),
+                    traction_pa: p.state.iter().map(|s| s.traction_pa).collect(),
+                    closed: p.state.iter().map(|s| s.closed).collect(),
+                })
+                .collect(),
+            frictional_work_j_per_m: self.frictional_work_j_per_m,
+        }
+    }
+
+    /// Takes over a committed history from [`ContactPair::state`] of a pair of the same
+    /// surfaces (the results stay those of the last evaluation until the next one).
+    pub fn set_state(&mut self, state: &ContactState) -> Result<()> {
+        let bad = |what: String| Err(ContactError::InvalidInput(format!("contact state: {what}")));
+        if state.passes.len() != self.passes.len() {
+            return bad(format!(
+                "{} passes for a pair of {}",
+                state.passes.len(),
+                self.passes.len()
+            ));
+        }
+        if !(state.frictional_work_j_per_m.is_finite() && state.frictional_work_j_per_m >= 0.0) {
+            return bad(format!(
+                "frictional_work_j_per_m = {} (must be finite and >= 0)",
+                state.frictional_work_j_per_m
+            ));
+        }
+        for (p, ps) in self.passes.iter().zip(&state.passes) {
+            let side = &self.sides[p.slave];
+            if ps.slave_tag != side.tag {
+                return bad(format!(
+                    "pass of slave surface '{}' where this pair has '{}'",
+                    ps.slave_tag, side.tag
+                ));
+            }
+            let n = side.nodes.len();
+            let lens = [
+                ("multiplier_pa", ps.multiplier_pa.len()),
+                ("segment", ps.segment.len()),
+                ("point_m", ps.point_m.len()),
+                ("traction_pa", ps.traction_pa.len()),
+                ("closed", ps.closed.len()),
+            ];
+            for (name, len) in lens {
+                if len != n {
+                    return bad(format!(
+                        "'{}': {name} has {len} values for {n} nodes",
+                        side.tag
+                    ));
+                }
+            }
+            let n_master = p.master.map_or(0, |m| self.sides[m].segments.len());
+            for k in 0..n {
+                if !(ps.multiplier_pa[k].is_finite() && ps.multiplier_pa[k] >= 0.0) {
+                    return bad(format!(
+                        "'{}': multiplier_pa[{k}] = {} (must be finite and >= 0)",
+                        side.tag, ps.multiplier_pa[k]
+                    ));
+                }
+                if !ps.traction_pa[k].is_finite() {
+                    return bad(format!("'{}': traction_pa[{k}] is not finite", side.tag));
+                }
+                match (p.master, ps.segment[k]) {
+                    (Some(_), Some((s, xi))) if s >= n_master || !xi.is_finite() => {
+                        return bad(format!(
+                            "'{}': segment[{k}] = ({s}, {xi}) (the master surface has \
+                             {n_master} segments)",
+                            side.tag
+                        ))
+                    }
+                    (None, Some(_)) => {
+                        return bad(format!(
+                            "'{}': segment[{k}] given against a rigid line",
+                            side.tag
+                        ))
+                    }
+                    _ => {}
+                }
+                if ps.point_m[k].is_some_and(|q| !(q[0].is_finite() && q[1].is_finite())) {
+                    return bad(format!("'{}': point_m[{k}] is not finite", side.tag));
+                }
+            }
+        }
+        for (p, ps) in self.passes.iter_mut().zip(&state.passes) {
+            for (k, st) in p.state.iter_mut().enumerate() {
+                *st = NodeState {
+                    lambda_pa: ps.multiplier_pa[k],
+                    prev_segment: ps.segment[k],
+                    prev_point: ps.point_m[k],
+                    traction_pa: ps.traction_pa[k],
+                    closed: ps.closed[k],
+                };
+            }
+        }
+        self.frictional_work_j_per_m = state.frictional_work_j_per_m;
+        Ok(())
+    }
+
+    /// Sets every multiplier to 0: the contact is then the penalty alone, the
+    /// formulation of time steps (with `augment_in_time_steps` off). A static solve
+    /// ends with the multipliers of its last update (`lambda = p_N`), which a time step
+    /// would add to the penalty force at the same gaps: [`ContactPair::settle`] solves
+    /// the static state again without them, so that a transient starts from it in
+    /// equilibrium.
+    pub fn clear_multipliers(&mut self) {
+        self.scale_multipliers(0.0);
+    }
+
+    fn scale_multipliers(&mut self, factor: f64) {
+        for p in &mut self.passes {
+            for st in &mut p.state {
+                st.lambda_pa *= factor;
+            }
+        }
+    }
+
+    /// Solves the static equilibrium of `model` at `u` (overwritten) again with this
+    /// pair's multipliers taken away in `stages` equal parts (each stage one static
+    /// solve from the last: removing them at once drops the normal pressure at the
+    /// current gaps, and a sticking contact then slips in the first iterates), and
+    /// leaves none: the state, displacement and friction history of the penalty alone,
+    /// in which time steps continue in equilibrium. If the penalty alone penetrates
+    /// beyond the gap tolerance, the static solve's own multiplier updates bring some
+    /// back, and they are cleared at the end all the same (the first time step then
+    /// starts slightly out of equilibrium). Returns the Newton reports of the solves.
+    pub fn settle(
+        &mut self,
+        model: &mut SolidModel,
+        u: &mut [f64],
+        stages: usize,
+        options: voxrs_fem::NewtonOptions,
+    ) -> voxrs_fem::Result<Vec<voxrs_fem::NewtonReport>> {
+        if stages == 0 {
+            return Err(FemError::InvalidInput(
+                "contact settle: stages = 0 is not allowed (must be >= 1)".into(),
+            ));
+        }
+        let mut reports = Vec::new();
+        for k in 1..=stages {
+            // after the last commit lambda = p_N: keep the fraction 1 - k / stages of it
+            self.scale_multipliers(1.0 - k as f64 / stages as f64);
+            let rep = voxrs_fem::solid::solve_static_with(
+                model,
+                u,
+                1,
+                options,
+                &mut [self as &mut dyn SolidContribution],
+            )?;
+            reports.extend(rep.steps);
+        }
+        self.clear_multipliers();
+        Ok(reports)
+    }
+
     /// Changes the friction coefficient (>= 0).
     pub fn set_friction(&mut self, mu: f64) -> Result<()> {
         let o = ContactOptions {
@@ -512,15 +722,21 @@ impl ContactPair {
 
     /// Evaluates all passes at `u`: fills `eval`, the side resultants and, if given,
     /// adds `-F` to `force` and `-dF/du` to `tangent`.
+    ///
+    /// With `reference` (the displacement of the committed state), the element of each
+    /// node closed there is its committed one (the same master segment) linearized
+    /// about `reference`: force `F(x_ref) + dF/dx(x_ref) (x - x_ref)`, tangent
+    /// `dF/dx(x_ref)` (see [`SolidContribution::add_force_predicted`]).
     fn evaluate(
         &mut self,
         model: &SolidModel,
         u: &[f64],
+        reference: Option<&[f64]>,
         mut force: Option<&mut [f64]>,
         mut tangent: Option<&mut [f64]>,
     ) -> Result<()> {
         let n_dofs = model.n_dofs();
-        if u.len() != n_dofs {
+        if u.len() != n_dofs || reference.is_some_and(|r| r.len() != n_dofs) {
             return Err(ContactError::InvalidInput(format!(
                 "displacement of length {} for a model with {n_dofs} dofs",
                 u.len()
@@ -530,6 +746,11 @@ impl ContactPair {
         let x = |n: usize| {
             let p = mesh.node(n);
             [p[0] + u[2 * n], p[1] + u[2 * n + 1]]
+        };
+        let u_ref = reference.unwrap_or(u);
+        let x_ref = |n: usize| {
+            let p = mesh.node(n);
+            [p[0] + u_ref[2 * n], p[1] + u_ref[2 * n + 1]]
         };
         let pattern = model.pattern().clone();
         let mu = self.options.friction_coefficient;
@@ -584,6 +805,7 @@ impl ContactPair {
                     }
                     Some(m) => {
                         let ms = &self.sides[m];
+                        let committed = self.passes[pi].state[k].prev_segment.map(|(s, _)| s);
                         let mut best: Option<(usize, f64)> = None;
                         for s in self.grid.candidates(xs) {
                             let (a, b) = self.ends[s];
@@ -606,6 +828,18 @@ impl ContactPair {
                             if g.abs() > self.radius_m {
                                 continue;
                             }
+                            // The segment of the committed state keeps the node while
+                            // it projects within it: a node on a master node (matching
+                            // meshes, the mirrored folds) would otherwise flip between
+                            // the two segments with round-off, from one Newton iterate
+                            // to the next, and its friction slip would be measured from
+                            // a point of another segment, held fixed (an inconsistent
+                            // tangent: Newton then converged linearly, by a factor of
+                            // about 0.45 an iteration, in the fold transient).
+                            if committed == Some(s) && (-XI_KEEP..=1.0 + XI_KEEP).contains(&xi) {
+                                best = Some((s, g));
+                                break;
+                            }
                             let closer = match best {
                                 None => true,
                                 Some((_, gb)) => g.abs() < gb.abs(),
@@ -622,9 +856,27 @@ impl ContactPair {
                 };
                 let pass = &self.passes[pi];
                 let st = pass.state[k];
-                let Some((seg, x1, x2)) = found else {
-                    self.passes[pi].eval[k] = NodeEval::default();
-                    continue;
+                // closed at the committed state: its element there, linearized
+                // (positions at the reference, and the current ones of the same nodes)
+                let linearized = match (reference.is_some() && st.closed, master) {
+                    (false, _) => None,
+                    (true, Some(m)) => st.prev_segment.map(|(ps, _)| {
+                        let [a, b] = self.sides[m].segments[ps];
+                        (Some(ps), x_ref(node), x_ref(a), x_ref(b), [x(a), x(b)])
+                    }),
+                    (true, None) => self.rigid.as_ref().map(|r| {
+                        let tau = [-r.normal[1], r.normal[0]];
+                        let x2 = [r.point_m[0] + tau[0], r.point_m[1] + tau[1]];
+                        (None, x_ref(node), r.point_m, x2, [r.point_m, x2])
+                    }),
+                };
+                let (seg, xs_eval, x1, x2, masters_now) = match (linearized, found) {
+                    (Some(l), _) => l,
+                    (None, Some((seg, x1, x2))) => (seg, xs, x1, x2, [x1, x2]),
+                    (None, None) => {
+                        self.passes[pi].eval[k] = NodeEval::default();
+                        continue;
+                    }
                 };
                 let prev = match (seg, st.prev_segment, st.prev_point) {
                     (None, _, Some(p)) => PrevPoint::Fixed(p),
@@ -650,9 +902,20 @@ impl ContactPair {
                     t_prev_pa: st.traction_pa,
                     margin: if master.is_some() { XI_MARGIN } else { 0.0 },
                 };
-                let xk = [xs[0], xs[1], x1[0], x1[1], x2[0], x2[1]];
+                let xk = [xs_eval[0], xs_eval[1], x1[0], x1[1], x2[0], x2[1]];
                 let mut jac = [[0.0; 6]; 6];
-                let out = node_segment(xk, &params, tangent.as_ref().map(|_| &mut jac));
+                let want_jac = tangent.is_some() || linearized.is_some();
+                let out = node_segment(xk, &params, want_jac.then_some(&mut jac));
+                let mut f6 = out.force;
+                if linearized.is_some() {
+                    let [m1, m2] = masters_now;
+                    let now = [xs[0], xs[1], m1[0], m1[1], m2[0], m2[1]];
+                    for i in 0..6 {
+                        for j in 0..6 {
+                            f6[i] += jac[i][j] * (now[j] - xk[j]);
+                        }
+                    }
+                }
                 let xi = out.xi;
                 let point = [x1[0] + xi * (x2[0] - x1[0]), x1[1] + xi * (x2[1] - x1[1])];
                 self.passes[pi].eval[k] = NodeEval {
@@ -672,13 +935,13 @@ impl ContactPair {
                     let [a, b] = self.sides[m].segments[s];
                     dofs[2..].copy_from_slice(&[2 * a, 2 * a + 1, 2 * b, 2 * b + 1]);
                     let fs = &mut self.side_force[m];
-                    fs[0] += out.force[2] + out.force[4];
-                    fs[1] += out.force[3] + out.force[5];
+                    fs[0] += f6[2] + f6[4];
+                    fs[1] += f6[3] + f6[5];
                     for (j, nd) in [a, b].into_iter().enumerate() {
                         if let Ok(km) = self.sides[m].nodes.binary_search(&nd) {
                             let f = &mut self.node_force[m][km];
-                            f[0] += out.force[2 + 2 * j];
-                            f[1] += out.force[3 + 2 * j];
+                            f[0] += f6[2 + 2 * j];
+                            f[1] += f6[3 + 2 * j];
                             let ms = &mut self.node_master_status[m][km];
                             if *ms != ContactStatus::Slip {
                                 *ms = out.status;
@@ -687,15 +950,15 @@ impl ContactPair {
                     }
                 }
                 let fs = &mut self.side_force[slave];
-                fs[0] += out.force[0];
-                fs[1] += out.force[1];
+                fs[0] += f6[0];
+                fs[1] += f6[1];
                 let f = &mut self.node_force[slave][k];
-                f[0] += out.force[0];
-                f[1] += out.force[1];
+                f[0] += f6[0];
+                f[1] += f6[1];
                 let nk = if master.is_some() { 6 } else { 2 };
                 if let Some(f) = force.as_deref_mut() {
                     for i in 0..nk {
-                        f[dofs[i]] -= out.force[i];
+                        f[dofs[i]] -= f6[i];
                     }
                 }
                 if let Some(t) = tangent.as_deref_mut() {
@@ -850,12 +1113,24 @@ impl SolidContribution for ContactPair {
         force: &mut [f64],
         tangent: Option<&mut [f64]>,
     ) -> voxrs_fem::Result<()> {
-        self.evaluate(model, u, Some(force), tangent)
+        self.evaluate(model, u, None, Some(force), tangent)
+            .map_err(FemError::from)
+    }
+
+    fn add_force_predicted(
+        &mut self,
+        model: &SolidModel,
+        u_committed: &[f64],
+        u: &[f64],
+        force: &mut [f64],
+        tangent: Option<&mut [f64]>,
+    ) -> voxrs_fem::Result<()> {
+        self.evaluate(model, u, Some(u_committed), Some(force), tangent)
             .map_err(FemError::from)
     }
 
     fn augment(&mut self, model: &SolidModel, u: &[f64], dt_s: f64) -> voxrs_fem::Result<bool> {
-        self.evaluate(model, u, None, None)?;
+        self.evaluate(model, u, None, None, None)?;
         if dt_s > 0.0 && !self.options.augment_in_time_steps {
             return Ok(true);
         }
@@ -897,7 +1172,7 @@ impl SolidContribution for ContactPair {
     }
 
     fn commit(&mut self, model: &SolidModel, u: &[f64], dt_s: f64) -> voxrs_fem::Result<()> {
-        self.evaluate(model, u, None, None)?;
+        self.evaluate(model, u, None, None, None)?;
         let eps_t = self.eps_t;
         let mut work = 0.0;
         for p in &mut self.passes {
@@ -910,6 +1185,7 @@ impl SolidContribution for ContactPair {
                     work += p.weight * ss.tributary_m[k] * (-e.out.traction_pa * dgp);
                 }
                 st.traction_pa = if closed { e.out.traction_pa } else { 0.0 };
+                st.closed = closed;
                 // A static load step starts from the last multipliers (fewer updates).
                 // A time step starts from none: a multiplier carried into a step in
                 // which the bodies separate pushes them on until g = lambda / eps_N,

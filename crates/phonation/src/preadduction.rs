@@ -147,13 +147,18 @@ pub fn preadduction(case: &Case, load_steps: usize) -> Result<Preadduction> {
             u[2 * n] = sign * touch;
         }
     }
-    let rep = solve_static_with(
+    let mut rep = solve_static_with(
         &mut model,
         &mut u,
         load_steps,
         NewtonOptions::default(),
         &mut [&mut pair],
     )?;
+    // The transient's contact is the penalty alone: solve the state again without
+    // multipliers, so that the state handed on is in equilibrium in that formulation
+    // (a first time step from it sees the same contact force).
+    let settle = pair.settle(&mut model, &mut u, 1, NewtonOptions::default())?;
+    rep.steps.extend(settle);
     let contact = pair.results();
     let (l, r) = (&contact.surfaces[0], &contact.surfaces[1]);
     let medial = |side: &str, s: &voxrs_contact::SurfaceResults| -> Result<(usize, f64)> {
