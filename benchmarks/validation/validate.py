@@ -63,6 +63,7 @@ def record_path(setting, model):
 
 def run_model(case_path, model, duration, path):
     sim = voxrs.Simulation(case_path, flow=model)
+    built_from = commit()  # at the start: the tree may move on during a long run
     start = time.perf_counter()
     try:
         res = sim.run(duration, progress=True, chunk=50)
@@ -72,7 +73,7 @@ def run_model(case_path, model, duration, path):
         error = str(e)
     res.meta["wall_s"] = time.perf_counter() - start
     res.meta["error"] = error
-    res.meta["commit"] = commit()
+    res.meta["commit"] = built_from
     res.save(path)
     return res
 
