@@ -34,8 +34,8 @@ def main():
     try:
         res = sim.run(args.duration, progress=True, chunk=50)
         error = None
-    except voxrs.VoxrsError as e:
-        res, error = e.result, str(e)
+    except (voxrs.VoxrsError, KeyboardInterrupt) as e:
+        res, error = e.result, str(e) or type(e).__name__
     res.meta["wall_s"] = time.perf_counter() - start
     res.meta["error"] = error
     res.save(os.path.join(ROOT, "benchmarks", "results", f"phonating_{args.tag}_{args.flow}.npz"))

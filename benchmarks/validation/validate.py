@@ -2,7 +2,7 @@
 """The validation report of the coupled model: docs/validation.md and docs/validation.json.
 
 Runs the shipped [i:] case at the paper's settings (cases/vowel_i.toml) and at the
-nearest settings at which our model self-oscillates (cases/vowel_i_phonating.toml),
+settings close to them at which our model self-oscillates (cases/vowel_i_phonating.toml),
 with both air models, for ``--duration`` seconds of simulated time from the
 pre-adducted folds; keeps each run's record (benchmarks/results/validation_*.npz),
 computes the paper's quantities (``Result.metrics()``), and writes the report beside
@@ -48,7 +48,7 @@ def commit():
     return r.stdout.strip() or "unknown"
 
 
-# The settings reported: the paper's (the shipped case) and the nearest at which our
+# The settings reported: the paper's (the shipped case) and the closest found at which our
 # model self-oscillates (benchmarks/studies/phonation_onset.md).
 SETTINGS = {
     "paper": os.path.join(ROOT, "cases", "vowel_i.toml"),
@@ -68,9 +68,10 @@ def run_model(case_path, model, duration, path):
     try:
         res = sim.run(duration, progress=True, chunk=50)
         error = None
-    except voxrs.VoxrsError as e:
+    except (voxrs.VoxrsError, KeyboardInterrupt) as e:
+        # A failed or interrupted run keeps what it computed (Simulation.run attaches it).
         res = e.result
-        error = str(e)
+        error = str(e) or type(e).__name__
     res.meta["wall_s"] = time.perf_counter() - start
     res.meta["error"] = error
     res.meta["commit"] = built_from
@@ -151,11 +152,32 @@ def fmt(v, nd=3):
     return f"{v:.{nd}g}"
 
 
+def cycles_with_contact(r, after_s=0.02):
+    """Cycles after ``after_s`` (upward crossings of the mean glottal width), and how many
+    of them have medial contact and a zero width."""
+    t, w, c = r["t"], r["glottal_width_m"], r["contact_elements"]
+    late = t > after_s
+    if late.sum() < 3:
+        return 0, 0, 0
+    x = w - w[late].mean()
+    up = [i for i in np.where((x[:-1] < 0) & (x[1:] >= 0))[0] if t[i] > after_s]
+    n = nc = nz = 0
+    for a, b in zip(up[:-1], up[1:]):
+        n += 1
+        nc += bool(c[a:b].max() > 0)
+        nz += bool(w[a:b].min() <= 0.0)
+    return n, nc, nz
+
+
 def summarize(res):
     """The numbers of one run, for the JSON and the report."""
     m, why = metrics_of(res)
     r = res.record
+    n, nc, nz = cycles_with_contact(r)
     return {
+        "cycles_after_20ms": n,
+        "cycles_with_contact": nc,
+        "cycles_closed": nz,
         "metrics": m,
         "metrics_error": why,
         "duration_s": res.duration_s,
@@ -209,6 +231,8 @@ def details(out):
             f"(commit {o['commit']})",
             f"- largest glottal width {o['max_glottal_width_mm']:.4f} mm; medial contact elements (of 24) "
             f"{o['min_contact_elements']:.0f} to {o['max_contact_elements_after_start']:.0f} after the start",
+            f"- cycles after 20 ms: {o['cycles_after_20ms']}, with medial contact {o['cycles_with_contact']}, "
+            f"closed (width 0) {o['cycles_closed']}",
             f"- mean p_s {o['mean_p_s_pa']:.1f} Pa, mean p_e {o['mean_p_e_pa']:.1f} Pa, largest Mach {o['max_mach']:.4f}",
             f"- worst fluid cell quality over the run {o['worst_cell_quality']:.3f} (1 = as built, 0 = degenerate)",
             "- energy over the run [J/m]: air work {air_work_j_per_m:.3e}, damping {damping_j_per_m:.3e}, "
@@ -240,7 +264,7 @@ def report(results, formants):
         + f"; the paper's 2D modal analysis: {PAPER_FORMANTS_HZ[0]:.0f}, {PAPER_FORMANTS_HZ[1]:.0f} Hz.",
         "",
         "Two settings are reported. **The paper's** (`cases/vowel_i.toml`): our model does not",
-        "self-oscillate there. **Phonating** (`cases/vowel_i_phonating.toml`): the nearest settings at",
+        "self-oscillate there. **Phonating** (`cases/vowel_i_phonating.toml`): the closest settings found at",
         "which it does (plane stress, neo-Hookean layers, 0.15 mm adduction per side, 400 Pa, the",
         "valve closure); the case file says why each differs, and",
         "`benchmarks/studies/phonation_onset.md` has the runs behind it.",
