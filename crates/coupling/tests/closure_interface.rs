@@ -81,6 +81,17 @@ fn channel() -> voxrs_fem::mesh::Mesh {
     structured_rectangle(6, 10, [-0.5e-3, 0.0], [1e-3, 3e-3], CellKind::Quad4).unwrap()
 }
 
+/// Rows 2..=8 (0.5 < y < 2.5 mm) pinched to a gap of 0.04 mm, the rest at 0.8 mm.
+fn middle_rows_pinched(mesh: &voxrs_fem::mesh::Mesh) -> Vec<[f64; 2]> {
+    squeeze(mesh, |y| {
+        if y > 0.5e-3 && y < 2.5e-3 {
+            0.48e-3
+        } else {
+            0.1e-3
+        }
+    })
+}
+
 /// Walls moved inwards by `d(y)` each side.
 fn squeeze(mesh: &voxrs_fem::mesh::Mesh, d: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
     let mut u = vec![[0.0; 2]; mesh.n_nodes()];
@@ -129,13 +140,7 @@ fn closure_clamps_gap_and_closes_at_least_two_rows() {
         assert!((gap - 0.15e-3).abs() < 1e-15, "gap {gap}");
         assert_eq!(s.zero_velocity_nodes.len(), 2 * 7);
         // Rows 2..=8 below the gap: the whole run, or its two downstream rows.
-        let mut u = squeeze(&mesh, |y| {
-            if y > 0.5e-3 && y < 2.5e-3 {
-                0.48e-3
-            } else {
-                0.1e-3
-            }
-        });
+        let mut u = middle_rows_pinched(&mesh);
         let s = c.apply(&x, &mut u);
         match seal {
             Seal::Whole => assert_eq!(s.closed_rows, (2..=8).collect::<Vec<_>>()),
@@ -157,13 +162,7 @@ fn closure_clamps_gap_and_closes_at_least_two_rows() {
             Seal::Downstream => assert_eq!(s.closed_rows, vec![7, 8]),
             Seal::Valve => unreachable!(),
         }
-        let mut u = squeeze(&mesh, |y| {
-            if y > 0.5e-3 && y < 2.5e-3 {
-                0.48e-3
-            } else {
-                0.1e-3
-            }
-        });
+        let mut u = middle_rows_pinched(&mesh);
         let _ = c.apply(&x, &mut u);
         // Every row of the run is clamped to the minimal gap either way.
         for k in 2..=8 {
@@ -207,13 +206,7 @@ fn valve_seal_gives_the_real_gap_resistance_and_no_zero_velocity() {
     assert!(c.cell_drag(&s, mesh.n_cells()).is_empty());
     // Rows 2..=8 at a real gap of 0.04 mm: clamped to 0.15 mm, no zero velocity, and
     // the drag of the real gap in every band that touches one of them (bands 1..=8).
-    let mut u = squeeze(&mesh, |y| {
-        if y > 0.5e-3 && y < 2.5e-3 {
-            0.48e-3
-        } else {
-            0.1e-3
-        }
-    });
+    let mut u = middle_rows_pinched(&mesh);
     let s = c.apply(&x, &mut u);
     assert_eq!(s.closed_rows, (2..=8).collect::<Vec<_>>());
     assert!(s.zero_velocity_nodes.is_empty());
