@@ -181,3 +181,18 @@ def test_valve_seal_closes_by_drag_not_by_zero_velocity():
     assert len(sim.fields()["zero_velocity_nodes"]) == 0
     assert np.all(np.abs(r["flow_rate_m2_s"]) < 2e-5)
     assert np.all(np.isfinite(r["p_g_pa"])) and 100.0 < r["p_s_pa"][-1] < 600.0
+
+
+def test_phonating_case_opens_and_lets_the_air_through():
+    # cases/vowel_i_phonating.toml (plane stress, 400 Pa, valve): from the pressed
+    # folds the lung pressure parts them within a few milliseconds and the glottal
+    # flow starts (the full 0.2 s runs are in docs/validation.md).
+    case = os.path.join(ROOT, "cases", "vowel_i_phonating.toml")
+    sim = voxrs.Simulation(case, flow="incompressible")
+    assert sim.seal == "valve"
+    assert sim.preadduction()["contact_elements"] == 24
+    r = sim.run(40 * sim.dt).record
+    assert r["contact_elements"][0] == 24 and r["contact_elements"][-1] < 24
+    assert r["glottal_width_m"].max() > 0.05e-3
+    assert r["flow_rate_m2_s"].max() > 1e-3
+    assert np.all(r["worst_cell_quality"] > 0.1)
