@@ -382,7 +382,10 @@ impl Phonation {
         let samples: Vec<[f64; 3]> = self
             .probes
             .iter_mut()
-            .map(|p| p.sample(flow).unwrap_or_else(|_| nearest_node_value(flow, p.point)))
+            .map(|p| {
+                p.sample(flow)
+                    .unwrap_or_else(|_| nearest_node_value(flow, p.point))
+            })
             .collect();
         let inlet = -voxrs_flow::outputs::flow_rate_tag(flow, "inlet")?;
         let strain = self
