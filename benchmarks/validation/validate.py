@@ -191,6 +191,15 @@ def summarize(res):
         "max_contact_elements_after_start": float(r["contact_elements"][1:].max())
         if len(r["t"]) > 1
         else None,
+        "flow_iterations_early_late": [
+            float(np.mean(r["flow_iterations"][1:][r["t"][1:] <= 0.02]))
+            if (r["t"][1:] <= 0.02).any()
+            else float("nan"),
+            float(np.mean(r["flow_iterations"][1:][r["t"][1:] >= r["t"][-1] - 0.015]))
+            if len(r["t"]) > 1
+            else float("nan"),
+        ],
+        "max_speed_m_s": float(r["max_velocity_m_s"].max()),
         "mean_p_s_pa": float(r["p_s_pa"].mean()),
         "mean_p_e_pa": float(r["p_e_pa"].mean()),
         "max_mach": float(r["mach"].max()),
@@ -302,13 +311,26 @@ def report(results, formants):
                     f"({100 * (mm['f0_hz'] / p['f0_hz'] - 1):+.0f}%), OQ {mm['oq']:.2f} against {p['oq']}, "
                     f"Wg_max {mm['wg_max_mm']:.2f} mm against {p['wg_max_mm']} mm, at 400 Pa instead of 270 Pa."
                 )
+            if not mm and setting != "paper":
+                it = x["flow_iterations_early_late"]
+                lines.append(
+                    f"- Phonating, {model}: no settled oscillation in the {x['duration_s']:.3f} s simulated"
+                    + (f" (the run stopped: {x['run_error']})" if x["run_error"] else "")
+                    + f". The flow's Newton iterations a step grew from {it[0]:.1f} over the first 20 ms to "
+                    f"{it[1]:.1f} over the last 15 ms, and the largest speed reached {x['max_speed_m_s']:.0f} m/s "
+                    f"(Mach {x['max_mach']:.2f}): this run is not numerically sound yet."
+                )
             e = x["energy"]
             if e["air_work_j_per_m"] > 0:
+                rel = abs(e["residual_j_per_m"]) / e["air_work_j_per_m"]
+                why = (
+                    "the rest: the time schemes' numerical dissipation and the contact penalty's stored energy"
+                    if rel < 0.1
+                    else "not balanced: the energy is not accounted for, a sign of the numerical trouble above"
+                )
                 lines.append(
                     f"- Energy balance ({setting}, {model}): the air's work on the folds is matched by damping, "
-                    "friction and the change of their energy to "
-                    f"{100 * abs(e['residual_j_per_m']) / e['air_work_j_per_m']:.1f}% of it (the rest: the time "
-                    "schemes' numerical dissipation and the contact penalty's stored energy)."
+                    f"friction and the change of their energy to {100 * rel:.1f}% of it ({why})."
                 )
     lines += ["", "## Figures", ""]
     for setting in out:
