@@ -219,14 +219,14 @@ fn valve_seal_gives_the_real_gap_resistance_and_no_zero_velocity() {
     let drag = c.cell_drag(&s, mesh.n_cells());
     assert_eq!(drag.len(), mesh.n_cells());
     // structured_rectangle numbers cells row by row, 6 per band.
-    for band in 0..10 {
-        for cell in 6 * band..6 * band + 6 {
-            let want = if (1..=8).contains(&band) {
-                drag_of(0.04e-3)
-            } else {
-                0.0
-            };
-            assert!((drag[cell] - want).abs() <= 1e-12 * want, "band {band}");
+    for (band, cells) in drag.chunks(6).enumerate() {
+        let want = if (1..=8).contains(&band) {
+            drag_of(0.04e-3)
+        } else {
+            0.0
+        };
+        for d in cells {
+            assert!((d - want).abs() <= 1e-12 * want, "band {band}");
         }
     }
     // The resistance is continuous at the closure gap and grows as the gap closes,
