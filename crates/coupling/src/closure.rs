@@ -324,14 +324,37 @@ impl GlottalClosure {
                 }
             }
         }
-        // Every run of closed rows at least min_rows long (the valve closes by drag
-        // in the cells beside every clamped row instead).
-        let need = self.options.min_rows.min(self.rows.len());
-        let mut k = if self.options.seal == Seal::Valve {
-            closed.len()
+        // Every run of closed rows at least min_rows long, and the seal's choice of
+        // them; the valve zeroes no velocity and closes by drag in the cells beside
+        // every clamped row instead.
+        if self.options.seal != Seal::Valve {
+            self.choose_seal_rows(&mut closed, &gaps);
+        }
+        let closed_rows: Vec<usize> = (0..closed.len()).filter(|&k| closed[k]).collect();
+        let mut zero: Vec<usize> = if self.options.seal == Seal::Valve {
+            Vec::new()
         } else {
-            0
+            closed_rows
+                .iter()
+                .flat_map(|&k| self.rows[k].nodes.iter().copied())
+                .collect()
         };
+        zero.sort_unstable();
+        zero.dedup();
+        ClosureState {
+            closed_rows,
+            zero_velocity_nodes: zero,
+            min_gap_m: min_gap,
+            row_gaps_m: gaps,
+        }
+    }
+
+    /// Widens every run of `closed` rows to at least `min_rows` (by the neighbouring
+    /// row of smaller gap) and keeps, for [`Seal::Downstream`], only the top
+    /// `min_rows` rows of the most downstream run.
+    fn choose_seal_rows(&self, closed: &mut [bool], gaps: &[f64]) {
+        let need = self.options.min_rows.min(self.rows.len());
+        let mut k = 0;
         while k < closed.len() {
             if !closed[k] {
                 k += 1;
@@ -375,23 +398,6 @@ impl GlottalClosure {
                     }
                 }
             }
-        }
-        let closed_rows: Vec<usize> = (0..closed.len()).filter(|&k| closed[k]).collect();
-        let mut zero: Vec<usize> = if self.options.seal == Seal::Valve {
-            Vec::new()
-        } else {
-            closed_rows
-                .iter()
-                .flat_map(|&k| self.rows[k].nodes.iter().copied())
-                .collect()
-        };
-        zero.sort_unstable();
-        zero.dedup();
-        ClosureState {
-            closed_rows,
-            zero_velocity_nodes: zero,
-            min_gap_m: min_gap,
-            row_gaps_m: gaps,
         }
     }
 

@@ -66,7 +66,7 @@ impl PhonationOptions {
             dt_s: case.time.step_s,
             solid_rtol: 1e-6,
             seal: Seal::parse(&case.boundary.closure_seal)?,
-            valve_floor: 0.1,
+            valve_floor: ClosureOptions::default().valve_floor,
             solid_modified_newton: false,
             flow_linear_solver: LinearSolverMode::GmresStaleLu,
             flow_factor_precision: FactorPrecision::Single,

@@ -192,6 +192,14 @@ struct SolidStepReport {
     substeps: usize,
 }
 
+impl SolidStepReport {
+    fn add(&mut self, r: &voxrs_fem::solid::StepReport) {
+        self.newton_iterations += r.newton_iterations;
+        self.solves += r.solves;
+        self.factorizations += r.factorizations;
+    }
+}
+
 /// A fluid and a structure coupled on an interface, with optional closure.
 pub struct Simulation {
     flow: FlowSolver,
@@ -483,12 +491,12 @@ impl Simulation {
         let dt = self.solid.options().dt_s;
         let first = match self.solid.step() {
             Ok(r) => {
-                return Ok(SolidStepReport {
-                    newton_iterations: r.newton_iterations,
-                    solves: r.solves,
-                    factorizations: r.factorizations,
+                let mut one = SolidStepReport {
                     substeps: 1,
-                })
+                    ..Default::default()
+                };
+                one.add(&r);
+                return Ok(one);
             }
             Err(e) => e,
         };
@@ -505,11 +513,7 @@ impl Simulation {
             let mut ok = true;
             for _ in 0..parts {
                 match self.solid.step() {
-                    Ok(r) => {
-                        total.newton_iterations += r.newton_iterations;
-                        total.solves += r.solves;
-                        total.factorizations += r.factorizations;
-                    }
+                    Ok(r) => total.add(&r),
                     Err(e) => {
                         last = e;
                         ok = false;
