@@ -169,6 +169,20 @@ def test_to_wav_refuses_bad_input(tmp_path):
         Result(rec, {}).to_wav(str(tmp_path / "a.wav"), signal="p_x_pa")
 
 
+def test_the_case_chooses_the_coupling_and_the_argument_overrides_it():
+    from voxrs.case import with_overrides
+
+    base = voxrs.load_case(CASE)
+    assert voxrs.Simulation(base, flow="incompressible").coupling == "explicit"
+    implicit = with_overrides(base, ["time.coupling=implicit"])
+    assert voxrs.Simulation(implicit, flow="incompressible").coupling == "implicit"
+    sim = voxrs.Simulation(implicit, flow="incompressible", coupling="explicit")
+    assert sim.coupling == "explicit" and sim.options["coupling"] == "explicit"
+    with pytest.raises(voxrs.CaseError) as e:
+        with_overrides(base, ["time.coupling=loose"])
+    assert "time.coupling" in str(e.value) and "implicit" in str(e.value)
+
+
 def test_valve_seal_closes_by_drag_not_by_zero_velocity():
     sim = voxrs.Simulation(CASE, flow="incompressible", seal="valve")
     res = sim.run(5 * sim.dt)
@@ -189,7 +203,7 @@ def test_phonating_case_opens_and_lets_the_air_through():
     # flow starts (the full 0.2 s runs are in docs/validation.md).
     case = os.path.join(ROOT, "cases", "vowel_i_phonating.toml")
     sim = voxrs.Simulation(case, flow="incompressible")
-    assert sim.seal == "valve"
+    assert sim.seal == "valve" and sim.coupling == "implicit"
     assert sim.preadduction()["contact_elements"] == 24
     r = sim.run(40 * sim.dt).record
     assert r["contact_elements"][0] == 24 and r["contact_elements"][-1] < 24

@@ -338,7 +338,7 @@ class PhonationSimulation:
         self,
         case: CaseData,
         flow: Optional[str] = ...,
-        coupling: str = ...,
+        coupling: Optional[str] = ...,
         predictor: str = ...,
         dt: Optional[float] = ...,
         rho_inf: float = ...,
@@ -357,6 +357,8 @@ class PhonationSimulation:
     def steps(self) -> int: ...
     @property
     def flow_model(self) -> str: ...
+    @property
+    def coupling(self) -> str: ...
     @property
     def seal(self) -> str: ...
     @property

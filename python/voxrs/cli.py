@@ -117,7 +117,7 @@ def _cmd_run(args) -> int:
     stem = os.path.join(out, f"run_{model}")
     sim = voxrs.Simulation(case, flow=model, coupling=args.coupling, seal=args.seal)
     print(
-        f"voxrs run: {case.name}, {model} air, {args.coupling} coupling, "
+        f"voxrs run: {case.name}, {model} air, {sim.coupling} coupling, "
         f"{duration:g} s at dt = {sim.dt:g} s ({round(duration / sim.dt)} steps)",
         file=sys.stderr,
         flush=True,
@@ -239,7 +239,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--out", default=None, help="output directory (default: the case's output.directory)"
     )
-    run.add_argument("--coupling", choices=["explicit", "implicit"], default="explicit")
+    run.add_argument(
+        "--coupling",
+        choices=["explicit", "implicit"],
+        default=None,
+        help="the paper's staggered scheme or sub-iterations (default: the case's time.coupling)",
+    )
     run.add_argument(
         "--seal",
         choices=["downstream", "whole", "valve"],

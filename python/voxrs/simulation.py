@@ -42,7 +42,8 @@ class Simulation:
     """The paper's coupled model of ``case`` (a :class:`voxrs.Case` or a path).
 
     ``flow`` ("compressible" / "incompressible") overrides the case's ``[flow] model``
-    and ``dt`` [s] its ``[time] step_s``. ``coupling`` is "explicit" (the paper's
+    and ``dt`` [s] its ``[time] step_s``. ``coupling`` (default: the case's ``[time]
+    coupling``, itself "explicit" when absent) is "explicit" (the paper's
     staggered scheme, one pass a step) or "implicit" (sub-iterations with Aitken
     relaxation until the interface displacement changes by less than ``tolerance``
     times its step increment, at most ``max_subiterations``). ``predictor`` says where
@@ -65,7 +66,7 @@ class Simulation:
         self,
         case: Union[str, os.PathLike, Case],
         flow: Optional[str] = None,
-        coupling: str = "explicit",
+        coupling: Optional[str] = None,
         predictor: str = "previous",
         dt: Optional[float] = None,
         rho_inf: float = 0.8,
@@ -89,7 +90,7 @@ class Simulation:
         )
         self.options = {
             "flow": self._sim.flow_model,
-            "coupling": coupling,
+            "coupling": self._sim.coupling,
             "predictor": predictor,
             "dt_s": self._sim.dt,
             "rho_inf": rho_inf,
@@ -122,6 +123,11 @@ class Simulation:
     @property
     def flow_model(self) -> str:
         return self._sim.flow_model
+
+    @property
+    def coupling(self) -> str:
+        """The coupling scheme: "explicit" or "implicit"."""
+        return self._sim.coupling
 
     @property
     def seal(self) -> str:

@@ -5,7 +5,7 @@
 use crate::closure::{ClosureOptions, GlottalClosure, Seal};
 use crate::error::{CouplingError, Result};
 use crate::interface::InterfaceMap;
-use crate::simulation::{CoupledReport, CouplingOptions, Simulation};
+use crate::simulation::{CoupledReport, CouplingOptions, Scheme, Simulation};
 use std::sync::Arc;
 use voxrs_contact::ContactPair;
 use voxrs_fem::newton::NewtonOptions;
@@ -59,7 +59,10 @@ impl PhonationOptions {
     pub fn from_case(case: &Case) -> Result<Self> {
         Ok(PhonationOptions {
             flow_model: FlowModel::parse(&case.flow.model)?,
-            coupling: CouplingOptions::default(),
+            coupling: CouplingOptions {
+                scheme: Scheme::parse(&case.time.coupling)?,
+                ..CouplingOptions::default()
+            },
             hht_alpha: -0.05,
             preadduction_load_steps: 4,
             rho_inf: 0.8,

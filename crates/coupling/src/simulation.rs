@@ -49,6 +49,14 @@ impl Scheme {
             )),
         }
     }
+
+    /// The name `parse` reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Explicit => "explicit",
+            Scheme::Implicit => "implicit",
+        }
+    }
 }
 
 /// Where the fluid mesh is put at `t_{n+1}` before the structure has moved there.

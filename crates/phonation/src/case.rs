@@ -190,6 +190,14 @@ pub struct Adduction {
 pub struct Time {
     pub step_s: f64,
     pub duration_s: f64,
+    /// The coupling of air and folds each step: `explicit` (the paper's staggered
+    /// scheme, the default) or `implicit` (sub-iterations to an interface tolerance).
+    #[serde(default = "default_coupling")]
+    pub coupling: String,
+}
+
+fn default_coupling() -> String {
+    "explicit".into()
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -547,6 +555,11 @@ impl Case {
             "materials.model",
             &self.materials.model,
             &["linear", "svk", "neo_hookean"],
+        );
+        c.one_of(
+            "time.coupling",
+            &self.time.coupling,
+            &["explicit", "implicit"],
         );
         c.one_of(
             "boundary.closure_seal",

@@ -140,15 +140,16 @@ pub struct PySimulation {
 impl PySimulation {
     /// Builds the model of ``case``, runs the pre-adduction and puts the air at rest
     /// around the folds. ``flow`` overrides the case's ``[flow] model``; ``dt`` its
-    /// ``[time] step_s``; ``seal`` its ``[boundary] closure_seal``.
+    /// ``[time] step_s``; ``coupling`` its ``[time] coupling``; ``seal`` its
+    /// ``[boundary] closure_seal``.
     #[new]
-    #[pyo3(signature = (case, flow=None, coupling="explicit".to_string(), predictor="previous".to_string(), dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal=None))]
+    #[pyo3(signature = (case, flow=None, coupling=None, predictor="previous".to_string(), dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         case: &PyCase,
         #[pyo3(from_py_with = crate::convert::text_or_none)] flow: Option<String>,
-        #[pyo3(from_py_with = crate::convert::text)] coupling: String,
+        #[pyo3(from_py_with = crate::convert::text_or_none)] coupling: Option<String>,
         #[pyo3(from_py_with = crate::convert::text)] predictor: String,
         #[pyo3(from_py_with = crate::convert::real_or_none)] dt: Option<f64>,
         #[pyo3(from_py_with = crate::convert::real)] rho_inf: f64,
@@ -169,7 +170,9 @@ impl PySimulation {
         opts.rho_inf = rho_inf;
         opts.hht_alpha = hht_alpha;
         opts.preadduction_load_steps = preadduction_load_steps;
-        opts.coupling.scheme = Scheme::parse(&coupling).map_err(coupling_err)?;
+        if let Some(coupling) = coupling {
+            opts.coupling.scheme = Scheme::parse(&coupling).map_err(coupling_err)?;
+        }
         opts.coupling.predictor = InterfacePredictor::parse(&predictor).map_err(coupling_err)?;
         opts.coupling.tolerance = tolerance;
         opts.coupling.max_subiterations = max_subiterations;
@@ -213,6 +216,11 @@ impl PySimulation {
             FlowModel::Compressible => "compressible",
             FlowModel::Incompressible => "incompressible",
         }
+    }
+    /// The coupling scheme, "explicit" or "implicit".
+    #[getter]
+    fn coupling(&self) -> &'static str {
+        self.inner.options().coupling.scheme.name()
     }
     /// How the closed glottis stops the flow: "downstream", "whole" or "valve".
     #[getter]
