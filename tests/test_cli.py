@@ -64,15 +64,17 @@ def test_run_writes_record_metrics_and_waveforms(tmp_path):
     assert abs(summary["simulated_s"] - 8e-4) < 1e-12
     # Eight steps of closed folds: nothing periodic to measure, and it says why.
     assert "error" in summary["metrics"]
-    rec = np.load(tmp_path / "run_incompressible.npz")
-    assert len(rec["t"]) == 9 and "p_m_pa" in rec.files
-    assert (tmp_path / "run_incompressible_waveforms.png").stat().st_size > 10_000
+    import voxrs
+
+    rec = voxrs.open_result(tmp_path).record
+    assert len(rec["t"]) == 9 and "p_m_pa" in rec
+    assert (tmp_path / "waveforms.png").stat().st_size > 10_000
     assert "voxrs run: vowel_i" in r.stderr
     # The --set value reached the run: the inlet pressure is 300 Pa, not the case's 270.
     assert abs(rec["p_s_pa"][1] - 300.0) < 60.0 and abs(rec["p_s_pa"][1] - 270.0) > 5.0
     import wave
 
-    with wave.open(str(tmp_path / "run_incompressible.wav")) as w:
+    with wave.open(str(tmp_path / "sound.wav")) as w:
         assert w.getframerate() == 44100 and w.getnframes() >= 35  # 0.8 ms at 44.1 kHz
 
 

@@ -92,14 +92,95 @@ def _cmd_figure(args) -> int:
     return 0
 
 
+# What a run directory holds (an earlier run is never overwritten silently).
+_RUN_OUTPUTS = (
+    "result.h5",
+    "metrics.json",
+    "case.toml",
+    "sound.wav",
+    "report.md",
+    "fold_edges.png",
+    "fold_edges.pdf",
+    "waveforms.png",
+    "waveforms.pdf",
+    "fields.h5",
+    "fields_air.xdmf",
+    "fields_folds.xdmf",
+)
+
+
+class _Progress:
+    """One updating line on a terminal (simulated time, steps per second, time left);
+    nothing when stderr is not a terminal."""
+
+    def __init__(self, total_steps: int, dt: float):
+        import time
+
+        self.on = sys.stderr.isatty()
+        self.total = total_steps
+        self.dt = dt
+        self.start = time.perf_counter()
+
+    def update(self, done: int) -> None:
+        if not self.on or done == 0:
+            return
+        import time
+
+        el = time.perf_counter() - self.start
+        rate = done / el if el > 0 else float("inf")
+        left = (self.total - done) / rate if rate > 0 else float("inf")
+        width = 24
+        fill = int(width * done / max(self.total, 1))
+        bar = "#" * fill + "." * (width - fill)
+        sys.stderr.write(
+            f"\r  [{bar}] t = {done * self.dt * 1e3:7.2f} of {self.total * self.dt * 1e3:.1f} ms,"
+            f" {rate:5.2f} steps/s, {_clock(left)} left "
+        )
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.on:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def _clock(seconds: float) -> str:
+    if seconds != seconds or seconds == float("inf"):
+        return "--:--"
+    s = int(round(seconds))
+    return (
+        f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+    )
+
+
+def _run_directory(out: str, overwrite: bool) -> str:
+    """Creates or checks the output directory before any work."""
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise UsageError(f"--out: got '{out}', which is a file; allowed: a directory")
+    os.makedirs(out, exist_ok=True)
+    if not os.access(out, os.W_OK):
+        raise UsageError(f"--out: got '{out}'; the directory is not writable")
+    earlier = [f for f in _RUN_OUTPUTS if os.path.exists(os.path.join(out, f))]
+    if earlier:
+        if not overwrite:
+            raise UsageError(
+                f"--out: '{out}' holds an earlier run ({', '.join(earlier[:3])}"
+                + (", ..." if len(earlier) > 3 else "")
+                + "); choose another --out, or add --overwrite to replace it"
+            )
+        for f in earlier:
+            os.remove(os.path.join(out, f))
+    return out
+
+
 def _cmd_run(args) -> int:
-    """The coupled simulation of a case: record, metrics and figure in ``--out``."""
+    """The coupled simulation of a case: the run's files in ``--out`` (docs/guide.md)."""
     import json
     import math
     import time
 
     import voxrs
-    from voxrs import analysis
+    from voxrs import report, results
 
     case = voxrs.load_case(args.case)
     if args.set:
@@ -110,64 +191,189 @@ def _cmd_run(args) -> int:
     duration = args.duration if args.duration is not None else case.config["time"]["duration_s"]
     if not (math.isfinite(duration) and duration > 0):
         raise UsageError(f"--duration: got {duration}; allowed: a time > 0 [s]")
-    out = args.out or case.config["output"]["directory"]  # relative to the working directory
-    os.makedirs(out, exist_ok=True)
-    if not os.access(out, os.W_OK):
-        raise UsageError(f"--out: got '{out}'; the directory is not writable")
-    stem = os.path.join(out, f"run_{model}")
+    snap_every = (
+        args.snapshot_every
+        if args.snapshot_every is not None
+        else int(case.config["output"].get("snapshot_every", 0))
+    )
+    if snap_every < 0:
+        raise UsageError(f"--snapshot-every: got {snap_every}; allowed: 0 (none) or a step count")
+    if args.save_every < 1:
+        raise UsageError(f"--save-every: got {args.save_every}; allowed: a step count >= 1")
+    out = _run_directory(args.out or case.config["output"]["directory"], args.overwrite)
+    with open(os.path.join(out, "case.toml"), "w") as f:
+        f.write(case.toml)
     sim = voxrs.Simulation(case, flow=model, coupling=args.coupling, seal=args.seal)
+    total = int(round(duration / sim.dt))
     print(
         f"voxrs run: {case.name}, {model} air, {sim.coupling} coupling, "
-        f"{duration:g} s at dt = {sim.dt:g} s ({round(duration / sim.dt)} steps)",
+        f"{duration:g} s at dt = {sim.dt:g} s ({total} steps) -> {out}",
         file=sys.stderr,
         flush=True,
     )
+    h5 = os.path.join(out, results.RESULT_FILE)
+    snaps = results.SnapshotWriter(out, sim) if snap_every > 0 else None
+    if snaps is not None:
+        snaps.write()
+    progress = _Progress(total, sim.dt)
     start = time.perf_counter()
-    error = None
+    error = interrupted = None
+    done = 0
+    last_save = 0
     try:
-        res = sim.run(duration, progress=True, chunk=50)
+        while done < total:
+            k = min(10, total - done)
+            if snaps is not None:
+                k = min(k, snap_every - done % snap_every)
+            sim.step(k)
+            done += k
+            progress.update(done)
+            if snaps is not None and done % snap_every == 0:
+                snaps.write()
+            if done - last_save >= args.save_every and done < total:
+                res = sim.result(wall_s=time.perf_counter() - start)
+                results.write_result(h5, res, case.toml, metrics={})
+                last_save = done
     except voxrs.VoxrsError as e:
-        res, error = e.result, str(e)
-    res.meta["wall_s"] = time.perf_counter() - start
+        error = f"at t = {sim.time:.6g} s (step {sim.steps + 1}): {e}"
+    except KeyboardInterrupt:
+        interrupted = f"interrupted at t = {sim.time:.6g} s (step {sim.steps})"
+        error = interrupted
+    finally:
+        progress.close()
+    res = sim.result(wall_s=time.perf_counter() - start)
     res.meta["error"] = error
-    res.save(stem + ".npz")
-    try:
-        metrics = res.metrics()
-    except analysis.AnalysisInputError as e:
-        metrics = {"error": str(e)}
-    summary = {
-        "case": case.name,
-        "flow": model,
-        "simulated_s": res.duration_s,
-        "wall_s": res.meta["wall_s"],
-        "steps": res.meta["steps"],
-        "run_error": error,
-        "max_glottal_width_mm": float(res.record["glottal_width_m"].max() * 1e3),
-        "metrics": metrics,
-    }
-    with open(stem + "_metrics.json", "w") as f:
+    metrics = report.run_metrics(res)
+    results.write_result(h5, res, case.toml, metrics=metrics)
+    summary = results.result_summary(res, metrics)
+    with open(os.path.join(out, "metrics.json"), "w") as f:
         json.dump(summary, f, indent=1, default=float)
-    try:
-        res.to_wav(stem + ".wav")
-    except voxrs.InputError as e:  # too short to be heard
-        print(f"no sound file: {e}", file=sys.stderr)
-    figure = stem + "_waveforms.png"
-    try:
-        res.plot_waveforms(figure)
-    except analysis.AnalysisInputError as e:  # a run too short to draw
-        figure = None
-        print(f"no waveform figure: {e}", file=sys.stderr)
+    if interrupted:
+        print(f"voxrs: {interrupted}; the run so far is in {h5}", file=sys.stderr)
+        raise KeyboardInterrupt
+    rep = report.write_report(res, out)
+    for note in rep["notes"]:
+        print(note, file=sys.stderr)
     if args.json:
         print(json.dumps(summary, default=float))
     else:
-        print(f"wrote {stem}.npz, {stem}_metrics.json" + (f", {figure}" if figure else ""))
+        print(f"wrote {h5}, {os.path.join(out, 'metrics.json')} and the report in {out}")
         if "error" in metrics:
             print(f"no settled oscillation to measure: {metrics['error']}")
         else:
             for k in ("wg_max_mm", "oq", "clq", "sq", "f0_hz", "psd_peaks_hz"):
                 print(f"  {k}: {metrics[k]}")
     if error:
-        raise UsageError(f"the run stopped at t = {res.record['t'][-1]:.6g} s: {error}")
+        raise UsageError(f"the run stopped {error}; what it computed is in {h5}")
+    return 0
+
+
+def _cmd_report(args) -> int:
+    """Figures, sound and the metrics table of a finished or interrupted run."""
+    import json
+
+    import voxrs
+    from voxrs import report
+
+    res = voxrs.open_result(args.run)
+    out = args.out or (args.run if os.path.isdir(args.run) else os.path.dirname(args.run) or ".")
+    rep = report.write_report(res, out)
+    for note in rep["notes"]:
+        print(note, file=sys.stderr)
+    if args.json:
+        print(json.dumps({"metrics": rep["metrics"], "written": rep["written"]}, default=float))
+        return 0
+    name = (res.meta.get("options") or {}).get("flow") or "run"
+    if res.meta.get("error"):
+        print(f"the run stopped early: {res.meta['error']}")
+    print("\n".join(report.metrics_table({name: rep["metrics"]})))
+    if "error" in rep["metrics"]:
+        print(f"no settled oscillation to measure: {rep['metrics']['error']}")
+    print("wrote " + ", ".join(rep["written"]))
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    """Two runs side by side: the paper's Table 4 and the Fig. 3c / PSD comparison."""
+    import json
+
+    import voxrs
+    from voxrs import report
+
+    runs = {}
+    for path in args.runs:
+        res = voxrs.open_result(path)
+        name = (res.meta.get("options") or {}).get("flow") or os.path.basename(path)
+        if name in runs:
+            name = os.path.basename(os.path.normpath(path))
+        runs[name] = res
+    stem = os.path.join(args.out, "compare") if args.out else None
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
+    table, metrics, written = report.compare(runs, stem)
+    if args.json:
+        print(json.dumps({"metrics": metrics, "written": written}, default=float))
+        return 0
+    print("\n".join(table))
+    if written:
+        print("wrote " + ", ".join(written))
+    return 0
+
+
+def shipped_case_dirs():
+    """Where ``voxrs cases`` looks: ``./cases`` and the cases of the source tree that
+    this voxrs was installed from (an editable install or a checkout)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    dirs = [os.path.join(os.getcwd(), "cases"), os.path.join(here, "..", "..", "cases")]
+    seen, out = set(), []
+    for d in dirs:
+        d = os.path.realpath(d)
+        if os.path.isdir(d) and d not in seen:
+            seen.add(d)
+            out.append(d)
+    return out
+
+
+def _cmd_cases(args) -> int:
+    """The case files found, with their descriptions."""
+    import json
+
+    import voxrs
+
+    found = []
+    for d in shipped_case_dirs():
+        for name in sorted(os.listdir(d)):
+            if not name.endswith(".toml"):
+                continue
+            path = os.path.join(d, name)
+            try:
+                c = voxrs.load_case(path)
+                found.append(
+                    {
+                        "path": path,
+                        "name": c.name,
+                        "description": c.config["case"].get("description", ""),
+                        "flow": c.config["flow"]["model"],
+                        "lung_pressure_pa": c.config["boundary"]["lung_pressure_pa"],
+                    }
+                )
+            except voxrs.VoxrsError as e:
+                found.append({"path": path, "error": str(e).split("\n")[0]})
+    if args.json:
+        print(json.dumps(found))
+        return 0
+    if not found:
+        print("no case files found (looked in ./cases and the source tree's cases/)")
+        return 0
+    for c in found:
+        rel = os.path.relpath(c["path"])
+        if "error" in c:
+            print(f"{rel}\n    not a valid case: {c['error']}")
+        else:
+            print(
+                f"{rel}\n    {c['description']} ({c['flow']} air, p_L {c['lung_pressure_pa']:g} Pa)"
+            )
+    print("run one with: voxrs run CASE   (voxrs run --help for the options)")
     return 0
 
 
@@ -224,9 +430,18 @@ def build_parser() -> argparse.ArgumentParser:
     figure.set_defaults(func=_cmd_figure)
     run = sub.add_parser(
         "run",
-        help="the coupled simulation of a case (writes the record, metrics and waveforms)",
+        help="the coupled simulation of a case: record, metrics, figures, sound in --out",
+        description=(
+            "Runs the coupled simulation of a case file from the pre-adducted folds and "
+            "writes, in --out: result.h5 (every time series, the metrics, the case; "
+            "voxrs.open_result reads it), metrics.json, case.toml, the figures "
+            "fold_edges and waveforms (PNG and PDF), sound.wav (the mouth pressure), "
+            "report.md, and with --snapshot-every the fields (fields_*.xdmf for ParaView). "
+            "result.h5 is refreshed every --save-every steps, so a killed run keeps what "
+            "it computed; Ctrl-C stops it and writes everything."
+        ),
     )
-    run.add_argument("case", help="case file (TOML)")
+    run.add_argument("case", help="case file (TOML); `voxrs cases` lists the shipped ones")
     run.add_argument(
         "--flow",
         choices=["compressible", "incompressible"],
@@ -238,6 +453,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--out", default=None, help="output directory (default: the case's output.directory)"
+    )
+    run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an earlier run in --out (otherwise that is an error)",
     )
     run.add_argument(
         "--coupling",
@@ -252,6 +472,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="how the closed glottis stops the flow (default: the case's boundary.closure_seal)",
     )
     run.add_argument(
+        "--snapshot-every",
+        type=int,
+        default=None,
+        metavar="STEPS",
+        help="field snapshots every STEPS steps, 0 for none (default: output.snapshot_every)",
+    )
+    run.add_argument(
+        "--save-every",
+        type=int,
+        default=100,
+        metavar="STEPS",
+        help="refresh result.h5 every STEPS steps during the run (default 100)",
+    )
+    run.add_argument(
         "--set",
         action="append",
         default=[],
@@ -260,6 +494,29 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     run.set_defaults(func=_cmd_run)
+    rep = sub.add_parser(
+        "report",
+        help="figures, sound and the metrics table of a finished or interrupted run",
+        description="Reads a run (its directory or result.h5) and writes fold_edges and "
+        "waveforms (PNG, PDF), sound.wav and report.md, then prints the metrics table.",
+    )
+    rep.add_argument("run", help="a run directory of `voxrs run`, or its result.h5")
+    rep.add_argument("--out", default=None, help="where to write (default: the run directory)")
+    rep.add_argument("--json", action="store_true", help="print one JSON object")
+    rep.set_defaults(func=_cmd_report)
+    cmp_ = sub.add_parser(
+        "compare",
+        help="two runs side by side (the paper's Table 4, Fig. 3c and the PSDs)",
+        description="Prints the metrics of the runs side by side; with --out also draws "
+        "their fold edges, aligned settled periods and mouth-pressure spectra.",
+    )
+    cmp_.add_argument("runs", nargs=2, metavar="RUN", help="run directories or result files")
+    cmp_.add_argument("--out", default=None, help="directory for compare_*.png/pdf")
+    cmp_.add_argument("--json", action="store_true", help="print one JSON object")
+    cmp_.set_defaults(func=_cmd_compare)
+    cases = sub.add_parser("cases", help="the case files shipped with voxrs")
+    cases.add_argument("--json", action="store_true", help="print one JSON array")
+    cases.set_defaults(func=_cmd_cases)
     from voxrs.contact import add_preadduct_parser
 
     add_preadduct_parser(sub)

@@ -244,6 +244,8 @@ class Simulation:
             "steps": self.steps,
             "preadduction": self.preadduction(),
             "version": _core.__version__,
+            "commit": getattr(_core, "__commit__", "unknown"),
+            "probe_names": list(self._sim.probe_names),
         }
         return Result(self.history(), meta)
 
@@ -255,6 +257,52 @@ class Result:
     def __init__(self, record: Dict[str, np.ndarray], meta: Dict[str, Any]):
         self.record = record
         self.meta = meta
+
+    # -- the queries of a live Simulation, at the last recorded time level ----------
+    def history(self) -> Dict[str, np.ndarray]:
+        """The recorded signals (as :meth:`Simulation.history`)."""
+        return dict(self.record)
+
+    def _last(self, key: str) -> float:
+        x = self.record.get(key)
+        if x is None or len(x) == 0:
+            raise _core.InputError(f"Result: the record has no '{key}'")
+        return float(x[-1])
+
+    @property
+    def time(self) -> float:
+        """Time of the last recorded level [s]."""
+        return self._last("t")
+
+    @property
+    def steps(self) -> int:
+        """Coupled steps the run took."""
+        return int(self.meta.get("steps", len(self.record.get("t", [])) - 1))
+
+    def glottal_width(self) -> float:
+        """Smallest distance in x between the folds at the end [m]."""
+        return self._last("glottal_width_m")
+
+    def fold_edges(self) -> np.ndarray:
+        """x of the most medial point of the left and the right fold at the end [m]."""
+        return np.array([self._last("left_edge_x_m"), self._last("right_edge_x_m")])
+
+    def probes(self) -> Dict[str, Dict[str, float]]:
+        """Pressure [Pa] and flow velocity [m/s] at each probe at the end."""
+        names = self.meta.get("probe_names") or sorted(
+            k[2:-3] for k in self.record if k.startswith("p_") and k.endswith("_pa")
+        )
+        return {
+            n: {"p_pa": self._last(f"p_{n}_pa"), "v_m_s": self._last(f"v_{n}_m_s")} for n in names
+        }
+
+    def glottal_flow(self) -> float:
+        """Glottal flow rate U_g at the end [m^2/s] (per unit depth)."""
+        return self._last("flow_rate_m2_s")
+
+    def contact_elements(self) -> int:
+        """Medial contact elements of the left fold in contact at the end."""
+        return int(self._last("contact_elements"))
 
     @property
     def duration_s(self) -> float:

@@ -72,6 +72,7 @@ fn bench_fem_core<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("__commit__", env!("VOXRS_COMMIT"))?;
     // Load numpy's C API now, inside the import: loaded lazily on the first array, an
     // import interrupted by Ctrl-C there would surface as a panic of rust-numpy.
     let _ = numpy::PyArray1::<f64>::zeros(m.py(), 0, false);

@@ -303,6 +303,15 @@ impl PySimulation {
         times_dict(py, self.inner.simulation().phase_times())
     }
 
+    /// The meshes in their reference configuration: ``(air, folds)`` (both folds in one
+    /// mesh; node order that of ``fields()``'s ``air_nodes`` and ``fold_nodes``).
+    fn meshes(&self, py: Python<'_>) -> PyResult<(crate::mesh::PyMesh, crate::mesh::PyMesh)> {
+        let sim = self.inner.simulation();
+        let air = crate::mesh::PyMesh::from_mesh(py, (**sim.flow().mesh()).clone())?;
+        let folds = crate::mesh::PyMesh::from_mesh(py, (**sim.solid().model().mesh()).clone())?;
+        Ok((air, folds))
+    }
+
     /// What the pre-adduction gave: contact elements (of the medial ones), contact
     /// length [mm], largest contact pressure [Pa].
     fn preadduction<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

@@ -1,0 +1,292 @@
+"""`voxrs run` end to end on short runs: every output file opened and its contents
+checked (HDF5, XDMF through meshio, WAV, PNG, JSON), `voxrs report`, `voxrs compare`,
+`voxrs cases`; and the failures of a run (an inverted fold element, Ctrl-C, kill -9, an
+earlier run in the output directory, a bad --set) each leave readable data on disk."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import wave
+from pathlib import Path
+
+import numpy as np
+import pytest
+import voxrs
+
+ROOT = Path(__file__).resolve().parent.parent
+CASE = ROOT / "cases" / "vowel_i.toml"
+# A coarse model (fewer fold and air cells) for the runs that must fail or be stopped.
+COARSE = [
+    "--set",
+    "geometry.fold.mesh_density=0.5",
+    "--set",
+    "geometry.airway.air_cells=3000",
+]
+
+h5py = pytest.importorskip("h5py")
+
+
+def voxrs_cli(*args, **kw):
+    return subprocess.run(
+        [sys.executable, "-m", "voxrs.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        **kw,
+    )
+
+
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "incompressible"
+    r = voxrs_cli(
+        "run",
+        CASE,
+        "--flow",
+        "incompressible",
+        "--duration",
+        "0.0012",
+        "--out",
+        out,
+        "--snapshot-every",
+        "4",
+        "--save-every",
+        "5",
+        "--json",
+    )
+    assert r.returncode == 0, r.stderr
+    return out, r
+
+
+def test_the_result_file_holds_every_series_the_metrics_and_the_case(short_run):
+    out, r = short_run
+    summary = json.loads(r.stdout.strip().splitlines()[-1])
+    assert summary["steps"] == 12 and summary["flow"] == "incompressible"
+    with h5py.File(out / "result.h5", "r") as f:
+        assert f.attrs["format"] == "voxrs-result" and f.attrs["format_version"] == 1
+        assert f.attrs["voxrs_version"] == voxrs.__version__
+        assert len(str(f.attrs["commit"])) >= 7
+        rec = f["record"]
+        for key in (
+            "t",
+            "glottal_width_m",
+            "left_edge_x_m",
+            "right_edge_x_m",
+            "p_s_pa",
+            "p_g_pa",
+            "p_e_pa",
+            "p_m_pa",
+            "flow_rate_m2_s",
+            "glottal_velocity_m_s",
+            "contact_elements",
+            "contact_length_m",
+        ):
+            assert rec[key].shape == (13,), key
+        assert rec["p_s_pa"].attrs["unit"] == "Pa" and rec["t"].attrs["unit"] == "s"
+        np.testing.assert_allclose(rec["t"][()], np.arange(13) * 1e-4, atol=1e-15)
+        # The folds start pressed together (24 elements in contact): U_g is a leak.
+        assert rec["contact_elements"][0] > 0 and np.all(np.abs(rec["flow_rate_m2_s"][()]) < 1e-3)
+        # Twelve steps of closed folds: no oscillation, and the file says why.
+        assert (
+            "oscillation" in f["metrics"].attrs["error"] or "samples" in f["metrics"].attrs["error"]
+        )
+        case = f["case"][()].decode()
+        assert 'name = "vowel_i"' in case and "lung_pressure_pa" in case
+        meta = json.loads(f.attrs["meta"])
+        assert meta["steps"] == 12 and meta["options"]["flow"] == "incompressible"
+    back = voxrs.open_result(out)  # the directory, as a user would pass it
+    assert back.time == pytest.approx(1.2e-3) and back.steps == 12
+    assert back.glottal_width() == back.record["glottal_width_m"][-1]
+    assert set(back.probes()) == {"s", "g", "e", "m"}
+    assert back.probes()["s"]["p_pa"] == back.record["p_s_pa"][-1]
+    assert back.fold_edges().shape == (2,) and back.contact_elements() >= 0
+    assert back.glottal_flow() == back.record["flow_rate_m2_s"][-1]
+    assert back.case_toml == (out / "case.toml").read_text()
+    assert json.loads((out / "metrics.json").read_text())["steps"] == 12
+
+
+def test_field_snapshots_open_in_meshio_on_the_deformed_configuration(short_run):
+    meshio = pytest.importorskip("meshio")
+    out, _ = short_run
+    with meshio.xdmf.TimeSeriesReader(str(out / "fields_air.xdmf")) as r:
+        points, cells = r.read_points_cells()
+        assert r.num_steps == 4  # t = 0, 0.4, 0.8, 1.2 ms
+        n_cells = sum(len(c.data) for c in cells)
+        times, p_probe = [], []
+        for k in range(r.num_steps):
+            t, pd, _ = r.read_data(k)
+            times.append(t)
+            assert pd["velocity"].shape == (len(points), 2)
+            assert np.all(np.isfinite(pd["pressure"]))
+            p_probe.append(float(pd["pressure"].max()))
+    assert n_cells > 2000
+    np.testing.assert_allclose(times, [0.0, 4e-4, 8e-4, 1.2e-3], atol=1e-12)
+    # The lung pressure (270 Pa) is the largest pressure once the air has started.
+    assert 200.0 < p_probe[-1] < 400.0
+    with meshio.xdmf.TimeSeriesReader(str(out / "fields_folds.xdmf")) as r:
+        points, _ = r.read_points_cells()
+        t, pd, _ = r.read_data(r.num_steps - 1)
+        # The pre-adducted folds: displaced by up to about the 0.3 mm adduction.
+        d = np.abs(pd["displacement"]).max()
+        assert 1e-4 < d < 1e-3
+    with h5py.File(out / "fields.h5", "r") as f:
+        ref = f["folds/reference_nodes"][()]
+        last = f["folds/000003/nodes"][()]
+        np.testing.assert_allclose(last - ref, f["folds/000003/displacement"][()])
+
+
+def test_the_sound_and_the_figures_are_written(short_run):
+    import matplotlib.image as mpimg
+
+    out, _ = short_run
+    with wave.open(str(out / "sound.wav")) as w:
+        assert w.getframerate() == 44100 and w.getnchannels() == 1 and w.getsampwidth() == 2
+        assert w.getnframes() >= 20  # the second half of 1.2 ms at 44.1 kHz
+    for name in ("fold_edges", "waveforms"):
+        img = mpimg.imread(str(out / f"{name}.png"))
+        assert img.ndim == 3 and img.shape[0] > 300 and img.shape[1] > 300
+        assert img[..., :3].std() > 0.01  # not blank
+        assert (out / f"{name}.pdf").read_bytes()[:5] == b"%PDF-"
+    assert "Run report: vowel_i" in (out / "report.md").read_text()
+
+
+def test_report_and_compare_read_the_run_back(short_run, tmp_path):
+    out, _ = short_run
+    rep = tmp_path / "rep"
+    r = voxrs_cli("report", out, "--out", rep, "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert "error" in d["metrics"] and (rep / "waveforms.png").exists()
+    other = tmp_path / "copy"
+    shutil.copytree(out, other)
+    r = voxrs_cli("compare", out, other, "--out", tmp_path / "cmp")
+    assert r.returncode == 0, r.stderr
+    assert "Wg_max [mm]" in r.stdout and "f0 [Hz]" in r.stdout
+    assert (tmp_path / "cmp" / "compare_fold_edges.png").stat().st_size > 10_000
+    assert (tmp_path / "cmp" / "compare_psd.pdf").exists()
+    r = voxrs_cli("report", tmp_path / "nothing-here")
+    assert r.returncode == 2 and "nothing-here" in r.stderr
+
+
+def test_cases_lists_the_shipped_cases():
+    r = voxrs_cli("cases", "--json", cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    names = {c["name"] for c in json.loads(r.stdout)}
+    assert {"vowel_i", "vowel_i_phonating"} <= names
+    r = voxrs_cli("cases", cwd=ROOT)
+    assert "vowel_i.toml" in r.stdout and "p_L 270 Pa" in r.stdout
+
+
+def test_an_earlier_run_is_never_overwritten_silently(short_run, tmp_path):
+    out, _ = short_run
+    target = tmp_path / "again"
+    shutil.copytree(out, target)
+    before = (target / "result.h5").read_bytes()
+    r = voxrs_cli("run", CASE, "--duration", "0.0002", "--out", target)
+    assert r.returncode == 2 and "earlier run" in r.stderr and "--overwrite" in r.stderr
+    assert (target / "result.h5").read_bytes() == before
+    r = voxrs_cli(
+        "run",
+        CASE,
+        "--flow",
+        "incompressible",
+        "--duration",
+        "0.0002",
+        "--out",
+        target,
+        "--overwrite",
+    )
+    assert r.returncode == 0, r.stderr
+    assert voxrs.open_result(target).steps == 2
+    assert not (target / "fields.h5").exists()  # the earlier run's snapshots went too
+
+
+def test_a_bad_set_value_is_refused_before_any_work(tmp_path):
+    for bad, words in (
+        ("boundary.lung_pressure_pa=abc", "lung_pressure_pa"),
+        ("boundary.lung_pressure_pa=1e9", "lung_pressure_pa"),
+        ("time.coupling=loose", "time.coupling"),
+    ):
+        r = voxrs_cli("run", CASE, "--out", tmp_path / "bad", "--set", bad)
+        assert r.returncode == 2, r.stderr
+        assert words in r.stderr, r.stderr
+        assert not (tmp_path / "bad" / "result.h5").exists()
+
+
+def test_an_inverted_fold_element_stops_the_run_with_its_data_on_disk(tmp_path):
+    # 20 kPa on free plane-stress folds crushes a fold element within two steps.
+    out = tmp_path / "crushed"
+    r = voxrs_cli(
+        "run", CASE, "--flow", "incompressible", "--duration", "0.005", "--out", out,
+        *COARSE,
+        "--set", "boundary.lung_pressure_pa=20000",
+        "--set", "adduction.lateral_displacement_mm=0",
+        "--set", "materials.plane=plane_stress",
+    )  # fmt: skip
+    assert r.returncode == 2
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("voxrs: error: the run stopped at t = ")
+    assert "inverted" in last and "element" in last and "result.h5" in last
+    res = voxrs.open_result(out)
+    assert "inverted" in res.meta["error"]
+    assert res.steps >= 1 and len(res.record["t"]) == res.steps + 1
+    assert np.all(np.isfinite(res.record["p_s_pa"]))
+
+
+def _start_run(out, duration="0.05"):
+    return subprocess.Popen(
+        [
+            sys.executable, "-m", "voxrs.cli", "run", str(CASE), "--flow", "incompressible",
+            "--duration", duration, "--out", str(out), "--save-every", "2", *COARSE,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_default_sigint,
+    )  # fmt: skip
+
+
+def _wait_for(path, p, timeout=120.0):
+    end = time.monotonic() + timeout
+    while not path.exists():
+        assert p.poll() is None, p.communicate()
+        assert time.monotonic() < end, "no result file appeared"
+        time.sleep(0.1)
+
+
+def test_ctrl_c_stops_the_run_within_a_second_and_keeps_the_data(tmp_path):
+    out = tmp_path / "stopped"
+    p = _start_run(out)
+    _wait_for(out / "result.h5", p)
+    time.sleep(0.5)
+    p.send_signal(signal.SIGINT)
+    sent = time.monotonic()
+    _, err = p.communicate(timeout=60)
+    waited = time.monotonic() - sent
+    assert p.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "voxrs: interrupted", err
+    assert "interrupted at t = " in err
+    assert waited < 5.0  # measured well under a second; loose for a busy machine
+    res = voxrs.open_result(out)
+    assert res.meta["error"].startswith("interrupted at t = ")
+    assert res.steps >= 2 and len(res.record["t"]) == res.steps + 1
+    print(f"Ctrl-C: exited {waited:.2f} s later, after {res.steps} steps")
+
+
+def test_kill_9_mid_run_leaves_the_last_saved_result_readable(tmp_path):
+    out = tmp_path / "killed"
+    p = _start_run(out)
+    _wait_for(out / "result.h5", p)
+    time.sleep(1.5)
+    p.send_signal(signal.SIGKILL)
+    p.communicate(timeout=30)
+    res = voxrs.open_result(out)  # the last complete save, never a torn file
+    assert res.steps >= 2 and len(res.record["t"]) == res.steps + 1
