@@ -290,3 +290,48 @@ def test_kill_9_mid_run_leaves_the_last_saved_result_readable(tmp_path):
     p.communicate(timeout=30)
     res = voxrs.open_result(out)  # the last complete save, never a torn file
     assert res.steps >= 2 and len(res.record["t"]) == res.steps + 1
+
+
+def test_phase_fields_are_taken_at_the_instants_of_the_last_settled_cycle(tmp_path):
+    import matplotlib.image as mpimg
+    from voxrs import report
+
+    sim = voxrs.Simulation(CASE, flow="incompressible")
+    cap = report.PhaseCapture(sim, end_time_s=3 * sim.dt, window_s=1.0)
+    for _ in range(3):
+        sim.step()
+        cap.after_step()
+    assert len(cap.levels) == 3
+    # A synthetic record of 20 cycles at 125 Hz whose inferior width leads the superior
+    # one (convergent on opening, divergent on closing); the captured fields are given
+    # times in its last cycle, so each phase must pick the level nearest its instant.
+    t = np.arange(0, 0.16, 1e-5)
+    wi = np.maximum(0.0, 3e-4 * np.sin(2 * np.pi * 125 * t + 0.6))
+    ws = np.maximum(0.0, 3e-4 * np.sin(2 * np.pi * 125 * t))
+    rec = {"t": t, "width_inferior_m": wi, "width_superior_m": ws,
+           "glottal_width_m": np.minimum(wi, ws)}  # fmt: skip
+    from voxrs import analysis
+
+    inst = analysis.phase_instants(t, wi, ws, glottal_width_m=rec["glottal_width_m"])
+    when = [inst.convergent_s, inst.parallel_s, inst.divergent_s]
+    assert all(np.isfinite(when)) and when[0] < when[1] < when[2]
+    cap.levels = [(w + 1e-5, *lv[1:]) for w, lv in zip(when, cap.levels)]
+    sel = cap.select(rec)
+    assert [sel[p]["t"] for p in report.PHASES] == pytest.approx([w + 1e-5 for w in when])
+    path = cap.write(str(tmp_path / "phases.h5"), sel)
+    back = report.read_phases(path)
+    np.testing.assert_array_equal(back["parallel"]["pressure"], sel["parallel"]["pressure"])
+    prof = report.centreline_profiles(back)
+    y, p, v = prof["convergent"]
+    # The folds are pressed together and the glottis sealed: the lung pressure below
+    # it, about 0 above it, the whole drop inside the glottis (y from -3 to 0.5 mm).
+    assert np.all(np.isfinite(p)) and np.all(np.isfinite(v))
+    assert p[y < -0.01] == pytest.approx(270.0, abs=40.0)
+    assert np.all(np.abs(p[y > 0.002]) < 30.0)
+    inside = (y > -0.003) & (y < 0.0005)
+    assert p[inside].max() > 240.0 and p[inside].min() < 30.0
+    report.plot_phase_fields(back, str(tmp_path / "fig5.png"))
+    report.plot_centreline(back, str(tmp_path / "fig6.png"))
+    for name in ("fig5", "fig6"):
+        img = mpimg.imread(str(tmp_path / f"{name}.png"))
+        assert img.shape[0] > 300 and img[..., :3].std() > 0.01

@@ -99,6 +99,11 @@ _RUN_OUTPUTS = (
     "case.toml",
     "sound.wav",
     "report.md",
+    "phases.h5",
+    "phase_fields.png",
+    "phase_fields.pdf",
+    "centreline.png",
+    "centreline.pdf",
     "fold_edges.png",
     "fold_edges.pdf",
     "waveforms.png",
@@ -180,7 +185,7 @@ def _cmd_run(args) -> int:
     import time
 
     import voxrs
-    from voxrs import report, results
+    from voxrs import analysis, report, results
 
     case = voxrs.load_case(args.case)
     if args.set:
@@ -215,6 +220,7 @@ def _cmd_run(args) -> int:
     snaps = results.SnapshotWriter(out, sim) if snap_every > 0 else None
     if snaps is not None:
         snaps.write()
+    capture = report.PhaseCapture(sim, sim.time + total * sim.dt)
     progress = _Progress(total, sim.dt)
     start = time.perf_counter()
     error = interrupted = None
@@ -222,11 +228,12 @@ def _cmd_run(args) -> int:
     last_save = 0
     try:
         while done < total:
-            k = min(10, total - done)
+            k = 1 if capture.active else min(10, total - done)
             if snaps is not None:
                 k = min(k, snap_every - done % snap_every)
             sim.step(k)
             done += k
+            capture.after_step()
             progress.update(done)
             if snaps is not None and done % snap_every == 0:
                 snaps.write()
@@ -251,6 +258,10 @@ def _cmd_run(args) -> int:
     if interrupted:
         print(f"voxrs: {interrupted}; the run so far is in {h5}", file=sys.stderr)
         raise KeyboardInterrupt
+    try:
+        capture.write(os.path.join(out, report.PHASE_FILE), capture.select(res.record))
+    except analysis.AnalysisInputError:
+        pass  # no settled cycle: the report says there are no phase figures
     rep = report.write_report(res, out)
     for note in rep["notes"]:
         print(note, file=sys.stderr)

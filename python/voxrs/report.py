@@ -133,9 +133,16 @@ def _save_both(fig, stem: str, formats: Sequence[str]) -> List[str]:
     return out
 
 
-def write_report(result, directory: str, formats: Sequence[str] = ("png", "pdf")) -> Dict[str, Any]:
+def write_report(
+    result,
+    directory: str,
+    formats: Sequence[str] = ("png", "pdf"),
+    phases_path: Optional[str] = None,
+) -> Dict[str, Any]:
     """Writes the figures of ``result`` into ``directory``: ``fold_edges.*`` (Fig. 3),
-    ``waveforms.*`` (Fig. 4 panels); the mouth pressure as ``sound.wav`` (settled part,
+    ``waveforms.*`` (Fig. 4 panels), and from ``phases_path`` (default: ``phases.h5``
+    in ``directory``, written by ``voxrs run``) ``phase_fields.*`` (Fig. 5) and
+    ``centreline.*`` (Fig. 6); the mouth pressure as ``sound.wav`` (settled part,
     44.1 kHz); and ``report.md`` with the metrics table. Returns the metrics and the
     paths written. A run too short for a figure or the sound gets a note instead."""
     from voxrs.plotting import _pyplot
@@ -155,6 +162,20 @@ def write_report(result, directory: str, formats: Sequence[str] = ("png", "pdf")
         plt.close(fig)
     except analysis.AnalysisInputError as e:
         notes.append(f"no waveform figure: {e}")
+    phases_path = os.path.join(directory, PHASE_FILE) if phases_path is None else phases_path
+    if os.path.exists(phases_path):
+        phases = read_phases(phases_path)
+        if any(p in phases for p in PHASES):
+            fig = plot_phase_fields(phases)
+            written += _save_both(fig, os.path.join(directory, "phase_fields"), formats)
+            plt.close(fig)
+            fig = plot_centreline(phases)
+            written += _save_both(fig, os.path.join(directory, "centreline"), formats)
+            plt.close(fig)
+    else:
+        notes.append(
+            "no phase fields (Figs. 5 and 6): the run found no settled cycle to take them from"
+        )
     from . import _core
 
     try:
@@ -225,3 +246,205 @@ def compare(results: Dict[str, Any], path_stem: Optional[str] = None, formats=("
         written += _save_both(fig, path_stem + "_psd", formats)
         plt.close(fig)
     return table, metrics, written
+
+
+# -- the flow at the convergent, parallel and divergent phases (Figs. 5 and 6) --------
+
+PHASES = ("convergent", "parallel", "divergent")
+PHASE_FILE = "phases.h5"
+
+
+class PhaseCapture:
+    """Keeps the air and fold fields of every step of the last ``window_s`` seconds of
+    a run (float32, in memory), so that after the run the convergent, parallel and
+    divergent instants of its last settled cycle (:func:`voxrs.analysis.phase_instants`)
+    can be looked up: :meth:`select` and :meth:`write` (``phases.h5``). The window must
+    hold one cycle: 25 ms by default (f0 above 40 Hz). Memory: about 0.3 MB a step on
+    the [i:] mesh."""
+
+    def __init__(self, sim, end_time_s: float, window_s: float = 0.025):
+        self.sim = sim
+        self.start_s = end_time_s - window_s - 0.5 * sim.dt
+        self.levels: list = []
+        self.air, self.folds = sim._sim.meshes()
+
+    @property
+    def active(self) -> bool:
+        return self.sim.time >= self.start_s
+
+    def after_step(self) -> None:
+        if not self.active:
+            return
+        f = self.sim.fields()
+        self.levels.append(
+            (
+                float(self.sim.time),
+                np.asarray(f["air_nodes"], dtype=np.float32),
+                np.asarray(f["velocity"], dtype=np.float32),
+                np.asarray(f["pressure"], dtype=np.float32),
+                np.asarray(f["fold_nodes"], dtype=np.float32),
+            )
+        )
+
+    def select(self, record) -> Dict[str, Any]:
+        """The captured level nearest to each phase instant: ``{phase: {"t", "air_nodes",
+        "velocity", "pressure", "fold_nodes"}}`` (phases the cycle lacks are left out).
+        Raises ``AnalysisInputError`` when there is no settled cycle with both widths."""
+        if not self.levels:
+            raise analysis.AnalysisInputError("no fields captured (the run ended early)")
+        inst = analysis.phase_instants(
+            record["t"],
+            record["width_inferior_m"],
+            record["width_superior_m"],
+            glottal_width_m=record["glottal_width_m"],
+        )
+        times = np.array([lv[0] for lv in self.levels])
+        out = {}
+        for name in PHASES:
+            when = getattr(inst, f"{name}_s")
+            if not math.isfinite(when):
+                continue
+            k = int(np.argmin(np.abs(times - when)))
+            if abs(times[k] - when) > self.sim.dt:  # before the window: not captured
+                continue
+            t, x, v, p, fx = self.levels[k]
+            out[name] = {"t": t, "air_nodes": x, "velocity": v, "pressure": p, "fold_nodes": fx}
+        if not out:
+            raise analysis.AnalysisInputError(
+                "the last settled cycle has no convergent, parallel or divergent instant "
+                "inside the captured window"
+            )
+        return out
+
+    def write(self, path: str, selected: Dict[str, Any]) -> str:
+        """``phases.h5``: the meshes' connectivity and each phase's fields."""
+        from .results import _h5py
+
+        h5py = _h5py()
+        tmp = path + ".part"
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = "voxrs-phases"
+            for name, mesh in (("air", self.air), ("folds", self.folds)):
+                f.create_dataset(f"{name}_cells", data=np.asarray(mesh.cells, dtype=np.int64))
+            for phase, d in selected.items():
+                g = f.create_group(phase)
+                g.attrs["t"] = d["t"]
+                for k in ("air_nodes", "velocity", "pressure", "fold_nodes"):
+                    g.create_dataset(k, data=d[k])
+        os.replace(tmp, path)
+        return path
+
+
+def read_phases(path: str) -> Dict[str, Any]:
+    """What :meth:`PhaseCapture.write` wrote: ``{"air_cells", "folds_cells", phase:
+    {...}}``."""
+    from .results import _h5py
+
+    h5py = _h5py()
+    out: Dict[str, Any] = {}
+    with h5py.File(path, "r") as f:
+        out["air_cells"] = f["air_cells"][()]
+        out["folds_cells"] = f["folds_cells"][()]
+        for phase in PHASES:
+            if phase in f:
+                g = f[phase]
+                out[phase] = {k: g[k][()].astype(float) for k in g}
+                out[phase]["t"] = float(g.attrs["t"])
+    return out
+
+
+def _triangles(cells) -> np.ndarray:
+    tris = []
+    for c in np.asarray(cells):
+        n = [int(i) for i in c if i >= 0][: 3 if (c[3:] < 0).all() else 4]
+        tris.append(n[:3])
+        if len(n) == 4:
+            tris.append([n[0], n[2], n[3]])
+    return np.asarray(tris)
+
+
+def _fold_outline(ax, nodes, cells, scale=1e3):
+    from matplotlib.collections import PolyCollection
+
+    polys = [nodes[[i for i in c if i >= 0][:4]] * scale for c in np.asarray(cells)]
+    ax.add_collection(PolyCollection(polys, facecolor="0.75", edgecolor="none", zorder=3))
+
+
+def plot_phase_fields(
+    phases: Dict[str, Any], path: Optional[str] = None, box_mm=(-2.5, 2.5, -5.0, 8.0)
+):
+    """The paper's Fig. 5: the air speed [m/s] around the glottis at the convergent,
+    parallel and divergent phases, with velocity arrows and the folds in grey."""
+    import matplotlib.tri as mtri
+
+    from voxrs.plotting import _pyplot
+
+    plt = _pyplot()
+    names = [p for p in PHASES if p in phases]
+    fig, axes = plt.subplots(1, len(names), figsize=(3.6 * len(names), 5.0), layout="constrained")
+    axes = np.atleast_1d(axes)
+    tris = _triangles(phases["air_cells"])
+    vmax = max(float(np.linalg.norm(phases[p]["velocity"], axis=1).max()) for p in names)
+    for a, name in zip(axes, names):
+        d = phases[name]
+        x = d["air_nodes"] * 1e3
+        speed = np.linalg.norm(d["velocity"], axis=1)
+        tri = mtri.Triangulation(x[:, 0], x[:, 1], tris)
+        im = a.tripcolor(tri, speed, shading="gouraud", cmap="viridis", vmin=0, vmax=vmax)
+        x0, x1, y0, y1 = box_mm
+        m = (x[:, 0] > x0) & (x[:, 0] < x1) & (x[:, 1] > y0) & (x[:, 1] < y1)
+        idx = np.flatnonzero(m)[:: max(1, int(m.sum() // 600))]
+        a.quiver(x[idx, 0], x[idx, 1], d["velocity"][idx, 0], d["velocity"][idx, 1],
+                 color="w", scale=vmax * 25, width=0.004)  # fmt: skip
+        _fold_outline(a, d["fold_nodes"], phases["folds_cells"])
+        a.set_xlim(x0, x1)
+        a.set_ylim(y0, y1)
+        a.set_aspect("equal")
+        a.set_title(f"{name}, t = {d['t'] * 1e3:.2f} ms")
+        a.set_xlabel("x [mm]")
+    axes[0].set_ylabel("y [mm]")
+    fig.colorbar(im, ax=list(axes), label="air speed [m/s]", shrink=0.8)
+    if path is not None:
+        fig.savefig(path, dpi=150)
+    return fig
+
+
+def centreline_profiles(phases: Dict[str, Any], y_mm=(-20.0, 40.0), n: int = 400):
+    """Pressure [Pa] and axial velocity [m/s] along the airway's centreline (x = 0)
+    at each phase, linearly interpolated on the air mesh: ``{phase: (y_m, p, v_y)}``."""
+    import matplotlib.tri as mtri
+
+    tris = _triangles(phases["air_cells"])
+    y = np.linspace(y_mm[0], y_mm[1], n) * 1e-3
+    out = {}
+    for name in PHASES:
+        if name not in phases:
+            continue
+        d = phases[name]
+        tri = mtri.Triangulation(d["air_nodes"][:, 0], d["air_nodes"][:, 1], tris)
+        p = mtri.LinearTriInterpolator(tri, d["pressure"])(np.zeros_like(y), y)
+        v = mtri.LinearTriInterpolator(tri, d["velocity"][:, 1])(np.zeros_like(y), y)
+        out[name] = (y, np.ma.filled(p, np.nan), np.ma.filled(v, np.nan))
+    return out
+
+
+def plot_centreline(phases: Dict[str, Any], path: Optional[str] = None):
+    """The paper's Fig. 6: pressure and axial velocity along the centreline at the three
+    phases (NaN, not drawn, where the closed glottis leaves no air on the line)."""
+    from voxrs.plotting import _pyplot
+
+    plt = _pyplot()
+    prof = centreline_profiles(phases)
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True, layout="constrained")
+    colours = {"convergent": "tab:blue", "parallel": "tab:red", "divergent": "tab:green"}
+    for name, (y, p, v) in prof.items():
+        lab = f"{name} ({phases[name]['t'] * 1e3:.2f} ms)"
+        a.plot(y * 1e3, p, color=colours[name], label=lab)
+        b.plot(y * 1e3, v, color=colours[name], label=lab)
+    a.set_ylabel("p [Pa]")
+    b.set_ylabel("$v_y$ [m/s]")
+    b.set_xlabel("y along the centreline [mm] (glottis near 0)")
+    a.legend(fontsize=8)
+    if path is not None:
+        fig.savefig(path, dpi=150)
+    return fig
