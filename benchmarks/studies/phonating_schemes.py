@@ -3,6 +3,7 @@ or time step: f0 and Wg_max against the explicit run at the paper's step.
 
     python benchmarks/studies/phonating_schemes.py --tag implicit --coupling implicit
     python benchmarks/studies/phonating_schemes.py --tag dt5e-5 --dt 5e-5
+    python benchmarks/studies/phonating_schemes.py --tag explicit-linear30 --predictor linear --duration 0.03
 
 Writes benchmarks/results/phonating_<tag>_<model>.npz and prints the metrics (JSON).
 """
@@ -25,11 +26,14 @@ def main():
     ap.add_argument("--tag", required=True)
     ap.add_argument("--flow", default="incompressible")
     ap.add_argument("--coupling", default="explicit")
+    ap.add_argument("--predictor", default="previous", help="previous (the paper) or linear")
     ap.add_argument("--dt", type=float, default=None)
     ap.add_argument("--duration", type=float, default=0.06)
     ap.add_argument("--rel-tol", type=float, default=0.1, help="settled-period tolerance")
     args = ap.parse_args()
-    sim = voxrs.Simulation(CASE, flow=args.flow, coupling=args.coupling, dt=args.dt)
+    sim = voxrs.Simulation(
+        CASE, flow=args.flow, coupling=args.coupling, predictor=args.predictor, dt=args.dt
+    )
     start = time.perf_counter()
     try:
         res = sim.run(args.duration, progress=True, chunk=50)
@@ -47,6 +51,7 @@ def main():
         "tag": args.tag,
         "flow": args.flow,
         "coupling": args.coupling,
+        "predictor": args.predictor,
         "dt_s": sim.dt,
         "duration_s": res.duration_s,
         "wall_s": res.meta["wall_s"],

@@ -258,6 +258,45 @@ def details(out):
     return lines
 
 
+# The phonating case's earlier 0.2 s runs with the explicit (staggered) coupling, kept for
+# the comparison with the case's implicit coupling.
+EXPLICIT_RECORDS = {
+    m: os.path.join(RESULTS, f"phonating_explicit_{m}.npz")
+    for m in ("incompressible", "compressible")
+}
+
+
+def coupling_comparison(implicit_runs):
+    """Explicit against implicit coupling on the phonating case, from the kept records."""
+    lines = [
+        "## Explicit against implicit coupling (phonating settings)",
+        "",
+        'The phonating case couples air and folds implicitly (`[time] coupling = "implicit"`:',
+        "sub-iterations with Aitken relaxation to an interface tolerance of 1e-3 of the step's",
+        "increment). Its earlier runs with the paper's explicit staggered scheme are kept in",
+        "`benchmarks/results/phonating_explicit_*.npz`:",
+        "",
+        "| air | coupling | simulated [s] | f0 [Hz] | Wg_max [mm] | OQ | cycles with contact | largest Mach |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for model, path in EXPLICIT_RECORDS.items():
+        rows = []
+        if os.path.exists(path):
+            rows.append(("explicit", voxrs.load_result(path)))
+        if model in implicit_runs:
+            rows.append(("implicit", implicit_runs[model]))
+        for name, res in rows:
+            m, _ = metrics_of(res)
+            m = m or {}
+            n, nc, _ = cycles_with_contact(res.record)
+            lines.append(
+                f"| {model} | {name} | {res.duration_s:.3f} | {fmt(m.get('f0_hz'))} | "
+                f"{fmt(m.get('wg_max_mm'))} | {fmt(m.get('oq'))} | {nc} of {n} | "
+                f"{float(res.record['mach'].max()):.3f} |"
+            )
+    return lines + [""]
+
+
 def report(results, formants):
     """``results``: {setting: {model: Result}}."""
     out = {s: {m: summarize(r) for m, r in runs.items()} for s, runs in results.items()}
@@ -275,7 +314,7 @@ def report(results, formants):
         "Two settings are reported. **The paper's** (`cases/vowel_i.toml`): our model does not",
         "self-oscillate there. **Phonating** (`cases/vowel_i_phonating.toml`): the closest settings found at",
         "which it does (plane stress, neo-Hookean layers, 0.15 mm adduction per side, 400 Pa, the",
-        "valve closure); the case file says why each differs, and",
+        "valve closure, implicit coupling); the case file says why each differs, and",
         "`benchmarks/studies/phonation_onset.md` has the runs behind it.",
         "",
     ]
@@ -332,6 +371,7 @@ def report(results, formants):
                     f"- Energy balance ({setting}, {model}): the air's work on the folds is matched by damping, "
                     f"friction and the change of their energy to {100 * rel:.1f}% of it ({why})."
                 )
+    lines += ["", *coupling_comparison(results.get("phonating", {}))]
     lines += ["", "## Figures", ""]
     for setting in out:
         name = (
@@ -359,7 +399,27 @@ def main():
         help="run only these (e.g. phonating:compressible) and take the others from the kept records",
     )
     ap.add_argument("--report-only", action="store_true")
+    ap.add_argument(
+        "--record",
+        nargs="*",
+        default=[],
+        metavar="SETTING:MODEL=RUN",
+        help="take this record from a `voxrs run` directory (or result file) and keep it "
+        "in benchmarks/results, e.g. phonating:compressible=out/phonating_compressible",
+    )
     args = ap.parse_args()
+    for item in args.record:
+        key, _, path = item.partition("=")
+        setting, _, model = key.partition(":")
+        if setting not in SETTINGS or model not in ("incompressible", "compressible") or not path:
+            ap.error(
+                f"--record {item!r}: allowed: SETTING:MODEL=RUN with SETTING in {list(SETTINGS)}"
+            )
+        res = voxrs.open_result(path)
+        res.meta.setdefault("commit", "unknown")
+        res.meta["from_run"] = os.path.abspath(path)
+        res.save(record_path(setting, model))
+        print(f"kept {path} as {record_path(setting, model)}", file=sys.stderr)
     os.makedirs(RESULTS, exist_ok=True)
     os.makedirs(FIGURES, exist_ok=True)
     results = {}
