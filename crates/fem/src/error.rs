@@ -41,6 +41,10 @@ pub enum FemError {
     /// asked it to (Ctrl-C).
     #[error("interrupted")]
     Interrupted,
+    /// A checkpoint's data that cannot be read into this model (see
+    /// [`crate::stateio`]); the message names the value and where.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
 }
 
 fn newton_message(reason: &str, history: &[f64]) -> String {

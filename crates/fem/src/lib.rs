@@ -30,6 +30,7 @@ pub mod newton;
 pub mod quadrature;
 pub mod sparse;
 pub mod split_lu;
+pub mod stateio;
 
 pub use assembly::{Assembler, LocalSystem};
 pub use dirichlet::DirichletBc;

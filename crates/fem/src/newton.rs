@@ -201,6 +201,32 @@ impl Newton {
         self.factored = false;
     }
 
+    /// The matrix of the factors kept for the next solve (modified Newton,
+    /// `reuse_factorization`, after a factorization), `None` when the next solve
+    /// factors afresh anyway. With reuse, the Jacobian buffer is written only right
+    /// before it is factored, so it holds the factored matrix. For checkpoints: the
+    /// factors are rebuilt from it by [`Newton::restore_factorization`].
+    pub fn kept_factorization(&self) -> Option<&[f64]> {
+        (self.options.reuse_factorization && self.factored).then_some(self.jac.as_slice())
+    }
+
+    /// Factors `values` (from [`Newton::kept_factorization`]) as the kept factors of
+    /// the next solve: the same matrix gives the same factors, bit for bit.
+    pub fn restore_factorization(&mut self, values: &[f64]) -> Result<()> {
+        if values.len() != self.jac.len() {
+            return Err(FemError::Checkpoint(format!(
+                "kept Newton factorization of {} values for a pattern of {}",
+                values.len(),
+                self.jac.len()
+            )));
+        }
+        self.factored = false;
+        self.jac.copy_from_slice(values);
+        self.solver.factorize(&self.jac)?;
+        self.factored = true;
+        Ok(())
+    }
+
     /// The round-off floor of the residual at `x` from the Jacobian in `self.jac`
     /// (of `x`); all rows count (constrained rows have zero residual and identity-like
     /// Jacobian rows: they add `|x_c|`, small against the term sizes).

@@ -487,6 +487,17 @@ impl AnyLu {
         matches!(self, AnyLu::Split(_))
     }
 
+    /// Replaces a split factorization by one of the whole matrix (no factors until the
+    /// next [`AnyLu::factorize`]), as a split that met a singular block does: for a
+    /// solver restored from a checkpoint written after that fallback.
+    pub fn make_whole(&mut self) -> Result<()> {
+        if let AnyLu::Split(s) = self {
+            let lu = SparseLu::with_precision(s.pattern().clone(), s.precision())?;
+            *self = AnyLu::Whole(Box::new(lu));
+        }
+        Ok(())
+    }
+
     /// Numeric factorization. A split factorization whose subdomain or interface
     /// block is singular (the whole matrix may not be) is replaced by one
     /// factorization of the whole matrix, for this and all later calls.

@@ -36,6 +36,13 @@ create_exception!(
 );
 create_exception!(
     voxrs,
+    CheckpointError,
+    InputError,
+    "A checkpoint file that cannot be read or written, is damaged, or belongs to \
+     another case, other options or another model; the message names what."
+);
+create_exception!(
+    voxrs,
     SolverError,
     VoxrsError,
     "A numerical solver failed (singular matrix, no convergence)."
@@ -56,6 +63,7 @@ pub fn fem_err(e: FemError) -> PyErr {
         FemError::LinearSolver(_) => SolverError::new_err(msg),
         FemError::NewtonDiverged { .. } | FemError::Eigen(_) => ConvergenceError::new_err(msg),
         FemError::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(msg),
+        FemError::Checkpoint(_) => CheckpointError::new_err(msg),
     }
 }
 
@@ -66,6 +74,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", py.get_type::<InputError>())?;
     m.add("MeshError", py.get_type::<MeshError>())?;
     m.add("CaseError", py.get_type::<CaseError>())?;
+    m.add("CheckpointError", py.get_type::<CheckpointError>())?;
     m.add("SolverError", py.get_type::<SolverError>())?;
     m.add("ConvergenceError", py.get_type::<ConvergenceError>())?;
     let code = PyModule::from_code(

@@ -23,6 +23,7 @@
 
 use super::model::SolidModel;
 use crate::error::Result;
+use crate::stateio::{StateReader, StateWriter};
 use std::any::Any;
 
 /// A force `f_c(u)` added to the internal force of a [`SolidModel`]. See the module docs.
@@ -83,6 +84,27 @@ pub trait SolidContribution: Send + Sync {
 
     /// Goes back to a [`SolidContribution::snapshot`] of this contribution.
     fn restore(&mut self, _snapshot: &(dyn Any + Send + Sync)) -> Result<()> {
+        Ok(())
+    }
+
+    /// Writes everything the contribution's future (and its results until the next
+    /// evaluation) depends on to a checkpoint stream, read back by
+    /// [`SolidContribution::load_state`]. The default writes nothing, which is right
+    /// only for a contribution without history: one that has a
+    /// [`SolidContribution::snapshot`] and does not write its state refuses.
+    fn save_state(&self, _w: &mut StateWriter) -> Result<()> {
+        if self.snapshot().is_some() {
+            return Err(crate::FemError::Checkpoint(
+                "a solid contribution with history cannot be written to a checkpoint (it \
+                 does not implement save_state)"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Reads what [`SolidContribution::save_state`] wrote.
+    fn load_state(&mut self, _r: &mut StateReader) -> Result<()> {
         Ok(())
     }
 

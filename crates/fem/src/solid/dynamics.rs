@@ -40,6 +40,7 @@ use super::model::SolidModel;
 use crate::error::{FemError, Result};
 use crate::linsolve::{SolverKind, SparseLu};
 use crate::newton::{Newton, NewtonOptions, NonlinearSystem};
+use crate::stateio::{StateReader, StateWriter};
 
 /// Options of the HHT-alpha integrator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -535,6 +536,76 @@ impl HhtIntegrator {
                 c.restore(s.as_ref())?;
             }
         }
+        Ok(())
+    }
+
+    /// Writes everything the next steps depend on to a checkpoint stream: the state
+    /// `u, v, a, t`, the previous-step force `g_n`, the nodal forces of the model, the
+    /// forces of the last converged step (the next step's tolerance scale), the
+    /// Newton factors kept for modified Newton (as the matrix they factor) and the
+    /// contributions' state. Other loads and constraints are the model's as built.
+    pub fn save_state(&self, w: &mut StateWriter) -> Result<()> {
+        w.section("hht");
+        let s = &self.state;
+        w.f64s(&s.u);
+        w.f64s(&s.v);
+        w.f64s(&s.a);
+        w.f64(s.t_s);
+        w.f64(self.options.dt_s);
+        w.f64s(&self.g_prev);
+        w.f64s(self.model.nodal_forces());
+        w.f64s(&self.work.fint);
+        w.f64s(&self.work.fext);
+        w.f64s(&self.work.last_x);
+        match self.newton.kept_factorization() {
+            Some(m) => {
+                w.bool(true);
+                w.f64s(m);
+            }
+            None => w.bool(false),
+        }
+        w.usize(self.contributions.len());
+        for c in &self.contributions {
+            c.save_state(w)?;
+        }
+        Ok(())
+    }
+
+    /// Reads what [`HhtIntegrator::save_state`] wrote, into an integrator of the same
+    /// model (sizes are checked; the error names the value that does not fit).
+    pub fn load_state(&mut self, r: &mut StateReader) -> Result<()> {
+        r.section("hht")?;
+        let n = self.model.n_dofs();
+        let u = r.f64s_exact("hht.u", n)?;
+        let v = r.f64s_exact("hht.v", n)?;
+        let a = r.f64s_exact("hht.a", n)?;
+        let t_s = r.f64("hht.t")?;
+        let dt_s = r.f64("hht.dt")?;
+        r.f64s_into("hht.g_prev", &mut self.g_prev)?;
+        let forces = r.f64s_exact("hht.nodal_forces", n)?;
+        r.f64s_into("hht.fint", &mut self.work.fint)?;
+        r.f64s_into("hht.fext", &mut self.work.fext)?;
+        r.f64s_into("hht.last_x", &mut self.work.last_x)?;
+        if dt_s != self.options.dt_s {
+            self.set_time_step(dt_s)?;
+        }
+        self.newton.invalidate_factorization();
+        if r.bool("hht.kept_factorization")? {
+            let m = r.f64s("hht.kept_factorization")?;
+            self.newton.restore_factorization(&m)?;
+        }
+        let k = r.usize("hht.contributions")?;
+        if k != self.contributions.len() {
+            return Err(FemError::Checkpoint(format!(
+                "{k} solid contributions in the checkpoint where this model has {}",
+                self.contributions.len()
+            )));
+        }
+        for c in self.contributions.iter_mut() {
+            c.load_state(r)?;
+        }
+        self.model.set_nodal_forces(&forces)?;
+        self.state = SolidState { u, v, a, t_s };
         Ok(())
     }
 
