@@ -47,6 +47,7 @@ use crate::kernel::{node_segment, ContactStatus, KernelOut, KernelParams, PrevPo
 use crate::search::SegmentGrid;
 use std::any::Any;
 use voxrs_fem::solid::{SolidContribution, SolidModel};
+use voxrs_fem::stateio::{StateReader, StateWriter};
 use voxrs_fem::FemError;
 
 /// How far beyond its ends [fraction of its length] a master segment still takes a
@@ -1216,6 +1217,192 @@ impl SolidContribution for ContactPair {
 
     fn snapshot(&self) -> Option<Box<dyn Any + Send + Sync>> {
         Some(Box::new(self.clone()))
+    }
+
+    /// The committed history of every slave node (multiplier, friction's stick point
+    /// and traction, closed flag), the frictional work, the friction coefficient, the
+    /// step's augmentation state, and the last evaluation (so that
+    /// [`ContactPair::results`] after a restore is what it was).
+    fn save_state(&self, w: &mut StateWriter) -> voxrs_fem::Result<()> {
+        w.section("contact");
+        w.f64(self.options.friction_coefficient);
+        w.f64(self.frictional_work_j_per_m);
+        w.usize(self.augmentations);
+        w.f64(self.penalty_scale);
+        w.f64(self.last_penetration_m);
+        w.usize(self.passes.len());
+        for p in &self.passes {
+            w.usize(p.state.len());
+            for st in &p.state {
+                w.f64(st.lambda_pa);
+                match st.prev_segment {
+                    Some((k, xi)) => {
+                        w.bool(true);
+                        w.usize(k);
+                        w.f64(xi);
+                    }
+                    None => w.bool(false),
+                }
+                match st.prev_point {
+                    Some(q) => {
+                        w.bool(true);
+                        w.f64(q[0]);
+                        w.f64(q[1]);
+                    }
+                    None => w.bool(false),
+                }
+                w.f64(st.traction_pa);
+                w.bool(st.closed);
+            }
+            for e in &p.eval {
+                let o = &e.out;
+                w.u8(o.status.code());
+                for v in [o.gap_m, o.xi, o.pressure_pa, o.traction_pa, o.slip_m] {
+                    w.f64(v);
+                }
+                for v in o.force {
+                    w.f64(v);
+                }
+                w.opt_usize(e.segment);
+                w.f64(e.point[0]);
+                w.f64(e.point[1]);
+                w.bool(e.projected);
+            }
+        }
+        w.points(&self.side_force);
+        for k in 0..self.sides.len() {
+            w.points(&self.node_force[k]);
+            w.points(&self.node_normal[k]);
+            w.usize(self.node_master_status[k].len());
+            for s in &self.node_master_status[k] {
+                w.u8(s.code());
+            }
+        }
+        Ok(())
+    }
+
+    fn load_state(&mut self, r: &mut StateReader) -> voxrs_fem::Result<()> {
+        let bad = |m: String| FemError::Checkpoint(format!("contact: {m}"));
+        let status = |r: &mut StateReader, what: &str| -> voxrs_fem::Result<ContactStatus> {
+            match r.u8(what)? {
+                0 => Ok(ContactStatus::Open),
+                1 => Ok(ContactStatus::Stick),
+                2 => Ok(ContactStatus::Slip),
+                c => Err(bad(format!(
+                    "'{what}' has status code {c} (0, 1 or 2 allowed)"
+                ))),
+            }
+        };
+        r.section("contact")?;
+        let mu = r.f64("contact.friction_coefficient")?;
+        let work = r.f64("contact.frictional_work")?;
+        let augmentations = r.usize("contact.augmentations")?;
+        let penalty_scale = r.f64("contact.penalty_scale")?;
+        let last_penetration = r.f64("contact.last_penetration")?;
+        let n_passes = r.usize("contact.passes")?;
+        if n_passes != self.passes.len() {
+            return Err(bad(format!(
+                "{n_passes} passes in the checkpoint where this pair has {}",
+                self.passes.len()
+            )));
+        }
+        let mut passes = self.passes.clone();
+        for (pi, p) in passes.iter_mut().enumerate() {
+            let n = r.usize("contact.pass nodes")?;
+            if n != p.state.len() {
+                return Err(bad(format!(
+                    "pass {pi} has {n} slave nodes in the checkpoint where this pair has {}",
+                    p.state.len()
+                )));
+            }
+            let n_master = p.master.map_or(0, |m| self.sides[m].segments.len());
+            for st in p.state.iter_mut() {
+                st.lambda_pa = r.f64("contact.multiplier")?;
+                st.prev_segment = if r.bool("contact.segment")? {
+                    let k = r.usize("contact.segment")?;
+                    if k >= n_master {
+                        return Err(bad(format!(
+                            "pass {pi}: master segment {k} (the master has {n_master})"
+                        )));
+                    }
+                    Some((k, r.f64("contact.xi")?))
+                } else {
+                    None
+                };
+                st.prev_point = if r.bool("contact.point")? {
+                    Some([r.f64("contact.point")?, r.f64("contact.point")?])
+                } else {
+                    None
+                };
+                st.traction_pa = r.f64("contact.traction")?;
+                st.closed = r.bool("contact.closed")?;
+            }
+            for e in p.eval.iter_mut() {
+                let st = status(r, "contact.eval.status")?;
+                let mut v = [0.0; 5];
+                for x in v.iter_mut() {
+                    *x = r.f64("contact.eval")?;
+                }
+                let mut force = [0.0; 6];
+                for x in force.iter_mut() {
+                    *x = r.f64("contact.eval.force")?;
+                }
+                let segment = r.opt_usize("contact.eval.segment")?;
+                if segment.is_some_and(|k| k >= n_master) {
+                    return Err(bad(format!(
+                        "pass {pi}: evaluated on a segment out of range"
+                    )));
+                }
+                let point = [r.f64("contact.eval.point")?, r.f64("contact.eval.point")?];
+                let projected = r.bool("contact.eval.projected")?;
+                *e = NodeEval {
+                    out: KernelOut {
+                        status: st,
+                        gap_m: v[0],
+                        xi: v[1],
+                        pressure_pa: v[2],
+                        traction_pa: v[3],
+                        slip_m: v[4],
+                        force,
+                    },
+                    segment,
+                    point,
+                    projected,
+                };
+            }
+        }
+        let side_force = r.points_exact("contact.side_force", self.sides.len())?;
+        let mut node_force = Vec::with_capacity(self.sides.len());
+        let mut node_normal = Vec::with_capacity(self.sides.len());
+        let mut node_master_status = Vec::with_capacity(self.sides.len());
+        for side in &self.sides {
+            let n = side.nodes.len();
+            node_force.push(r.points_exact("contact.node_force", n)?);
+            node_normal.push(r.points_exact("contact.node_normal", n)?);
+            let m = r.usize("contact.node_master_status")?;
+            if m != n {
+                return Err(bad(format!(
+                    "surface '{}' has {m} nodes in the checkpoint where this pair has {n}",
+                    side.tag
+                )));
+            }
+            node_master_status.push(
+                (0..n)
+                    .map(|_| status(r, "contact.node_master_status"))
+                    .collect::<voxrs_fem::Result<Vec<_>>>()?,
+            );
+        }
+        self.set_friction(mu).map_err(FemError::from)?;
+        self.passes = passes;
+        self.frictional_work_j_per_m = work;
+        self.augmentations = augmentations;
+        self.penalty_scale = penalty_scale;
+        self.last_penetration_m = last_penetration;
+        self.side_force = side_force;
+        self.node_force = node_force;
+        self.node_normal = node_normal;
+        self.node_master_status = node_master_status;
+        Ok(())
     }
 
     fn restore(&mut self, snapshot: &(dyn Any + Send + Sync)) -> voxrs_fem::Result<()> {
