@@ -257,6 +257,15 @@ impl PointProbe {
     pub fn new(point: [f64; 2]) -> Self {
         PointProbe { point, cell: None }
     }
+    /// The cell the probe was last found in (tried first at the next sample: a point
+    /// on an edge of two cells reads the one it was found in).
+    pub fn cell(&self) -> Option<usize> {
+        self.cell
+    }
+    /// Sets the cell tried first (for a probe restored from a checkpoint).
+    pub fn set_cell(&mut self, cell: Option<usize>) {
+        self.cell = cell;
+    }
     /// `(v_x, v_y, p)` at the probe.
     pub fn sample(&mut self, s: &FlowSolver) -> Result<[f64; 3]> {
         if let Some(c) = self.cell {

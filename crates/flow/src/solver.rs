@@ -593,6 +593,9 @@ pub struct FlowSolver {
     assembler: Assembler,
     lu: AnyLu,
     factorized: bool,
+    /// The matrix `lu` factors (while `factorized`): what a checkpoint keeps of the
+    /// stale factors, which precondition and start later steps.
+    lu_values: Vec<f64>,
     gmres: Gmres,
     krylov_rhs: Vec<f64>,
     /// Increments of the last steps, most recent first (GMRES initial guesses).
@@ -776,6 +779,7 @@ impl FlowSolver {
             assembler,
             lu,
             factorized: false,
+            lu_values: Vec::new(),
             gmres: Gmres::new(
                 nd,
                 GmresOptions {
@@ -1056,6 +1060,203 @@ impl FlowSolver {
         if cp.closed_nodes != self.closed_nodes {
             self.closed_nodes.clone_from(&cp.closed_nodes);
             self.rebuild_dirichlet()?;
+        }
+        Ok(())
+    }
+
+    /// Writes everything the next steps of this solver depend on to a checkpoint
+    /// stream: the state and its rate, the node positions (now, next, at the alpha
+    /// level) and the mesh velocity, time and step count, the integrator of the last
+    /// step, the GMRES guess increments, the stabilization history, the zero-velocity
+    /// set and the cell drag, the residual floor, the last report (its iteration
+    /// count decides the next step's first assembly), and the kept LU factors as the
+    /// matrix they factor (so that a restored solver preconditions and refactors
+    /// exactly where this one would). The configuration (mesh, options, boundary
+    /// conditions) is the solver's as built; the factors of a steady solve are not
+    /// kept (the next time step does not use them).
+    pub fn save_state(&self, w: &mut voxrs_fem::stateio::StateWriter) {
+        w.section("flow");
+        w.f64s(&self.y_n);
+        w.f64s(&self.yd_n);
+        w.points(&self.x_n);
+        w.points(&self.x_next);
+        w.points(&self.x_af);
+        w.points(&self.w);
+        w.f64(self.time);
+        w.usize(self.steps);
+        w.f64(self.opts.dt);
+        w.bool(self.start_pending);
+        let g = &self.step_ga;
+        for v in [g.rho_inf, g.alpha_m, g.alpha_f, g.gamma] {
+            w.f64(v);
+        }
+        w.usize(self.increments.len());
+        for inc in &self.increments {
+            w.f64s(inc);
+        }
+        w.triples(&self.alpha_history[0]);
+        w.triples(&self.alpha_history[1]);
+        w.f64(self.alpha_history_t[0]);
+        w.f64(self.alpha_history_t[1]);
+        w.usize(self.alpha_history_len);
+        w.usizes(&self.closed_nodes);
+        w.f64s(&self.cell_drag);
+        w.f64(self.residual_floor);
+        w.bool(self.steady);
+        w.bool(self.steady_consistent);
+        let r = &self.last_report;
+        for v in [
+            r.iterations,
+            r.factorizations,
+            r.gmres_iterations,
+            r.backtracks,
+            r.substeps,
+        ] {
+            w.usize(v);
+        }
+        w.bool(r.restarted_as_full_newton);
+        w.bool(r.stopped_at_floor);
+        w.f64s(&r.residual_history);
+        for v in [
+            r.assembly_s,
+            r.factorization_s,
+            r.solve_s,
+            r.total_s,
+            r.residual_floor,
+        ] {
+            w.f64(v);
+        }
+        let kept = self.factorized && !self.steady;
+        w.bool(kept);
+        if kept {
+            w.bool(self.lu.is_split());
+            w.f64(self.lu_dt);
+            w.f64s(&self.lu_values);
+        }
+    }
+
+    /// Reads what [`FlowSolver::save_state`] wrote into a solver built on the same
+    /// mesh with the same options (sizes are checked; the error names the value that
+    /// does not fit). The kept factors are rebuilt from their matrix: the same values
+    /// give the same factors bit for bit.
+    pub fn load_state(&mut self, r: &mut voxrs_fem::stateio::StateReader) -> Result<()> {
+        r.section("flow").map_err(fem)?;
+        let (nd, n) = (self.y_n.len(), self.x_n.len());
+        let f = |e| fem(e);
+        let y_n = r.f64s_exact("flow.y_n", nd).map_err(f)?;
+        let yd_n = r.f64s_exact("flow.yd_n", nd).map_err(f)?;
+        let x_n = r.points_exact("flow.x_n", n).map_err(f)?;
+        let x_next = r.points_exact("flow.x_next", n).map_err(f)?;
+        let x_af = r.points_exact("flow.x_af", n).map_err(f)?;
+        let w = r.points_exact("flow.mesh_velocity", n).map_err(f)?;
+        let time = r.f64("flow.time").map_err(f)?;
+        let steps = r.usize("flow.steps").map_err(f)?;
+        let dt = r.f64("flow.dt").map_err(f)?;
+        let start_pending = r.bool("flow.start_pending").map_err(f)?;
+        let mut g = [0.0; 4];
+        for v in g.iter_mut() {
+            *v = r.f64("flow.step_integrator").map_err(f)?;
+        }
+        let step_ga = GeneralizedAlpha {
+            rho_inf: g[0],
+            alpha_m: g[1],
+            alpha_f: g[2],
+            gamma: g[3],
+        };
+        let k = r.usize("flow.increments").map_err(f)?;
+        if k > self.opts.gmres_guess_steps {
+            return Err(fem(FemError::Checkpoint(format!(
+                "{k} GMRES guess increments where this solver keeps at most {}",
+                self.opts.gmres_guess_steps
+            ))));
+        }
+        let increments = (0..k)
+            .map(|_| r.f64s_exact("flow.increment", nd))
+            .collect::<voxrs_fem::Result<Vec<_>>>()
+            .map_err(f)?;
+        let ah0 = r.triples_exact("flow.alpha_history", n).map_err(f)?;
+        let ah1 = r.triples_exact("flow.alpha_history", n).map_err(f)?;
+        let aht = [
+            r.f64("flow.alpha_history_t").map_err(f)?,
+            r.f64("flow.alpha_history_t").map_err(f)?,
+        ];
+        let ahl = r.usize("flow.alpha_history_len").map_err(f)?.min(2);
+        let closed = r.indices("flow.zero_velocity_nodes", n).map_err(f)?;
+        let drag = r.f64s("flow.cell_drag").map_err(f)?;
+        let residual_floor = r.f64("flow.residual_floor").map_err(f)?;
+        let steady = r.bool("flow.steady").map_err(f)?;
+        let steady_consistent = r.bool("flow.steady_consistent").map_err(f)?;
+        let mut counts = [0usize; 5];
+        for v in counts.iter_mut() {
+            *v = r.usize("flow.last_report").map_err(f)?;
+        }
+        let restarted = r.bool("flow.last_report").map_err(f)?;
+        let at_floor = r.bool("flow.last_report").map_err(f)?;
+        let history = r.f64s("flow.last_report.residual_history").map_err(f)?;
+        let mut times = [0.0; 5];
+        for v in times.iter_mut() {
+            *v = r.f64("flow.last_report").map_err(f)?;
+        }
+        let kept = r.bool("flow.kept_factors").map_err(f)?;
+        let factors = if kept {
+            let split = r.bool("flow.kept_factors.split").map_err(f)?;
+            let lu_dt = r.f64("flow.kept_factors.dt").map_err(f)?;
+            let values = r
+                .f64s_exact("flow.kept_factors", self.jac.len())
+                .map_err(f)?;
+            Some((split, lu_dt, values))
+        } else {
+            None
+        };
+        // All read and checked: take it over.
+        self.set_cell_drag(&drag)?;
+        self.set_zero_velocity_nodes(&closed)?;
+        self.y.clone_from(&y_n);
+        self.yd.clone_from(&yd_n);
+        self.y_n = y_n;
+        self.yd_n = yd_n;
+        self.x_n = x_n;
+        self.x_next = x_next;
+        self.x_af = x_af;
+        self.w = w;
+        self.time = time;
+        self.steps = steps;
+        self.opts.dt = dt;
+        self.start_pending = start_pending;
+        self.step_ga = step_ga;
+        self.increments = increments;
+        self.alpha_history = [ah0, ah1];
+        self.alpha_history_t = aht;
+        self.alpha_history_len = ahl;
+        self.residual_floor = residual_floor;
+        self.steady = steady;
+        self.steady_consistent = steady_consistent;
+        self.last_report = StepReport {
+            iterations: counts[0],
+            factorizations: counts[1],
+            gmres_iterations: counts[2],
+            backtracks: counts[3],
+            substeps: counts[4],
+            restarted_as_full_newton: restarted,
+            stopped_at_floor: at_floor,
+            residual_history: history,
+            assembly_s: times[0],
+            factorization_s: times[1],
+            solve_s: times[2],
+            total_s: times[3],
+            residual_floor: times[4],
+        };
+        self.factorized = false;
+        if let Some((split, lu_dt, values)) = factors {
+            if !split {
+                // This run's split factorization had fallen back to one of the whole
+                // matrix (a singular block), for good.
+                self.lu.make_whole().map_err(fem)?;
+            }
+            self.lu.factorize(&values).map_err(fem)?;
+            self.lu_values = values;
+            self.lu_dt = lu_dt;
+            self.factorized = true;
         }
         Ok(())
     }
@@ -1882,6 +2083,7 @@ impl FlowSolver {
                 if direct || need_factor {
                     let tf = Instant::now();
                     self.lu.factorize(&self.jac).map_err(fem)?;
+                    self.lu_values.clone_from(&self.jac);
                     rep.factorization_s += tf.elapsed().as_secs_f64();
                     rep.factorizations += 1;
                     self.factorized = true;
@@ -1909,6 +2111,7 @@ impl FlowSolver {
                     rep.assembly_s += ta.elapsed().as_secs_f64();
                     let tf = Instant::now();
                     self.lu.factorize(&self.jac).map_err(fem)?;
+                    self.lu_values.clone_from(&self.jac);
                     rep.factorization_s += tf.elapsed().as_secs_f64();
                     rep.factorizations += 1;
                     self.factorized = true;
