@@ -963,4 +963,32 @@ impl Case {
     pub fn to_toml(&self) -> Result<String> {
         toml::to_string(self).map_err(|e| PhonationError::Geometry(e.to_string()))
     }
+
+    /// Every field of the case as `(dotted key, value as TOML)`, sorted by key
+    /// (e.g. `("boundary.lung_pressure_pa", "270.0")`); absent optional fields are
+    /// left out. Numbers are written so that they read back to the same value, so two
+    /// cases have the same fields exactly when they are equal (the directory of the
+    /// file aside): what a checkpoint compares to name the fields that differ.
+    pub fn flat_fields(&self) -> Result<Vec<(String, String)>> {
+        fn walk(prefix: &str, v: &toml::Value, out: &mut Vec<(String, String)>) {
+            match v {
+                toml::Value::Table(t) => {
+                    for (k, v) in t {
+                        let key = if prefix.is_empty() {
+                            k.clone()
+                        } else {
+                            format!("{prefix}.{k}")
+                        };
+                        walk(&key, v, out);
+                    }
+                }
+                other => out.push((prefix.to_string(), other.to_string())),
+            }
+        }
+        let v = toml::Value::try_from(self).map_err(|e| PhonationError::Geometry(e.to_string()))?;
+        let mut out = Vec::new();
+        walk("", &v, &mut out);
+        out.sort();
+        Ok(out)
+    }
 }
