@@ -34,6 +34,11 @@ pub enum CouplingError {
         tolerance: f64,
         iterations: usize,
     },
+    /// A checkpoint that could not be written or read, or that belongs to another
+    /// case, other options or another model; the message names the file and what
+    /// is wrong.
+    #[error("checkpoint {path}: {problem}")]
+    Checkpoint { path: String, problem: String },
     #[error(transparent)]
     Fem(#[from] FemError),
     #[error(transparent)]

@@ -10,6 +10,7 @@ use std::sync::Arc;
 use voxrs_contact::ContactPair;
 use voxrs_fem::newton::NewtonOptions;
 use voxrs_fem::solid::{HhtIntegrator, HhtOptions, SolidContribution, SolidState};
+use voxrs_fem::stateio::{StateReader, StateWriter};
 use voxrs_fem::FactorPrecision;
 use voxrs_flow::air::Air;
 use voxrs_flow::bc::BoundaryCondition;
@@ -153,6 +154,9 @@ pub struct Phonation {
     sound_speed_m_s: f64,
     solid_ref: Vec<[f64; 2]>,
     fluid_ref: Vec<[f64; 2]>,
+    /// What a checkpoint of this run must match: the case, the options and the model
+    /// built from them (see [`crate::checkpoint`]).
+    fingerprint: Vec<(String, String)>,
 }
 
 /// What the pre-adduction reported.
@@ -322,6 +326,12 @@ impl Phonation {
             .map(|i| solid_mesh.node(i))
             .collect();
         let fluid_ref = (0..mesh.n_nodes()).map(|i| mesh.node(i)).collect();
+        let mut fingerprint = crate::checkpoint::case_fields(case, &options)?;
+        fingerprint.extend(crate::checkpoint::model_fields(
+            &mesh,
+            &solid_mesh,
+            &probe_names,
+        ));
         let mut ph = Phonation {
             sim,
             options,
@@ -346,6 +356,7 @@ impl Phonation {
             sound_speed_m_s: case.air.sound_speed_m_s,
             solid_ref,
             fluid_ref,
+            fingerprint,
         };
         ph.observe(&CoupledReport::default(), 0.0)?;
         Ok(ph)
@@ -540,6 +551,183 @@ impl Phonation {
     pub fn time(&self) -> f64 {
         self.sim.time()
     }
+
+    /// What a checkpoint of this run must match, as `(key, value)` lines: the case's
+    /// fields (`case.*`), the options (`options.*`) and the model built from them
+    /// (`model.*`: sizes and hashes of the meshes, the probes).
+    pub fn fingerprint(&self) -> &[(String, String)] {
+        &self.fingerprint
+    }
+
+    /// Writes everything the run's future depends on: the coupled simulation
+    /// ([`Simulation::save_state`]), the recorded history, the damping work and the
+    /// probes' cells.
+    pub(crate) fn save_state(&self, w: &mut StateWriter) -> Result<()> {
+        w.section("phonation");
+        self.sim.save_state(w)?;
+        w.f64(self.damping_work);
+        w.usize(self.probes.len());
+        for p in &self.probes {
+            w.opt_usize(p.cell());
+        }
+        let signals = history_signals(&self.history);
+        w.usize(signals.len());
+        for (name, v) in signals {
+            w.str(name);
+            w.f64s(v);
+        }
+        w.usize(self.history.probe_pressure_pa.len());
+        for v in self
+            .history
+            .probe_pressure_pa
+            .iter()
+            .chain(&self.history.probe_velocity_m_s)
+        {
+            w.f64s(v);
+        }
+        Ok(())
+    }
+
+    /// Reads what [`Phonation::save_state`] wrote, into a model freshly built from
+    /// the same case and options (on error, discard it: it is partly restored).
+    pub(crate) fn load_state(&mut self, r: &mut StateReader) -> Result<()> {
+        r.section("phonation")?;
+        self.sim.load_state(r)?;
+        self.damping_work = r.f64("phonation.damping_work")?;
+        let n_probes = r.usize("phonation.probes")?;
+        if n_probes != self.probes.len() {
+            return Err(CouplingError::Fem(voxrs_fem::FemError::Checkpoint(
+                format!(
+                    "{n_probes} probes in the checkpoint where this model has {}",
+                    self.probes.len()
+                ),
+            )));
+        }
+        let n_cells = self.sim.flow().mesh().n_cells();
+        for p in self.probes.iter_mut() {
+            let c = r.opt_usize("phonation.probe_cell")?;
+            if c.is_some_and(|c| c >= n_cells) {
+                return Err(CouplingError::Fem(voxrs_fem::FemError::Checkpoint(
+                    "a probe's cell is out of range for this mesh".into(),
+                )));
+            }
+            p.set_cell(c);
+        }
+        let mut h = History::default();
+        let n_signals = r.usize("phonation.history")?;
+        let names: Vec<&str> = history_signals(&h).iter().map(|(n, _)| *n).collect();
+        if n_signals != names.len() {
+            return Err(CouplingError::Fem(voxrs_fem::FemError::Checkpoint(
+                format!(
+                    "{n_signals} history signals in the checkpoint where this version records {}",
+                    names.len()
+                ),
+            )));
+        }
+        let mut values = Vec::with_capacity(n_signals);
+        for want in &names {
+            let name = r.str("phonation.history name")?;
+            if name != *want {
+                return Err(CouplingError::Fem(voxrs_fem::FemError::Checkpoint(
+                    format!("history signal '{name}' where this version has '{want}'"),
+                )));
+            }
+            values.push(r.f64s(&format!("history.{name}"))?);
+        }
+        let levels = values[0].len();
+        for (v, s) in history_signals_mut(&mut h).into_iter().zip(values) {
+            *v.1 = s;
+        }
+        let k = r.usize("phonation.history probes")?;
+        if k != self.probes.len() {
+            return Err(CouplingError::Fem(voxrs_fem::FemError::Checkpoint(
+                format!(
+                    "history of {k} probes where this model has {}",
+                    self.probes.len()
+                ),
+            )));
+        }
+        for _ in 0..k {
+            h.probe_pressure_pa.push(r.f64s("history.probe_pressure")?);
+        }
+        for _ in 0..k {
+            h.probe_velocity_m_s.push(r.f64s("history.probe_velocity")?);
+        }
+        let lengths_agree = history_signals(&h).iter().all(|(_, v)| v.len() == levels)
+            && h.probe_pressure_pa
+                .iter()
+                .chain(&h.probe_velocity_m_s)
+                .all(|v| v.len() == levels);
+        if !lengths_agree || levels == 0 {
+            return Err(CouplingError::Fem(voxrs_fem::FemError::Checkpoint(
+                "the history's signals have different lengths".into(),
+            )));
+        }
+        self.history = h;
+        Ok(())
+    }
+}
+
+/// Calls macro `$m` with the names of the history's signals (all but the probes'),
+/// in the order of the checkpoint files.
+macro_rules! history_signal_fields {
+    ($m:ident) => {
+        $m!(
+            t_s,
+            glottal_width_m,
+            width_inferior_m,
+            width_superior_m,
+            left_edge_x_m,
+            right_edge_x_m,
+            right_inferior_ux_m,
+            right_superior_ux_m,
+            glottal_flow_m2_s,
+            inlet_flow_m2_s,
+            max_velocity_m_s,
+            contact_elements,
+            contact_length_m,
+            closed_rows,
+            interface_work_j_per_m,
+            damping_work_j_per_m,
+            friction_work_j_per_m,
+            kinetic_energy_j_per_m,
+            strain_energy_j_per_m,
+            worst_cell_quality,
+            flow_iterations,
+            solid_iterations,
+            subiterations,
+            fluid_s,
+            structure_s,
+            mesh_motion_s,
+            transfer_s,
+            closure_s,
+            observe_s,
+            step_s
+        )
+    };
+}
+
+/// The history's signals (all but the probes'), by name. The pattern names every
+/// field of [`History`]: one added there and not to the list does not compile.
+fn history_signals(h: &History) -> Vec<(&'static str, &Vec<f64>)> {
+    macro_rules! list {
+        ($($f:ident),*) => {{
+            let History { probe_pressure_pa: _, probe_velocity_m_s: _, $($f),* } = h;
+            vec![$((stringify!($f), $f)),*]
+        }};
+    }
+    history_signal_fields!(list)
+}
+
+/// [`history_signals`], mutable, in the same order.
+fn history_signals_mut(h: &mut History) -> Vec<(&'static str, &mut Vec<f64>)> {
+    macro_rules! list {
+        ($($f:ident),*) => {{
+            let History { probe_pressure_pa: _, probe_velocity_m_s: _, $($f),* } = h;
+            vec![$((stringify!($f), $f)),*]
+        }};
+    }
+    history_signal_fields!(list)
 }
 
 /// The flow state (vx, vy, p) at the fluid node nearest to `point`: a probe whose point

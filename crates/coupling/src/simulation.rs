@@ -24,6 +24,7 @@ use crate::error::{CouplingError, Result};
 use crate::interface::InterfaceMap;
 use std::time::Instant;
 use voxrs_fem::solid::HhtIntegrator;
+use voxrs_fem::stateio::{StateReader, StateWriter};
 use voxrs_flow::mesh_motion::MeshMotion;
 use voxrs_flow::solver::FlowSolver;
 
@@ -164,6 +165,34 @@ impl PhaseTimes {
         self.closure_s += o.closure_s;
         self.total_s += o.total_s;
     }
+}
+
+fn write_times(w: &mut StateWriter, t: &PhaseTimes) {
+    for v in [
+        t.fluid_s,
+        t.structure_s,
+        t.mesh_motion_s,
+        t.transfer_s,
+        t.closure_s,
+        t.total_s,
+    ] {
+        w.f64(v);
+    }
+}
+
+fn read_times(r: &mut StateReader) -> Result<PhaseTimes> {
+    let mut v = [0.0; 6];
+    for x in v.iter_mut() {
+        *x = r.f64("coupling.phase_times")?;
+    }
+    Ok(PhaseTimes {
+        fluid_s: v[0],
+        structure_s: v[1],
+        mesh_motion_s: v[2],
+        transfer_s: v[3],
+        closure_s: v[4],
+        total_s: v[5],
+    })
 }
 
 /// What one coupled step did.
@@ -548,6 +577,93 @@ impl Simulation {
             None => ClosureState::default(),
         };
         Ok(self.motion.positions(&self.u_fluid)?)
+    }
+
+    /// Writes everything the next steps depend on to a checkpoint stream: the flow
+    /// ([`FlowSolver::save_state`]), the structure with its contact
+    /// ([`HhtIntegrator::save_state`]), the closure state, the interface forces of the
+    /// last step, the step count, the accumulated phase times, the last report and
+    /// the interface work. (Sub-iterations of the implicit coupling start afresh each
+    /// step: their Aitken factor and residuals are not carried across steps.) The
+    /// file around it is [`crate::Phonation::save_checkpoint`].
+    pub fn save_state(&self, w: &mut StateWriter) -> Result<()> {
+        w.section("coupling");
+        self.flow.save_state(w);
+        self.solid.save_state(w)?;
+        let c = &self.closure_state;
+        w.usizes(&c.closed_rows);
+        w.usizes(&c.zero_velocity_nodes);
+        w.f64(c.min_gap_m);
+        w.f64s(&c.row_gaps_m);
+        w.f64s(&self.f_solid);
+        w.usize(self.steps);
+        w.f64(self.interface_work_j_per_m);
+        write_times(w, &self.times);
+        let r = &self.last;
+        for v in [
+            r.subiterations,
+            r.flow_iterations,
+            r.flow_gmres_iterations,
+            r.flow_substeps,
+            r.solid_iterations,
+            r.solid_solves,
+            r.solid_factorizations,
+            r.solid_substeps,
+            r.closed_rows,
+            r.zero_velocity_nodes,
+        ] {
+            w.usize(v);
+        }
+        w.f64(r.interface_residual);
+        w.f64(r.interface_work_j_per_m);
+        write_times(w, &r.times);
+        Ok(())
+    }
+
+    /// Reads what [`Simulation::save_state`] wrote into a simulation built from the
+    /// same parts (sizes are checked; the error names the value that does not fit).
+    pub fn load_state(&mut self, r: &mut StateReader) -> Result<()> {
+        r.section("coupling")?;
+        self.flow.load_state(r)?;
+        self.solid.load_state(r)?;
+        let n_rows = self.closure.as_ref().map_or(0, |c| c.n_rows());
+        let closed_rows = r.indices("coupling.closed_rows", n_rows)?;
+        let zero = r.indices("coupling.zero_velocity_nodes", self.x_ref.len())?;
+        let min_gap_m = r.f64("coupling.min_gap")?;
+        let row_gaps_m = r.f64s_exact("coupling.row_gaps", self.closure_state.row_gaps_m.len())?;
+        r.f64s_into("coupling.interface_forces", &mut self.f_solid)?;
+        self.steps = r.usize("coupling.steps")?;
+        self.interface_work_j_per_m = r.f64("coupling.interface_work")?;
+        self.times = read_times(r)?;
+        let mut c = [0usize; 10];
+        for v in c.iter_mut() {
+            *v = r.usize("coupling.last_report")?;
+        }
+        let interface_residual = r.f64("coupling.last_report")?;
+        let interface_work_j_per_m = r.f64("coupling.last_report")?;
+        let times = read_times(r)?;
+        self.last = CoupledReport {
+            subiterations: c[0],
+            flow_iterations: c[1],
+            flow_gmres_iterations: c[2],
+            flow_substeps: c[3],
+            solid_iterations: c[4],
+            solid_solves: c[5],
+            solid_factorizations: c[6],
+            solid_substeps: c[7],
+            closed_rows: c[8],
+            zero_velocity_nodes: c[9],
+            interface_residual,
+            interface_work_j_per_m,
+            times,
+        };
+        self.closure_state = ClosureState {
+            closed_rows,
+            zero_velocity_nodes: zero,
+            min_gap_m,
+            row_gaps_m,
+        };
+        Ok(())
     }
 
     /// Simulation time [s].

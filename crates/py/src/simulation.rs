@@ -3,7 +3,9 @@
 //! Conversion only; the numerics are in `crates/coupling`.
 
 use crate::convert::count_i64;
-use crate::errors::{fem_err, ConvergenceError, InputError, MeshError, SolverError};
+use crate::errors::{
+    fem_err, CheckpointError, ConvergenceError, InputError, MeshError, SolverError,
+};
 use crate::flow::flow_err;
 use crate::interrupt::interruptible;
 use crate::phonation::{phon_err, PyCase};
@@ -47,6 +49,7 @@ pub fn coupling_err(e: CouplingError) -> PyErr {
             }
         }
         CouplingError::NotConverged { .. } => ConvergenceError::new_err(e.to_string()),
+        CouplingError::Checkpoint { .. } => CheckpointError::new_err(e.to_string()),
         CouplingError::Fem(f) => fem_err(f),
         CouplingError::Flow(f) => flow_err(f),
         CouplingError::Phonation(p) => phon_err(p),
