@@ -15,6 +15,7 @@ import importlib
 # name -> module that defines it
 _EXPORTS = {
     "CaseError": "voxrs._core",
+    "CheckpointError": "voxrs._core",
     "ConvergenceError": "voxrs._core",
     "FlowSimulation": "voxrs._core",
     "FsiSimulation": "voxrs._core",
@@ -25,6 +26,7 @@ _EXPORTS = {
     "Simulation": "voxrs.simulation",
     "Result": "voxrs.simulation",
     "load_result": "voxrs.simulation",
+    "checkpoint_info": "voxrs.simulation",
     "SolidModel": "voxrs._core",
     "SolidTransient": "voxrs._core",
     "SolverError": "voxrs._core",
@@ -64,6 +66,7 @@ __all__ = [
     "InputError",
     "MeshError",
     "CaseError",
+    "CheckpointError",
     "SolverError",
     "ConvergenceError",
     "plot_mesh",
@@ -73,6 +76,7 @@ __all__ = [
     "FsiSimulation",
     "Result",
     "load_result",
+    "checkpoint_info",
     "flow",
     "plot_flow_field",
     "SolidModel",

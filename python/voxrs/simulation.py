@@ -9,6 +9,13 @@ it, reads its recorded signals and hands them to :mod:`voxrs.analysis`.
     result = sim.run(0.2, progress=True)
     print(result.metrics())
     result.plot_waveforms("fig4.png")
+
+A long run can be written to a checkpoint and continued from it, bit for bit as if it
+had not stopped (docs/restart.md):
+
+    sim.run(0.1, checkpoint="run.ckpt")        # or sim.save_checkpoint("run.ckpt")
+    sim = voxrs.Simulation.resume("cases/vowel_i.toml", "run.ckpt", flow="compressible")
+    sim.run(0.1)
 """
 
 from __future__ import annotations
@@ -17,6 +24,7 @@ import json
 import os
 import sys
 import time as _time
+import warnings
 from typing import Any, Callable, Dict, Optional, Union
 
 import numpy as np
@@ -24,7 +32,7 @@ import numpy as np
 from . import _core, analysis
 from .case import Case, load_case
 
-__all__ = ["Simulation", "Result", "load_result"]
+__all__ = ["Simulation", "Result", "load_result", "checkpoint_info"]
 
 
 def _as_case(case: Union[str, os.PathLike, Case]) -> Case:
@@ -36,6 +44,22 @@ def _as_case(case: Union[str, os.PathLike, Case]) -> Case:
         "Simulation: case must be a voxrs.Case or the path of a case file, "
         f"not {type(case).__name__}"
     )
+
+
+def _as_path(path: Union[str, os.PathLike], what: str) -> str:
+    if isinstance(path, (str, os.PathLike)):
+        return os.fspath(path)
+    raise _core.InputError(f"{what} must be a path (str or os.PathLike), not {type(path).__name__}")
+
+
+def checkpoint_info(path: Union[str, os.PathLike]) -> Dict[str, Any]:
+    """What the checkpoint file at ``path`` says about itself, without building a model
+    (its frame and checksum are checked; a damaged file raises
+    :class:`voxrs.CheckpointError`): ``bytes``, ``format_version``, ``voxrs_version``,
+    ``threads`` (of the run that wrote it), ``steps``, ``time_s``, ``fingerprint_hash``
+    and ``fingerprint``, the case fields, options and model the run was built from
+    (``{"case:<field>" | "option:<name>" | "model:<property>": value}``)."""
+    return dict(_core.checkpoint_info(_as_path(path, "checkpoint_info: path")))
 
 
 class Simulation:
@@ -60,6 +84,16 @@ class Simulation:
     the lung pressure at the trachea. Every step records the signals (see
     :meth:`history`); a failed step raises and leaves the simulation, and what was
     recorded, as it was.
+
+    Checkpoints (docs/restart.md): :meth:`save_checkpoint` writes everything the run's
+    future depends on (flow, structure, contact, closure, the solvers' kept factors,
+    the recorded history) to a file; ``checkpoint`` (a path, or use :meth:`resume`)
+    builds the model of ``case`` with these options and continues from such a file
+    instead of from rest. The continued run is bit for bit the run that wrote the
+    checkpoint would have been (same voxrs build and number of threads). The case and
+    the options must be those of that run: a checkpoint of another case, other
+    options, or a damaged or truncated file raises :class:`voxrs.CheckpointError`
+    naming what differs or what is wrong.
     """
 
     def __init__(
@@ -74,8 +108,19 @@ class Simulation:
         tolerance: float = 1e-3,
         max_subiterations: int = 20,
         seal: Optional[str] = None,
+        checkpoint: Union[str, os.PathLike, None] = None,
     ):
         self.case = _as_case(case)
+        if checkpoint is not None:
+            checkpoint = _as_path(checkpoint, "Simulation: checkpoint")
+            threads = checkpoint_info(checkpoint)["threads"]
+            if threads != _core.num_threads():
+                warnings.warn(
+                    f"the checkpoint {checkpoint} was written by a run on {threads} threads, "
+                    f"this one has {_core.num_threads()}: the run continues correctly, but "
+                    "not bit for bit as it would have (voxrs.set_num_threads)",
+                    stacklevel=2,
+                )
         self._sim = _core.PhonationSimulation(
             self.case.data,
             flow=flow,
@@ -87,6 +132,7 @@ class Simulation:
             tolerance=tolerance,
             max_subiterations=max_subiterations,
             seal=seal,
+            checkpoint=checkpoint,
         )
         self.options = {
             "flow": self._sim.flow_model,
@@ -99,6 +145,31 @@ class Simulation:
             "max_subiterations": max_subiterations,
             "seal": self._sim.seal,
         }
+
+    @classmethod
+    def resume(
+        cls,
+        case: Union[str, os.PathLike, Case],
+        checkpoint: Union[str, os.PathLike],
+        **options: Any,
+    ) -> "Simulation":
+        """The run of ``case`` continued from the ``checkpoint`` file that
+        :meth:`save_checkpoint` (or :meth:`run` with ``checkpoint``) wrote:
+        ``Simulation(case, **options, checkpoint=checkpoint)``. ``options`` (``flow``,
+        ``coupling``, ``dt``, ...) must be those the run was built with; the case may
+        differ only in fields that do not change the run (its name and description,
+        ``time.duration_s``, the ``[output]`` settings but the probes). Otherwise, or
+        for a damaged file, :class:`voxrs.CheckpointError` names what differs. The
+        history of the run so far comes back with it; the next steps are bit for bit
+        those the run would have taken."""
+        return cls(case, checkpoint=checkpoint, **options)
+
+    def save_checkpoint(self, path: Union[str, os.PathLike]) -> Dict[str, Any]:
+        """Writes a checkpoint of the run to ``path`` (atomically: a temporary file
+        beside it, synced and renamed over it, so a kill while writing leaves the
+        previous file intact) and returns what :func:`voxrs.checkpoint_info` reads from
+        it (``bytes``, ``steps``, ``time_s``, ...). Continue with :meth:`resume`."""
+        return dict(self._sim.save_checkpoint(_as_path(path, "save_checkpoint: path")))
 
     # -- stepping -----------------------------------------------------------------
     def step(self, n: int = 1) -> Dict[str, Any]:
@@ -197,15 +268,29 @@ class Simulation:
         duration: float,
         progress: Union[bool, Callable[[float, float], None], None] = None,
         chunk: int = 10,
+        checkpoint: Union[str, os.PathLike, None] = None,
+        checkpoint_every: int = 100,
     ) -> "Result":
         """Steps until ``time >= start + duration`` [s] and returns the :class:`Result`
         of the whole run so far. ``progress``: True prints a line every ``chunk``
         steps; a callable gets ``(time, end)``. If a step fails, the error is raised
-        with the result up to then as its ``result`` attribute."""
+        with the result up to then as its ``result`` attribute.
+
+        ``checkpoint`` (a path): a checkpoint of the run is written there every
+        ``checkpoint_every`` steps, at the end, and when the run is interrupted
+        (Ctrl-C); each replaces the last (see :meth:`save_checkpoint`,
+        :meth:`resume`)."""
         if not (isinstance(duration, (int, float)) and np.isfinite(duration) and duration > 0):
             raise _core.InputError(
                 f"Simulation.run: duration = {duration!r} must be a time > 0 [s]"
             )
+        if checkpoint is not None:
+            checkpoint = _as_path(checkpoint, "Simulation.run: checkpoint")
+            if not (isinstance(checkpoint_every, int) and checkpoint_every >= 1):
+                raise _core.InputError(
+                    f"Simulation.run: checkpoint_every = {checkpoint_every!r} must be an "
+                    "integer >= 1 (steps)"
+                )
         end = self.time + float(duration)
         n_total = int(round((end - self.time) / self.dt))
         start = _time.perf_counter()
@@ -213,8 +298,14 @@ class Simulation:
         try:
             while done < n_total:
                 k = min(chunk, n_total - done)
+                if checkpoint is not None:
+                    k = min(k, checkpoint_every - self.steps % checkpoint_every)
                 self.step(k)
                 done += k
+                if checkpoint is not None and (
+                    self.steps % checkpoint_every == 0 or done == n_total
+                ):
+                    self.save_checkpoint(checkpoint)
                 if callable(progress):
                     progress(self.time, end)
                 elif progress:
@@ -227,6 +318,12 @@ class Simulation:
                         file=sys.stderr,
                         flush=True,
                     )
+        except KeyboardInterrupt as e:
+            # The interrupted step left the run at its start: a state to continue from.
+            if checkpoint is not None:
+                self.save_checkpoint(checkpoint)
+            e.result = self.result(wall_s=_time.perf_counter() - start)
+            raise
         except BaseException as e:
             e.result = self.result(wall_s=_time.perf_counter() - start)
             raise

@@ -13,7 +13,8 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use voxrs_coupling::{
-    CoupledReport, CouplingError, InterfacePredictor, Phonation, PhonationOptions, Scheme,
+    CheckpointInfo, CoupledReport, CouplingError, InterfacePredictor, Phonation, PhonationOptions,
+    Scheme,
 };
 use voxrs_fem::FemError;
 use voxrs_flow::error::FlowError;
@@ -132,6 +133,45 @@ fn times_dict<'py>(
     Ok(d)
 }
 
+/// What a checkpoint file says about itself, as a dict.
+fn checkpoint_dict<'py>(
+    py: Python<'py>,
+    path: &str,
+    i: &CheckpointInfo,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("path", path)?;
+    d.set_item("bytes", i.bytes)?;
+    d.set_item("format_version", i.format_version)?;
+    d.set_item("voxrs_version", &i.voxrs_version)?;
+    d.set_item("threads", i.threads)?;
+    d.set_item("steps", i.steps)?;
+    d.set_item("time_s", i.time_s)?;
+    d.set_item("fingerprint_hash", format!("{:016x}", i.fingerprint_hash))?;
+    let f = PyDict::new(py);
+    for (k, v) in &i.fingerprint {
+        f.set_item(k, v)?;
+    }
+    d.set_item("fingerprint", f)?;
+    Ok(d)
+}
+
+/// What the checkpoint file at ``path`` says about itself (its frame and checksum
+/// checked; no model built): ``bytes``, ``format_version``, ``voxrs_version``,
+/// ``threads``, ``steps``, ``time_s``, ``fingerprint_hash`` and ``fingerprint``
+/// (``{"case:<field>" | "option:<name>" | "model:<property>": value}``).
+#[pyfunction]
+fn checkpoint_info<'py>(
+    py: Python<'py>,
+    #[pyo3(from_py_with = crate::convert::text)] path: String,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = path.clone();
+    let info = interruptible(py, "reading the checkpoint", move || {
+        voxrs_coupling::checkpoint_info(&p).map_err(coupling_err)
+    })?;
+    checkpoint_dict(py, &path, &info)
+}
+
 /// The paper's coupled model of a case (both folds, contact, the airway, closure),
 /// stepping in Rust. See ``voxrs.Simulation`` for the documented Python class.
 #[pyclass(name = "PhonationSimulation", module = "voxrs._core")]
@@ -144,9 +184,11 @@ impl PySimulation {
     /// Builds the model of ``case``, runs the pre-adduction and puts the air at rest
     /// around the folds. ``flow`` overrides the case's ``[flow] model``; ``dt`` its
     /// ``[time] step_s``; ``coupling`` its ``[time] coupling``; ``seal`` its
-    /// ``[boundary] closure_seal``.
+    /// ``[boundary] closure_seal``. With ``checkpoint`` (a path), the run of this case
+    /// and these options continues from that checkpoint file instead (refused, with
+    /// ``CheckpointError``, if it was written for another case or other options).
     #[new]
-    #[pyo3(signature = (case, flow=None, coupling=None, predictor="previous".to_string(), dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal=None))]
+    #[pyo3(signature = (case, flow=None, coupling=None, predictor="previous".to_string(), dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal=None, checkpoint=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -161,6 +203,7 @@ impl PySimulation {
         #[pyo3(from_py_with = crate::convert::non_negative)] max_subiterations: usize,
         #[pyo3(from_py_with = crate::convert::non_negative)] preadduction_load_steps: usize,
         #[pyo3(from_py_with = crate::convert::text_or_none)] seal: Option<String>,
+        #[pyo3(from_py_with = crate::convert::text_or_none)] checkpoint: Option<String>,
     ) -> PyResult<Self> {
         let c = case.inner.clone();
         let mut opts = PhonationOptions::from_case(&c).map_err(coupling_err)?;
@@ -183,9 +226,28 @@ impl PySimulation {
             opts.seal = voxrs_coupling::Seal::parse(&seal).map_err(coupling_err)?;
         }
         let inner = interruptible(py, "building the simulation", move || {
-            Phonation::new(&c, opts).map_err(coupling_err)
+            match checkpoint {
+                None => Phonation::new(&c, opts),
+                Some(path) => Phonation::restore(&c, opts, path),
+            }
+            .map_err(coupling_err)
         })?;
         Ok(PySimulation { inner })
+    }
+
+    /// Writes a checkpoint of the run to ``path`` (atomically: a temporary file
+    /// beside it, renamed over it) and returns what ``checkpoint_info`` reads.
+    fn save_checkpoint<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::text)] path: String,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let inner = &self.inner;
+        let p = path.clone();
+        let info = interruptible(py, "writing the checkpoint", move || {
+            inner.save_checkpoint(&p).map_err(coupling_err)
+        })?;
+        checkpoint_dict(py, &path, &info)
     }
 
     /// Advances ``n`` coupled steps (GIL released, Ctrl-C stops between and within
@@ -322,6 +384,7 @@ impl PySimulation {
 /// Registers the class.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulation>()?;
+    m.add_function(wrap_pyfunction!(checkpoint_info, m)?)?;
     m.add_class::<PyFsiSimulation>()
 }
 
