@@ -279,7 +279,10 @@ class Simulation:
         ``checkpoint`` (a path): a checkpoint of the run is written there every
         ``checkpoint_every`` steps, at the end, and when the run is interrupted
         (Ctrl-C); each replaces the last (see :meth:`save_checkpoint`,
-        :meth:`resume`)."""
+        :meth:`resume`). The one written on Ctrl-C continues as this process would
+        have after the interruption (the step cut off may have refreshed the flow's
+        kept LU factors, so it can differ in round-off from a run never interrupted);
+        the others continue bit for bit as the run itself."""
         if not (isinstance(duration, (int, float)) and np.isfinite(duration) and duration > 0):
             raise _core.InputError(
                 f"Simulation.run: duration = {duration!r} must be a time > 0 [s]"

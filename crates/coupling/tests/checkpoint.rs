@@ -179,7 +179,15 @@ fn checkpoints_of_other_cases_options_or_damaged_files_are_refused() {
     let mut ph = Phonation::new(&c, opts).unwrap();
     ph.step().unwrap();
     let path = temp("refused.ckpt");
+    // What a writer killed while writing leaves is removed by the next write; other
+    // files are not.
+    let stale = path.with_file_name(".refused.ckpt.4242.tmp");
+    let other = path.with_file_name(".refused.ckpt.mine.tmp");
+    std::fs::write(&stale, b"partial").unwrap();
+    std::fs::write(&other, b"keep").unwrap();
     ph.save_checkpoint(&path).unwrap();
+    assert!(!stale.exists() && other.exists());
+    std::fs::remove_file(&other).unwrap();
 
     // Other options.
     let other = PhonationOptions { dt_s: 5e-5, ..opts };
