@@ -15,6 +15,7 @@ import importlib
 # name -> module that defines it
 _EXPORTS = {
     "CaseError": "voxrs._core",
+    "CheckpointError": "voxrs._core",
     "ConvergenceError": "voxrs._core",
     "FlowSimulation": "voxrs._core",
     "FsiSimulation": "voxrs._core",
@@ -26,6 +27,7 @@ _EXPORTS = {
     "Result": "voxrs.simulation",
     "load_result": "voxrs.simulation",
     "open_result": "voxrs.results",
+    "checkpoint_info": "voxrs.simulation",
     "SolidModel": "voxrs._core",
     "SolidTransient": "voxrs._core",
     "SolverError": "voxrs._core",
@@ -66,6 +68,7 @@ __all__ = [
     "InputError",
     "MeshError",
     "CaseError",
+    "CheckpointError",
     "SolverError",
     "ConvergenceError",
     "plot_mesh",
@@ -77,6 +80,7 @@ __all__ = [
     "load_result",
     "open_result",
     "results",
+    "checkpoint_info",
     "flow",
     "plot_flow_field",
     "SolidModel",
