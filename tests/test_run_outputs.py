@@ -245,7 +245,8 @@ def _start_run(out, duration="0.05"):
     return subprocess.Popen(
         [
             sys.executable, "-m", "voxrs.cli", "run", str(CASE), "--flow", "incompressible",
-            "--duration", duration, "--out", str(out), "--save-every", "2", *COARSE,
+            "--duration", duration, "--out", str(out), "--save-every", "2",
+            "--checkpoint-every", "4", *COARSE,
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -265,7 +266,7 @@ def _wait_for(path, p, timeout=120.0):
 def test_ctrl_c_stops_the_run_within_a_second_and_keeps_the_data(tmp_path):
     out = tmp_path / "stopped"
     p = _start_run(out)
-    _wait_for(out / "result.h5", p)
+    _wait_for(out / "checkpoint.vxck", p)
     time.sleep(0.5)
     p.send_signal(signal.SIGINT)
     sent = time.monotonic()
@@ -273,7 +274,7 @@ def test_ctrl_c_stops_the_run_within_a_second_and_keeps_the_data(tmp_path):
     waited = time.monotonic() - sent
     assert p.returncode == 130, err
     assert err.strip().splitlines()[-1] == "voxrs: interrupted", err
-    assert "interrupted at t = " in err
+    assert "interrupted at t = " in err and "--resume" in err
     assert waited < 5.0  # measured well under a second; loose for a busy machine
     res = voxrs.open_result(out)
     assert res.meta["error"].startswith("interrupted at t = ")
@@ -335,3 +336,41 @@ def test_phase_fields_are_taken_at_the_instants_of_the_last_settled_cycle(tmp_pa
     for name in ("fig5", "fig6"):
         img = mpimg.imread(str(tmp_path / f"{name}.png"))
         assert img.shape[0] > 300 and img[..., :3].std() > 0.01
+
+
+def test_a_killed_run_resumes_to_the_uninterrupted_result_bit_for_bit(tmp_path):
+    common = ["--flow", "compressible", "--duration", "0.003", *COARSE]
+    straight = tmp_path / "straight"
+    r = voxrs_cli("run", CASE, *common, "--out", straight, "--checkpoint-every", "0")
+    assert r.returncode == 0, r.stderr
+    assert not (straight / "checkpoint.vxck").exists()
+    killed = tmp_path / "killed"
+    p = subprocess.Popen(
+        [sys.executable, "-m", "voxrs.cli", "run", str(CASE), *common, "--out", str(killed),
+         "--checkpoint-every", "5", "--save-every", "1"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    ckpt = killed / "checkpoint.vxck"
+    end = time.monotonic() + 180
+    while not (ckpt.exists() and voxrs.checkpoint_info(str(ckpt))["steps"] >= 10):
+        assert p.poll() is None, p.communicate()
+        assert time.monotonic() < end
+        time.sleep(0.05)
+    p.send_signal(signal.SIGKILL)
+    p.communicate(timeout=30)
+    assert voxrs.open_result(killed).steps < 30  # it was killed mid-run
+    r = voxrs_cli("run", "--resume", killed)
+    assert r.returncode == 0, r.stderr
+    assert "resumed at step" in r.stderr
+    a, b = voxrs.open_result(straight), voxrs.open_result(killed)
+    assert a.steps == b.steps == 30
+    for key, x in a.record.items():
+        if key in ("fluid_s", "structure_s", "mesh_motion_s", "transfer_s", "closure_s",
+                   "observe_s", "step_s"):  # fmt: skip
+            continue  # wall times
+        assert np.array_equal(x.view(np.uint64), b.record[key].view(np.uint64)), key
+    # A resumed run keeps its settings: other options are refused, naming them.
+    r = voxrs_cli("run", "--resume", killed, "--flow", "incompressible")
+    assert r.returncode == 2 and "--flow" in r.stderr
+    r = voxrs_cli("run", "--resume", tmp_path / "nothing")
+    assert r.returncode == 2 and "run.json" in r.stderr

@@ -332,7 +332,6 @@ def egg_signal(
     dt_s: float = ...,
     sigma_s: float = ...,
 ) -> np.ndarray: ...
-
 def checkpoint_info(path: str) -> Dict[str, object]: ...
 
 class PhonationSimulation:

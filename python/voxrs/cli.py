@@ -96,6 +96,8 @@ def _cmd_figure(args) -> int:
 _RUN_OUTPUTS = (
     "result.h5",
     "metrics.json",
+    "run.json",
+    "checkpoint.vxck",
     "case.toml",
     "sound.wav",
     "report.md",
@@ -178,8 +180,52 @@ def _run_directory(out: str, overwrite: bool) -> str:
     return out
 
 
+RUN_SETTINGS = "run.json"
+CHECKPOINT = "checkpoint.vxck"
+
+
+def _resume_settings(args):
+    """The case, the settings and the checkpoint of the run in ``--resume DIR``."""
+    import json
+
+    import voxrs
+
+    given = [
+        opt
+        for opt, v in (
+            ("CASE", args.case),
+            ("--flow", args.flow),
+            ("--out", args.out),
+            ("--coupling", args.coupling),
+            ("--seal", args.seal),
+            ("--snapshot-every", args.snapshot_every),
+            ("--set", args.set or None),
+            ("--overwrite", args.overwrite or None),
+        )
+        if v is not None
+    ]
+    if given:
+        raise UsageError(
+            f"--resume: {', '.join(given)} cannot be given with --resume (the run keeps its "
+            "case and settings; only --duration, to run longer, --save-every and "
+            "--checkpoint-every)"
+        )
+    d = args.resume
+    paths = [os.path.join(d, f) for f in (RUN_SETTINGS, "case.toml", CHECKPOINT)]
+    missing = [os.path.basename(p) for p in paths if not os.path.exists(p)]
+    if missing:
+        raise UsageError(
+            f"--resume: got '{d}', which holds no {' and no '.join(missing)} "
+            "(not a run of `voxrs run`, or one without checkpoints)"
+        )
+    with open(paths[0]) as f:
+        settings = json.load(f)
+    case = voxrs.load_case(paths[1])
+    return case, settings, paths[2]
+
+
 def _cmd_run(args) -> int:
-    """The coupled simulation of a case: the run's files in ``--out`` (docs/guide.md)."""
+    """The coupled simulation of a case: the run's files in ``--out`` (docs/results.md)."""
     import json
     import math
     import time
@@ -187,56 +233,102 @@ def _cmd_run(args) -> int:
     import voxrs
     from voxrs import analysis, report, results
 
-    case = voxrs.load_case(args.case)
-    if args.set:
-        from voxrs.case import with_overrides
-
-        case = with_overrides(case, args.set)
-    model = args.flow or case.config["flow"]["model"]
-    duration = args.duration if args.duration is not None else case.config["time"]["duration_s"]
-    if not (math.isfinite(duration) and duration > 0):
-        raise UsageError(f"--duration: got {duration}; allowed: a time > 0 [s]")
-    snap_every = (
-        args.snapshot_every
-        if args.snapshot_every is not None
-        else int(case.config["output"].get("snapshot_every", 0))
-    )
-    if snap_every < 0:
-        raise UsageError(f"--snapshot-every: got {snap_every}; allowed: 0 (none) or a step count")
     if args.save_every < 1:
         raise UsageError(f"--save-every: got {args.save_every}; allowed: a step count >= 1")
-    out = _run_directory(args.out or case.config["output"]["directory"], args.overwrite)
-    with open(os.path.join(out, "case.toml"), "w") as f:
-        f.write(case.toml)
-    sim = voxrs.Simulation(case, flow=model, coupling=args.coupling, seal=args.seal)
+    if args.checkpoint_every < 0:
+        raise UsageError(
+            f"--checkpoint-every: got {args.checkpoint_every}; allowed: 0 (none) or a step count"
+        )
+    resuming = args.resume is not None
+    if resuming:
+        case, settings, ckpt = _resume_settings(args)
+        out = args.resume
+        model, snap_every = settings["flow"], settings["snapshot_every"]
+        duration = args.duration if args.duration is not None else settings["duration_s"]
+    else:
+        if args.case is None:
+            raise UsageError("CASE: a case file is needed (or --resume DIR)")
+        case = voxrs.load_case(args.case)
+        if args.set:
+            from voxrs.case import with_overrides
+
+            case = with_overrides(case, args.set)
+        model = args.flow or case.config["flow"]["model"]
+        duration = args.duration if args.duration is not None else case.config["time"]["duration_s"]
+        snap_every = (
+            args.snapshot_every
+            if args.snapshot_every is not None
+            else int(case.config["output"].get("snapshot_every", 0))
+        )
+        if snap_every < 0:
+            raise UsageError(
+                f"--snapshot-every: got {snap_every}; allowed: 0 (none) or a step count"
+            )
+    if not (math.isfinite(duration) and duration > 0):
+        raise UsageError(f"--duration: got {duration}; allowed: a time > 0 [s]")
+    if resuming:
+        sim = voxrs.Simulation.resume(
+            case, ckpt, flow=model, coupling=settings["coupling"], seal=settings["seal"]
+        )
+    else:
+        out = _run_directory(args.out or case.config["output"]["directory"], args.overwrite)
+        with open(os.path.join(out, "case.toml"), "w") as f:
+            f.write(case.toml)
+        sim = voxrs.Simulation(case, flow=model, coupling=args.coupling, seal=args.seal)
     total = int(round(duration / sim.dt))
+    if total < sim.steps:
+        raise UsageError(
+            f"--duration: got {duration:g} s; the run already holds {sim.steps} steps "
+            f"({sim.time:g} s)"
+        )
+    with open(os.path.join(out, RUN_SETTINGS), "w") as f:
+        json.dump(
+            {
+                "flow": model,
+                "coupling": sim.coupling,
+                "seal": sim.seal,
+                "duration_s": duration,
+                "snapshot_every": snap_every,
+            },
+            f,
+            indent=1,
+        )
     print(
         f"voxrs run: {case.name}, {model} air, {sim.coupling} coupling, "
-        f"{duration:g} s at dt = {sim.dt:g} s ({total} steps) -> {out}",
+        f"{duration:g} s at dt = {sim.dt:g} s ({total} steps) -> {out}"
+        + (f", resumed at step {sim.steps} (t = {sim.time:g} s)" if resuming else ""),
         file=sys.stderr,
         flush=True,
     )
     h5 = os.path.join(out, results.RESULT_FILE)
-    snaps = results.SnapshotWriter(out, sim) if snap_every > 0 else None
-    if snaps is not None:
-        snaps.write()
-    capture = report.PhaseCapture(sim, sim.time + total * sim.dt)
+    ckpt_path = os.path.join(out, CHECKPOINT)
+    snaps = None
+    if snap_every > 0:
+        snaps = results.SnapshotWriter(out, sim, resume=resuming)
+        if not resuming:
+            snaps.write()
+    capture = report.PhaseCapture(sim, total * sim.dt)
     progress = _Progress(total, sim.dt)
     start = time.perf_counter()
     error = interrupted = None
-    done = 0
-    last_save = 0
+    done = sim.steps
+    last_save = done
+    every = args.checkpoint_every
     try:
         while done < total:
             k = 1 if capture.active else min(10, total - done)
             if snaps is not None:
                 k = min(k, snap_every - done % snap_every)
+            if every:
+                k = min(k, every - done % every)
             sim.step(k)
             done += k
             capture.after_step()
             progress.update(done)
             if snaps is not None and done % snap_every == 0:
                 snaps.write()
+            if every and (done % every == 0 or done == total):
+                sim.save_checkpoint(ckpt_path)
             if done - last_save >= args.save_every and done < total:
                 res = sim.result(wall_s=time.perf_counter() - start)
                 results.write_result(h5, res, case.toml, metrics={})
@@ -256,7 +348,11 @@ def _cmd_run(args) -> int:
     with open(os.path.join(out, "metrics.json"), "w") as f:
         json.dump(summary, f, indent=1, default=float)
     if interrupted:
-        print(f"voxrs: {interrupted}; the run so far is in {h5}", file=sys.stderr)
+        again = ""
+        if every and os.path.exists(ckpt_path):
+            at = voxrs.checkpoint_info(ckpt_path)["steps"]
+            again = f"; `voxrs run --resume {out}` continues it from step {at}"
+        print(f"voxrs: {interrupted}; the run so far is in {h5}{again}", file=sys.stderr)
         raise KeyboardInterrupt
     try:
         capture.write(os.path.join(out, report.PHASE_FILE), capture.select(res.record))
@@ -452,7 +548,27 @@ def build_parser() -> argparse.ArgumentParser:
             "it computed; Ctrl-C stops it and writes everything."
         ),
     )
-    run.add_argument("case", help="case file (TOML); `voxrs cases` lists the shipped ones")
+    run.add_argument(
+        "case",
+        nargs="?",
+        default=None,
+        help="case file (TOML); `voxrs cases` lists the shipped ones",
+    )
+    run.add_argument(
+        "--resume",
+        default=None,
+        metavar="DIR",
+        help="continue the interrupted or killed run in DIR from its last checkpoint (bit for "
+        "bit the run it would have been); with --duration, run it longer",
+    )
+    run.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=100,
+        metavar="STEPS",
+        help="write DIR/checkpoint.vxck every STEPS steps and at the end, 0 for none (default "
+        "100; about 11 MB for the [i:] case)",
+    )
     run.add_argument(
         "--flow",
         choices=["compressible", "incompressible"],

@@ -204,7 +204,7 @@ class SnapshotWriter:
     XDMF files list it (they are rewritten atomically), so a killed run leaves every
     snapshot it listed readable."""
 
-    def __init__(self, directory: str, sim):
+    def __init__(self, directory: str, sim, resume: bool = False):
         self.dir = os.fspath(directory)
         self.h5 = os.path.join(self.dir, "fields.h5")
         self.sim = sim
@@ -216,6 +216,18 @@ class SnapshotWriter:
             "folds": np.asarray(folds.nodes, dtype=float),
         }
         h5py = _h5py()
+        if resume and os.path.exists(self.h5):
+            # A resumed run: keep the snapshots up to the checkpoint's time, drop later
+            # ones (the resumed run writes them again, identically).
+            with h5py.File(self.h5, "a") as f:
+                for k in sorted(k for k in f["air"].keys() if k.isdigit()):
+                    t = float(f["air"][k].attrs["t"])
+                    if t <= sim.time + 0.5 * sim.dt:
+                        self.times.append(t)
+                    else:
+                        del f["air"][k]
+                        del f["folds"][k]
+            return
         with h5py.File(self.h5, "w") as f:
             f.attrs["format"] = "voxrs-fields"
             f.attrs["format_version"] = FORMAT_VERSION
