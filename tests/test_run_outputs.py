@@ -214,6 +214,9 @@ def test_a_bad_set_value_is_refused_before_any_work(tmp_path):
         ("boundary.lung_pressure_pa=abc", "lung_pressure_pa"),
         ("boundary.lung_pressure_pa=1e9", "lung_pressure_pa"),
         ("time.coupling=loose", "time.coupling"),
+        ("boundary.lung_pressure_pa=nan", "lung_pressure_pa"),
+        ("materials.slp.youngs_modulus_pa=-5", "youngs_modulus_pa"),
+        ("time.step_s=0", "step_s"),
     ):
         r = voxrs_cli("run", CASE, "--out", tmp_path / "bad", "--set", bad)
         assert r.returncode == 2, r.stderr
@@ -374,3 +377,25 @@ def test_a_killed_run_resumes_to_the_uninterrupted_result_bit_for_bit(tmp_path):
     assert r.returncode == 2 and "--flow" in r.stderr
     r = voxrs_cli("run", "--resume", tmp_path / "nothing")
     assert r.returncode == 2 and "run.json" in r.stderr
+
+
+@pytest.mark.slow
+def test_a_diverging_flow_stops_the_run_with_its_data_on_disk(tmp_path):
+    # Free folds and a 5 ms time step: the compressible air's Newton iteration diverges
+    # within ten steps, also when the step is cut to dt/16 (about 50 s on 2 busy cores).
+    out = tmp_path / "diverged"
+    r = voxrs_cli(
+        "run", CASE, "--flow", "compressible", "--duration", "0.05", "--out", out, *COARSE,
+        "--set", "time.step_s=0.005",
+        "--set", "adduction.lateral_displacement_mm=0",
+        "--set", "materials.plane=plane_stress",
+    )  # fmt: skip
+    assert r.returncode == 2
+    last = r.stderr.strip().splitlines()[-1]
+    assert "failed in the fluid" in last and "residual history" in last
+    assert "smaller dt" in last  # what to try
+    res = voxrs.open_result(out)
+    assert "failed in the fluid" in res.meta["error"]
+    assert res.steps >= 2 and np.all(np.isfinite(res.record["p_s_pa"]))
+    summary = json.loads((out / "metrics.json").read_text())
+    assert summary["run_error"] == res.meta["error"] and summary["steps"] == res.steps

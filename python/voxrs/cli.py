@@ -503,7 +503,12 @@ class _VersionAction(argparse.Action):
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="voxrs", description="Finite-element simulation of voice production."
+        prog="voxrs",
+        description="Finite-element simulation of voice production: vocal folds that "
+        "oscillate in the airflow, and the sound of the vowel.",
+        epilog="Start here:  voxrs cases  |  voxrs run cases/vowel_i.toml  |  "
+        "voxrs report out/vowel_i  |  voxrs run --help.  Case files: docs/case-format.md; "
+        "a run's files: docs/results.md.",
     )
     p.add_argument("--version", action=_VersionAction, help="print the version and exit")
     sub = p.add_subparsers(dest="command", required=True)
