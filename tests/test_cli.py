@@ -42,8 +42,6 @@ def test_figure_of_a_missing_case_is_an_error(tmp_path):
 def test_run_writes_record_metrics_and_waveforms(tmp_path):
     from pathlib import Path
 
-    import numpy as np
-
     case = Path(__file__).resolve().parent.parent / "cases" / "vowel_i.toml"
     r = run(
         "run",
