@@ -329,12 +329,12 @@ def test_metrics_with_cut_steps_and_a_large_transient():
     assert q.cycles.n_settled >= 40 and q.oq == pytest.approx(0.28, abs=1e-3)
 
 
-def test_plot_waveforms_draws_six_panels(tmp_path):
+def test_plot_waveforms_draws_nine_panels(tmp_path):
     import matplotlib.pyplot as plt
 
     path = tmp_path / "waveforms.png"
     fig = va.plot_waveforms(synthetic_record(duration=0.2), path=str(path))
-    assert len(fig.axes) == 6 and path.stat().st_size > 10_000
+    assert len(fig.axes) == 9 and path.stat().st_size > 10_000
     plt.close(fig)
 
 

@@ -793,6 +793,9 @@ _RECORD_KEYS = {
     "p_e_pa": "Pa",
     "width_inferior_m": "m",
     "width_superior_m": "m",
+    "left_edge_x_m": "m",
+    "right_edge_x_m": "m",
+    "contact_length_m": "m",
 }
 
 
@@ -923,14 +926,18 @@ def plot_waveforms(
     path: Optional[str] = None,
     **settle_options,
 ):
-    """Panels like the paper's Fig. 4 for one run: (a) p_s and p_e [Pa], (b) glottal,
-    inferior and superior widths [mm], (c) v_g [m/s], (d) U_g [cm^2/s], (e) p_m [Pa]
-    against time [ms], and (f) the PSD of p_m over the settled cycles [dB re (20 uPa)^2/Hz]
+    """Panels like the paper's Fig. 4 for one run, against time [ms]: (a) p_s and p_e
+    [Pa], (b) glottal, inferior and superior widths [mm], (c) the x of the most medial
+    point of each fold [mm], (d) v_g [m/s], (e) U_g [cm^2/s], (f) the EGG (the folds'
+    contact length, normalized to its largest value over the second half of the run)
+    and (g) its time derivative [1/ms],
+    (h) p_m [Pa], and (i) the PSD of p_m over the settled cycles [dB re (20 uPa)^2/Hz]
     with its all-pole envelope and formant peaks.
 
-    ``record`` as for :func:`metrics`; missing keys leave their panel empty. ``ax``: six
-    matplotlib axes to draw into (default: a new figure). Dashed grey: the start of the
-    settled cycles; blue, red, green: the convergent, parallel and divergent instants
+    ``record`` as for :func:`metrics` (also ``left_edge_x_m``, ``right_edge_x_m``,
+    ``contact_length_m``); missing keys leave their panel saying "no data". ``ax``: nine
+    matplotlib axes to draw into (default: a new 3 x 3 figure). Dashed grey: the start of
+    the settled cycles; blue, red, green: the convergent, parallel and divergent instants
     when both widths are present. Returns the figure; writes ``path`` if given.
     """
     from voxrs.plotting import _pyplot
@@ -939,12 +946,21 @@ def plot_waveforms(
     func = "plot_waveforms"
     rec = _record(func, record)
     if ax is None:
-        fig, axes = plt.subplots(6, 1, figsize=(7.0, 12.0), layout="constrained")
+        fig, axes = plt.subplots(3, 3, figsize=(14.0, 9.5), layout="constrained")
+        axes = list(np.ravel(axes))
     else:
         axes = list(np.ravel(ax)) if not hasattr(ax, "plot") else [ax]
-        if len(axes) != 6:
-            raise _error(func, "ax", f"{len(axes)} axes", "6 axes (or None)")
+        if len(axes) != 9:
+            raise _error(func, "ax", f"{len(axes)} axes", "9 axes (or None)")
         fig = axes[0].figure
+    rec = dict(rec)
+    if "contact_length_m" in rec:
+        # Normalized over the second half of the run: the pre-adducted start's contact
+        # would dwarf the cycles' (its first samples then exceed 1).
+        egg = rec["contact_length_m"]
+        top = float(np.max(egg[len(egg) // 2 :])) or float(np.max(egg))
+        rec["egg"] = egg / top if top > 0 else egg * 0.0
+        rec["degg"] = np.gradient(rec["egg"], rec["t"] * 1e3)
     t_ms = rec["t"] * 1e3
     try:
         c = glottal_quotients(
@@ -962,8 +978,14 @@ def plot_waveforms(
             ),
             "width [mm]",
         ),
+        (
+            (("left_edge_x_m", "$VF_{min}^L$", 1e3), ("right_edge_x_m", "$VF_{min}^R$", 1e3)),
+            "fold edge x [mm]",
+        ),
         ((("glottal_velocity_m_s", "$v_g$", 1.0),), "$v_g$ [m/s]"),
         ((("flow_rate_m2_s", "$U_g$", 1e4),), "$U_g$ [cm$^2$/s]"),
+        ((("egg", "EGG", 1.0),), "EGG (contact length, norm.)"),
+        ((("degg", "dEGG/dt", 1.0),), "dEGG/dt [1/ms]"),
         ((("p_m_pa", "$p_m$", 1.0),), "$p_m$ [Pa]"),
     ]
     instants = None
@@ -979,7 +1001,7 @@ def plot_waveforms(
             )
         except AnalysisInputError:
             instants = None
-    for a, (series, ylabel) in zip(axes[:5], panels):
+    for a, (series, ylabel) in zip(axes[:8], panels):
         drawn = False
         for key, label, scale in series:
             if key in rec:
@@ -1001,7 +1023,7 @@ def plot_waveforms(
                     a.axvline(when * 1e3, color=colour, lw=0.8)
         a.set_ylabel(ylabel)
         a.set_xlabel("t [ms]")
-    a = axes[5]
+    a = axes[8]
     s = c.settled_samples if c is not None else slice(0, 0)
     if "p_m_pa" in rec and s.stop - s.start >= psd_window:
         f, db = psd(*_uniform(rec["t"][s], rec["p_m_pa"][s]), window=psd_window)

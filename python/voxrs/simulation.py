@@ -422,6 +422,9 @@ class Result:
             ("mach", "mach"),
             ("width_inferior_m", "width_inferior_m"),
             ("width_superior_m", "width_superior_m"),
+            ("left_edge_x_m", "left_edge_x_m"),
+            ("right_edge_x_m", "right_edge_x_m"),
+            ("contact_length_m", "contact_length_m"),
         ):
             if src in r and dst not in out:
                 out[dst] = r[src]
