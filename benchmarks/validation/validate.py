@@ -56,6 +56,14 @@ SETTINGS = {
 }
 
 
+# The figures `voxrs run` draws of a run, kept in docs/figures/ for the report.
+RUN_FIGURES = ("fold_edges", "waveforms", "phase_fields", "centreline")
+
+
+def run_figure_path(setting, model, name):
+    return os.path.join(FIGURES, f"{setting}_{model}_{name}.png")
+
+
 def record_path(setting, model):
     tag = "" if setting == "paper" else f"{setting}_"
     return os.path.join(RESULTS, f"validation_{tag}{model}.npz")
@@ -348,7 +356,14 @@ def report(results, formants):
                 lines.append(
                     f"- Phonating, {model}: f0 {mm['f0_hz']:.0f} Hz against the paper's {p['f0_hz']:.0f} Hz "
                     f"({100 * (mm['f0_hz'] / p['f0_hz'] - 1):+.0f}%), OQ {mm['oq']:.2f} against {p['oq']}, "
-                    f"Wg_max {mm['wg_max_mm']:.2f} mm against {p['wg_max_mm']} mm, at 400 Pa instead of 270 Pa."
+                    f"Wg_max {mm['wg_max_mm']:.2f} mm against {p['wg_max_mm']} mm, at 400 Pa instead of 270 Pa"
+                    + (
+                        "."
+                        if mm.get("closes")
+                        else "; the glottis never closes in the settled cycles (no medial contact in "
+                        f"{x['cycles_with_contact']} of {x['cycles_after_20ms']} cycles after 20 ms), so OQ is 1 "
+                        "and ClQ, SQ describe an always-open glottis."
+                    )
                 )
             if not mm and setting != "paper":
                 it = x["flow_iterations_early_late"]
@@ -373,6 +388,20 @@ def report(results, formants):
                 )
     lines += ["", *coupling_comparison(results.get("phonating", {}))]
     lines += ["", "## Figures", ""]
+    captions = {
+        "fold_edges": "fold edges (the paper's Fig. 3)",
+        "waveforms": "pressures, widths, fold edges, v_g, U_g, EGG and dEGG, p_m, PSD (Fig. 4)",
+        "phase_fields": "air speed around the glottis at the convergent, parallel and divergent instants (Fig. 5)",
+        "centreline": "centreline pressure and axial velocity at those instants (Fig. 6)",
+    }
+    for setting in out:
+        for model in out[setting]:
+            for name in RUN_FIGURES:
+                if os.path.exists(run_figure_path(setting, model, name)):
+                    lines += [
+                        f"![{setting}, {model}: {captions[name]}](figures/{setting}_{model}_{name}.png)",
+                        "",
+                    ]
     for setting in out:
         name = (
             "validation_waveforms.png"
@@ -420,6 +449,13 @@ def main():
         res.meta["from_run"] = os.path.abspath(path)
         res.save(record_path(setting, model))
         print(f"kept {path} as {record_path(setting, model)}", file=sys.stderr)
+        if os.path.isdir(path):  # the run's own figures (Figs. 3 to 6), as `voxrs run` drew them
+            import shutil
+
+            for name in RUN_FIGURES:
+                src = os.path.join(path, f"{name}.png")
+                if os.path.exists(src):
+                    shutil.copyfile(src, run_figure_path(setting, model, name))
     os.makedirs(RESULTS, exist_ok=True)
     os.makedirs(FIGURES, exist_ok=True)
     results = {}
