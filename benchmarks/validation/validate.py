@@ -305,6 +305,48 @@ def coupling_comparison(implicit_runs):
     return lines + [""]
 
 
+SOUND = os.path.join(RESULTS, "sound_analysis.json")
+
+
+def sound_section(formants):
+    """The runs' sound analysed by Praat (benchmarks/studies/sound_analysis.py)."""
+    if not os.path.exists(SOUND):
+        return []
+    with open(SOUND) as f:
+        d = json.load(f)
+    f1, f2 = (formants + [float("nan")] * 2)[:2]
+    lines = [
+        "## The sound, analysed by Praat",
+        "",
+        "`benchmarks/studies/sound_analysis.py` writes each run's mouth pressure as a WAV file (the second",
+        "half of the run, 44.1 kHz; `benchmarks/results/sound_*.wav`) and measures it with Praat through",
+        "praat-parselmouth (`To Pitch`, autocorrelation; `To Formant (burg)`, 5 formants up to 5000 Hz, 25 ms",
+        "windows; medians over the frames). Beside it: voxrs's f0 (from the glottal cycles) and PSD peaks, and",
+        f"the tract's modal formants ({f1:.0f}, {f2:.0f} Hz).",
+        "",
+        "| run | Praat f0 [Hz] | voxrs f0 [Hz] | Praat F1 [Hz] | Praat F2 [Hz] | PSD peaks of p_m [Hz] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, r in d["runs"].items():
+        p, v = r["praat"], r["voxrs"]
+        lines.append(
+            f"| {name} | {fmt(p.get('f0_median_hz'), 4)} | {fmt(v.get('f0_hz'), 4)} | "
+            f"{fmt(p.get('F1_median_hz'), 4)} ({100 * (p['F1_median_hz'] / f1 - 1):+.0f}%) | "
+            f"{fmt(p.get('F2_median_hz'), 4)} ({100 * (p['F2_median_hz'] / f2 - 1):+.0f}%) | "
+            f"{fmt(v.get('psd_peaks_hz'))} |"
+        )
+    lines += [
+        "",
+        "Only the compressible run carries sound: the incompressible air has no acoustics, and Praat's",
+        "'formants' of its mouth pressure are those of the glottal pulse's spectrum, not of the tract. The",
+        "compressible F2 sits below the tract's modal F2 as the time scheme's dispersion at dt = 1e-4 s",
+        "predicts (measured on the duct: -5.2% at 1.3 kHz, -12.6% at 2.2 kHz); a run at a step with under 1%",
+        "dispersion at 2 kHz has not been made yet.",
+        "",
+    ]
+    return lines
+
+
 def report(results, formants):
     """``results``: {setting: {model: Result}}."""
     out = {s: {m: summarize(r) for m, r in runs.items()} for s, runs in results.items()}
@@ -387,6 +429,7 @@ def report(results, formants):
                     f"friction and the change of their energy to {100 * rel:.1f}% of it ({why})."
                 )
     lines += ["", *coupling_comparison(results.get("phonating", {}))]
+    lines += sound_section(formants)
     lines += ["", "## Figures", ""]
     captions = {
         "fold_edges": "fold edges (the paper's Fig. 3)",
@@ -394,6 +437,16 @@ def report(results, formants):
         "phase_fields": "air speed around the glottis at the convergent, parallel and divergent instants (Fig. 5)",
         "centreline": "centreline pressure and axial velocity at those instants (Fig. 6)",
     }
+    for name, what in (
+        ("fold_edges", "fold edges and two aligned settled periods of both air models (Fig. 3)"),
+        ("psd", "the mouth-pressure PSDs of both air models (Fig. 4m, n)"),
+    ):
+        path = os.path.join(FIGURES, f"phonating_compare_{name}.png")
+        if os.path.exists(path):
+            lines += [
+                f"![phonating, both air models: {what}](figures/phonating_compare_{name}.png)",
+                "",
+            ]
     for setting in out:
         for model in out[setting]:
             for name in RUN_FIGURES:

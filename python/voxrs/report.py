@@ -214,7 +214,9 @@ def write_report(
 def compare(results: Dict[str, Any], path_stem: Optional[str] = None, formats=("png", "pdf")):
     """Two (or more) runs side by side: the metrics table (as the paper's Table 4) and a
     figure with the fold edges, two aligned settled periods, and the PSDs of the mouth
-    pressure. Returns ``(table_lines, metrics_by_name, written)``."""
+    pressure (over the settled cycles, or the second half of a run whose settled cycles
+    are shorter than the window; the legend says which). Returns ``(table_lines,
+    metrics_by_name, written)``."""
     from voxrs.plotting import _pyplot
 
     plt = _pyplot()
@@ -229,14 +231,19 @@ def compare(results: Dict[str, Any], path_stem: Optional[str] = None, formats=("
         for name, res in results.items():
             r = res.record
             try:
-                c = analysis.settled_periods(r["t"], r["glottal_width_m"])
-                s = c.settled_samples
-                t, x = np.asarray(r["t"])[s], np.asarray(r["p_m_pa"])[s]
                 window = int(res.meta.get("psd_window") or 512)
+                part = "settled cycles"
+                try:
+                    s = analysis.settled_periods(r["t"], r["glottal_width_m"]).settled_samples
+                except analysis.AnalysisInputError:
+                    s = slice(0, 0)
+                if s.stop - s.start < window:  # too few settled samples: the second half
+                    s, part = slice(len(r["t"]) // 2, len(r["t"])), "second half"
+                t, x = np.asarray(r["t"])[s], np.asarray(r["p_m_pa"])[s]
                 if len(t) < window:
-                    raise analysis.AnalysisInputError("settled part shorter than the window")
+                    raise analysis.AnalysisInputError("the run is shorter than the window")
                 f, db = analysis.psd(*analysis._uniform(t, x), window=window)
-                a.plot(f, db, lw=0.9, label=name)
+                a.plot(f, db, lw=0.9, label=f"{name} ({part})")
             except analysis.AnalysisInputError as e:
                 a.plot([], [], label=f"{name}: no spectrum ({e})")
         a.set_xlim(0, 5000)
