@@ -3,7 +3,8 @@ or time step: f0 and Wg_max against the explicit run at the paper's step.
 
     python benchmarks/studies/phonating_schemes.py --tag implicit --coupling implicit
     python benchmarks/studies/phonating_schemes.py --tag dt5e-5 --dt 5e-5
-    python benchmarks/studies/phonating_schemes.py --tag explicit-linear30 --predictor linear --duration 0.03
+    python benchmarks/studies/phonating_schemes.py --tag explicit-linear30 --predictor linear \
+        --duration 0.03 [--set boundary.lung_pressure_pa=500]
 
 Writes benchmarks/results/phonating_<tag>_<model>.npz and prints the metrics (JSON).
 """
@@ -30,9 +31,15 @@ def main():
     ap.add_argument("--dt", type=float, default=None)
     ap.add_argument("--duration", type=float, default=0.06)
     ap.add_argument("--rel-tol", type=float, default=0.1, help="settled-period tolerance")
+    ap.add_argument("--set", action="append", default=[], help="case field, table.key=value")
     args = ap.parse_args()
+    case = voxrs.load_case(CASE)
+    if args.set:
+        from voxrs.case import with_overrides
+
+        case = with_overrides(case, args.set)
     sim = voxrs.Simulation(
-        CASE, flow=args.flow, coupling=args.coupling, predictor=args.predictor, dt=args.dt
+        case, flow=args.flow, coupling=args.coupling, predictor=args.predictor, dt=args.dt
     )
     start = time.perf_counter()
     try:
@@ -52,6 +59,7 @@ def main():
         "flow": args.flow,
         "coupling": args.coupling,
         "predictor": args.predictor,
+        "set": args.set,
         "dt_s": sim.dt,
         "duration_s": res.duration_s,
         "wall_s": res.meta["wall_s"],
