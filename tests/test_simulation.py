@@ -181,6 +181,16 @@ def test_the_case_chooses_the_coupling_and_the_argument_overrides_it():
     with pytest.raises(voxrs.CaseError) as e:
         with_overrides(base, ["time.coupling=loose"])
     assert "time.coupling" in str(e.value) and "implicit" in str(e.value)
+    # The predictor likewise: [time] predictor, overridden by the argument.
+    assert voxrs.Simulation(base, flow="incompressible").predictor == "previous"
+    linear = with_overrides(base, ["time.predictor=linear"])
+    sim = voxrs.Simulation(linear, flow="incompressible")
+    assert sim.predictor == "linear" and sim.options["predictor"] == "linear"
+    sim = voxrs.Simulation(linear, flow="incompressible", predictor="previous")
+    assert sim.predictor == "previous"
+    with pytest.raises(voxrs.CaseError) as e:
+        with_overrides(base, ["time.predictor=quadratic"])
+    assert "time.predictor" in str(e.value) and "linear" in str(e.value)
 
 
 def test_valve_seal_closes_by_drag_not_by_zero_velocity():

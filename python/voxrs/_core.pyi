@@ -342,7 +342,7 @@ class PhonationSimulation:
         case: CaseData,
         flow: Optional[str] = ...,
         coupling: Optional[str] = ...,
-        predictor: str = ...,
+        predictor: Optional[str] = ...,
         dt: Optional[float] = ...,
         rho_inf: float = ...,
         hht_alpha: float = ...,
@@ -364,6 +364,8 @@ class PhonationSimulation:
     def flow_model(self) -> str: ...
     @property
     def coupling(self) -> str: ...
+    @property
+    def predictor(self) -> str: ...
     @property
     def seal(self) -> str: ...
     @property

@@ -197,6 +197,7 @@ def _resume_settings(args):
             ("--flow", args.flow),
             ("--out", args.out),
             ("--coupling", args.coupling),
+            ("--predictor", args.predictor),
             ("--seal", args.seal),
             ("--snapshot-every", args.snapshot_every),
             ("--set", args.set or None),
@@ -268,13 +269,20 @@ def _cmd_run(args) -> int:
         raise UsageError(f"--duration: got {duration}; allowed: a time > 0 [s]")
     if resuming:
         sim = voxrs.Simulation.resume(
-            case, ckpt, flow=model, coupling=settings["coupling"], seal=settings["seal"]
+            case,
+            ckpt,
+            flow=model,
+            coupling=settings["coupling"],
+            predictor=settings.get("predictor"),
+            seal=settings["seal"],
         )
     else:
         out = _run_directory(args.out or case.config["output"]["directory"], args.overwrite)
         with open(os.path.join(out, "case.toml"), "w") as f:
             f.write(case.toml)
-        sim = voxrs.Simulation(case, flow=model, coupling=args.coupling, seal=args.seal)
+        sim = voxrs.Simulation(
+            case, flow=model, coupling=args.coupling, predictor=args.predictor, seal=args.seal
+        )
     total = int(round(duration / sim.dt))
     if total < sim.steps:
         raise UsageError(
@@ -286,6 +294,7 @@ def _cmd_run(args) -> int:
             {
                 "flow": model,
                 "coupling": sim.coupling,
+                "predictor": sim.predictor,
                 "seal": sim.seal,
                 "duration_s": duration,
                 "snapshot_every": snap_every,
@@ -596,6 +605,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["explicit", "implicit"],
         default=None,
         help="the paper's staggered scheme or sub-iterations (default: the case's time.coupling)",
+    )
+    run.add_argument(
+        "--predictor",
+        choices=["previous", "linear"],
+        default=None,
+        help="where the air's mesh goes before the folds move: their last position (the "
+        "paper) or u + dt v (default: the case's time.predictor)",
     )
     run.add_argument(
         "--seal",

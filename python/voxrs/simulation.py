@@ -72,7 +72,8 @@ class Simulation:
     relaxation until the interface displacement changes by less than ``tolerance``
     times its step increment, at most ``max_subiterations``). ``predictor`` says where
     the fluid mesh is taken at the new time level: "previous" (the solid's last
-    position, as the paper) or "linear" (``u + dt v``). ``seal`` says which glottal
+    position, as the paper) or "linear" (``u + dt v``); default: the case's ``[time]
+    predictor``, itself "previous" when absent. ``seal`` says which glottal
     rows below the closure gap stop the flow (default: the case's
     ``[boundary] closure_seal``, itself "downstream" when absent): "downstream" (the two rows on the
     supraglottal side; the air below them keeps the subglottal pressure on the
@@ -101,7 +102,7 @@ class Simulation:
         case: Union[str, os.PathLike, Case],
         flow: Optional[str] = None,
         coupling: Optional[str] = None,
-        predictor: str = "previous",
+        predictor: Optional[str] = None,
         dt: Optional[float] = None,
         rho_inf: float = 0.8,
         hht_alpha: float = -0.05,
@@ -137,7 +138,7 @@ class Simulation:
         self.options = {
             "flow": self._sim.flow_model,
             "coupling": self._sim.coupling,
-            "predictor": predictor,
+            "predictor": self._sim.predictor,
             "dt_s": self._sim.dt,
             "rho_inf": rho_inf,
             "hht_alpha": hht_alpha,
@@ -199,6 +200,11 @@ class Simulation:
     def coupling(self) -> str:
         """The coupling scheme: "explicit" or "implicit"."""
         return self._sim.coupling
+
+    @property
+    def predictor(self) -> str:
+        """The interface predictor: "previous" or "linear"."""
+        return self._sim.predictor
 
     @property
     def seal(self) -> str:

@@ -5,7 +5,7 @@
 use crate::closure::{ClosureOptions, GlottalClosure, Seal};
 use crate::error::{CouplingError, Result};
 use crate::interface::InterfaceMap;
-use crate::simulation::{CoupledReport, CouplingOptions, Scheme, Simulation};
+use crate::simulation::{CoupledReport, CouplingOptions, InterfacePredictor, Scheme, Simulation};
 use std::sync::Arc;
 use voxrs_contact::ContactPair;
 use voxrs_fem::newton::NewtonOptions;
@@ -62,6 +62,7 @@ impl PhonationOptions {
             flow_model: FlowModel::parse(&case.flow.model)?,
             coupling: CouplingOptions {
                 scheme: Scheme::parse(&case.time.coupling)?,
+                predictor: InterfacePredictor::parse(&case.time.predictor)?,
                 ..CouplingOptions::default()
             },
             hht_alpha: -0.05,

@@ -83,6 +83,14 @@ impl InterfacePredictor {
             )),
         }
     }
+
+    /// The name `parse` reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            InterfacePredictor::Previous => "previous",
+            InterfacePredictor::Linear => "linear",
+        }
+    }
 }
 
 /// Options of the coupling.

@@ -194,10 +194,19 @@ pub struct Time {
     /// scheme, the default) or `implicit` (sub-iterations to an interface tolerance).
     #[serde(default = "default_coupling")]
     pub coupling: String,
+    /// Where the air's mesh is put for the new time level before the structure has
+    /// moved: `previous` (the structure's last position, the paper; the default) or
+    /// `linear` (`u + dt v`: no one-step lag, docs/coupling.md).
+    #[serde(default = "default_predictor")]
+    pub predictor: String,
 }
 
 fn default_coupling() -> String {
     "explicit".into()
+}
+
+fn default_predictor() -> String {
+    "previous".into()
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -560,6 +569,11 @@ impl Case {
             "time.coupling",
             &self.time.coupling,
             &["explicit", "implicit"],
+        );
+        c.one_of(
+            "time.predictor",
+            &self.time.predictor,
+            &["previous", "linear"],
         );
         c.one_of(
             "boundary.closure_seal",

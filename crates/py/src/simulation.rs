@@ -188,14 +188,14 @@ impl PySimulation {
     /// and these options continues from that checkpoint file instead (refused, with
     /// ``CheckpointError``, if it was written for another case or other options).
     #[new]
-    #[pyo3(signature = (case, flow=None, coupling=None, predictor="previous".to_string(), dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal=None, checkpoint=None))]
+    #[pyo3(signature = (case, flow=None, coupling=None, predictor=None, dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal=None, checkpoint=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         case: &PyCase,
         #[pyo3(from_py_with = crate::convert::text_or_none)] flow: Option<String>,
         #[pyo3(from_py_with = crate::convert::text_or_none)] coupling: Option<String>,
-        #[pyo3(from_py_with = crate::convert::text)] predictor: String,
+        #[pyo3(from_py_with = crate::convert::text_or_none)] predictor: Option<String>,
         #[pyo3(from_py_with = crate::convert::real_or_none)] dt: Option<f64>,
         #[pyo3(from_py_with = crate::convert::real)] rho_inf: f64,
         #[pyo3(from_py_with = crate::convert::real)] hht_alpha: f64,
@@ -219,7 +219,10 @@ impl PySimulation {
         if let Some(coupling) = coupling {
             opts.coupling.scheme = Scheme::parse(&coupling).map_err(coupling_err)?;
         }
-        opts.coupling.predictor = InterfacePredictor::parse(&predictor).map_err(coupling_err)?;
+        if let Some(predictor) = predictor {
+            opts.coupling.predictor =
+                InterfacePredictor::parse(&predictor).map_err(coupling_err)?;
+        }
         opts.coupling.tolerance = tolerance;
         opts.coupling.max_subiterations = max_subiterations;
         if let Some(seal) = seal {
@@ -286,6 +289,11 @@ impl PySimulation {
     #[getter]
     fn coupling(&self) -> &'static str {
         self.inner.options().coupling.scheme.name()
+    }
+    /// The interface predictor, "previous" or "linear".
+    #[getter]
+    fn predictor(&self) -> &'static str {
+        self.inner.options().coupling.predictor.name()
     }
     /// How the closed glottis stops the flow: "downstream", "whole" or "valve".
     #[getter]
