@@ -110,6 +110,12 @@ def test_the_result_file_holds_every_series_the_metrics_and_the_case(short_run):
     assert back.fold_edges().shape == (2,) and back.contact_elements() >= 0
     assert back.glottal_flow() == back.record["flow_rate_m2_s"][-1]
     assert back.case_toml == (out / "case.toml").read_text()
+    # Saved again (HDF5 and .npz), it reads back the same.
+    for name in ("again.h5", "again.npz"):
+        back.save(str(out.parent / name))
+        again = voxrs.open_result(str(out.parent / name))
+        np.testing.assert_array_equal(again.record["p_s_pa"], back.record["p_s_pa"])
+        assert again.meta["steps"] == 12
     assert json.loads((out / "metrics.json").read_text())["steps"] == 12
 
 

@@ -537,7 +537,14 @@ class Result:
         }
 
     def save(self, path: str) -> None:
-        """Writes the record and metadata to a ``.npz`` file."""
+        """Writes the record and metadata: an HDF5 result file when ``path`` ends in
+        ``.h5`` or ``.hdf5`` (the format of ``voxrs run``, docs/results.md, with the
+        metrics), otherwise a ``.npz`` file. :func:`voxrs.open_result` reads both."""
+        if str(path).endswith((".h5", ".hdf5")):
+            from .results import write_result
+
+            write_result(path, self, getattr(self, "case_toml", None))
+            return
         np.savez_compressed(path, __meta__=json.dumps(self.meta, default=str), **self.record)
 
 
