@@ -405,3 +405,34 @@ def test_a_diverging_flow_stops_the_run_with_its_data_on_disk(tmp_path):
     assert res.steps >= 2 and np.all(np.isfinite(res.record["p_s_pa"]))
     summary = json.loads((out / "metrics.json").read_text())
     assert summary["run_error"] == res.meta["error"] and summary["steps"] == res.steps
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 64 kB file system (tmpfs); skipped where this machine may not mount one."""
+    where = tmp_path / "tiny"
+    where.mkdir()
+    r = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(where)],
+        capture_output=True,
+        text=True,
+    )
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here: {r.stderr.strip()}")
+    yield where
+    subprocess.run(["umount", str(where)], capture_output=True)
+
+
+def test_a_full_disk_is_reported_and_the_last_save_stays_readable(tiny_disk):
+    out = tiny_disk / "run"
+    r = voxrs_cli(
+        "run", CASE, "--flow", "incompressible", "--duration", "0.002", "--out", out,
+        "--save-every", "5", "--checkpoint-every", "0", *COARSE,
+    )  # fmt: skip
+    assert r.returncode == 2
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("voxrs: error: writing the run's files in ") and "internal" not in last
+    assert "No space left on device" in last and "holds the run to step" in last
+    res = voxrs.open_result(out)  # the last complete save
+    assert 5 <= res.steps < 20 and len(res.record["t"]) == res.steps + 1
+    assert not any(p.name.endswith(".part") for p in out.iterdir())

@@ -225,6 +225,20 @@ def _resume_settings(args):
     return case, settings, paths[2]
 
 
+def _disk_error(e: OSError, out: str, sim, last_save: int) -> str:
+    what = e.strerror or str(e) or type(e).__name__
+    where = f" ({e.filename})" if getattr(e, "filename", None) else ""
+    kept = (
+        f"; {os.path.join(out, 'result.h5')} holds the run to step {last_save}"
+        if last_save > 0 and os.path.exists(os.path.join(out, "result.h5"))
+        else ""
+    )
+    return (
+        f"writing the run's files in {out} failed at step {sim.steps} "
+        f"(t = {sim.time:.6g} s): {what}{where}{kept}"
+    )
+
+
 def _cmd_run(args) -> int:
     """The coupled simulation of a case: the run's files in ``--out`` (docs/results.md)."""
     import json
@@ -347,15 +361,20 @@ def _cmd_run(args) -> int:
     except KeyboardInterrupt:
         interrupted = f"interrupted at t = {sim.time:.6g} s (step {sim.steps})"
         error = interrupted
+    except OSError as e:  # a full disk, a vanished directory: say it, keep what is there
+        raise UsageError(_disk_error(e, out, sim, last_save)) from None
     finally:
         progress.close()
     res = sim.result(wall_s=time.perf_counter() - start)
     res.meta["error"] = error
     metrics = report.run_metrics(res)
-    results.write_result(h5, res, case.toml, metrics=metrics)
-    summary = results.result_summary(res, metrics)
-    with open(os.path.join(out, "metrics.json"), "w") as f:
-        json.dump(summary, f, indent=1, default=float)
+    try:
+        results.write_result(h5, res, case.toml, metrics=metrics)
+        summary = results.result_summary(res, metrics)
+        with open(os.path.join(out, "metrics.json"), "w") as f:
+            json.dump(summary, f, indent=1, default=float)
+    except OSError as e:
+        raise UsageError(_disk_error(e, out, sim, last_save)) from None
     if interrupted:
         again = ""
         if every and os.path.exists(ckpt_path):
@@ -367,7 +386,18 @@ def _cmd_run(args) -> int:
         capture.write(os.path.join(out, report.PHASE_FILE), capture.select(res.record))
     except analysis.AnalysisInputError:
         pass  # no settled cycle: the report says there are no phase figures
-    rep = report.write_report(res, out)
+    except (OSError, RuntimeError) as e:
+        raise UsageError(
+            f"writing the phase fields in {out} failed: {results.as_os_error(e, out).strerror}; "
+            f"the run itself is complete in {h5}"
+        ) from None
+    try:
+        rep = report.write_report(res, out)
+    except OSError as e:
+        raise UsageError(
+            f"writing the report in {out} failed: {e.strerror or e}; the run itself is "
+            f"complete in {h5} (`voxrs report {out}` draws it again)"
+        ) from None
     for note in rep["notes"]:
         print(note, file=sys.stderr)
     if args.json:

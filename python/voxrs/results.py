@@ -110,13 +110,28 @@ def write_result(path: str, result, case_toml: Optional[str] = None, metrics=Non
             if case_toml is not None:
                 f.create_dataset("case", data=case_toml)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         try:
             os.remove(tmp)
         except OSError:
             pass
+        if isinstance(e, RuntimeError):  # h5py reports some write failures so
+            raise as_os_error(e, path) from None
         raise
     return path
+
+
+def as_os_error(e: Exception, path: str) -> OSError:
+    """An HDF5 write failure (h5py raises some as ``RuntimeError``) as the
+    ``OSError`` it is, with its errno when HDF5 names one (28: the disk is full)."""
+    import errno
+    import re
+
+    if isinstance(e, OSError):
+        return e
+    m = re.search(r"errno = (\d+)", str(e))
+    code = int(m.group(1)) if m else errno.EIO
+    return OSError(code, os.strerror(code), path)
 
 
 def _read_h5(path: str):
@@ -254,6 +269,22 @@ class SnapshotWriter:
         step = f"{k:06d}"
         air_x = np.asarray(fields["air_nodes"], dtype=float)
         fold_x = np.asarray(fields["fold_nodes"], dtype=float)
+        try:
+            self._append(h5py, step, fields, air_x, fold_x)
+        except RuntimeError as e:
+            raise as_os_error(e, self.h5) from None
+        self.times.append(float(self.sim.time))
+        self._write_xdmf(
+            "air",
+            [
+                ("velocity", "Vector", 2),
+                ("pressure", "Scalar", 1),
+                ("mesh_displacement", "Vector", 2),
+            ],
+        )
+        self._write_xdmf("folds", [("displacement", "Vector", 2)])
+
+    def _append(self, h5py, step, fields, air_x, fold_x) -> None:
         with h5py.File(self.h5, "a") as f:
             a = f["air"].create_group(step)
             a.create_dataset("nodes", data=air_x)
@@ -266,16 +297,6 @@ class SnapshotWriter:
             s.create_dataset("displacement", data=fold_x - self.reference["folds"])
             s.attrs["t"] = self.sim.time
             f.flush()
-        self.times.append(float(self.sim.time))
-        self._write_xdmf(
-            "air",
-            [
-                ("velocity", "Vector", 2),
-                ("pressure", "Scalar", 1),
-                ("mesh_displacement", "Vector", 2),
-            ],
-        )
-        self._write_xdmf("folds", [("displacement", "Vector", 2)])
 
     def _write_xdmf(self, name: str, attributes: Sequence) -> None:
         mesh = self.meshes[name]
