@@ -28,7 +28,10 @@ def praat(path):
     import parselmouth
 
     snd = parselmouth.Sound(path)
-    pitch = snd.to_pitch(time_step=0.01, pitch_floor=75.0, pitch_ceiling=600.0)
+    # Praat needs three periods of the pitch floor in the sound: 75 Hz, or higher for
+    # a short sound.
+    floor = max(75.0, 3.05 / snd.get_total_duration())
+    pitch = snd.to_pitch(time_step=0.01, pitch_floor=floor, pitch_ceiling=600.0)
     f0 = pitch.selected_array["frequency"]
     voiced = f0[f0 > 0]
     formant = snd.to_formant_burg(

@@ -314,7 +314,7 @@ def sound_section(formants):
         return []
     with open(SOUND) as f:
         d = json.load(f)
-    f1, f2 = (formants + [float("nan")] * 2)[:2]
+    f1, f2, f3 = (formants + [float("nan")] * 3)[:3]
     lines = [
         "## The sound, analysed by Praat",
         "",
@@ -322,10 +322,10 @@ def sound_section(formants):
         "half of the run, 44.1 kHz; `benchmarks/results/sound_*.wav`) and measures it with Praat through",
         "praat-parselmouth (`To Pitch`, autocorrelation; `To Formant (burg)`, 5 formants up to 5000 Hz, 25 ms",
         "windows; medians over the frames). Beside it: voxrs's f0 (from the glottal cycles) and PSD peaks, and",
-        f"the tract's modal formants ({f1:.0f}, {f2:.0f} Hz).",
+        f"the tract's modal formants ({f1:.0f}, {f2:.0f}, {f3:.0f} Hz).",
         "",
-        "| run | Praat f0 [Hz] | voxrs f0 [Hz] | Praat F1 [Hz] | Praat F2 [Hz] | PSD peaks of p_m [Hz] |",
-        "|---|---|---|---|---|---|",
+        "| run | Praat f0 [Hz] | voxrs f0 [Hz] | Praat F1 [Hz] | Praat F2 [Hz] | Praat F3 [Hz] | PSD peaks of p_m [Hz] |",
+        "|---|---|---|---|---|---|---|",
     ]
     for name, r in d["runs"].items():
         p, v = r["praat"], r["voxrs"]
@@ -333,15 +333,38 @@ def sound_section(formants):
             f"| {name} | {fmt(p.get('f0_median_hz'), 4)} | {fmt(v.get('f0_hz'), 4)} | "
             f"{fmt(p.get('F1_median_hz'), 4)} ({100 * (p['F1_median_hz'] / f1 - 1):+.0f}%) | "
             f"{fmt(p.get('F2_median_hz'), 4)} ({100 * (p['F2_median_hz'] / f2 - 1):+.0f}%) | "
+            f"{fmt(p.get('F3_median_hz'), 4)} ({100 * (p['F3_median_hz'] / f3 - 1):+.0f}%) | "
             f"{fmt(v.get('psd_peaks_hz'))} |"
         )
     lines += [
         "",
-        "Only the compressible run carries sound: the incompressible air has no acoustics, and Praat's",
-        "'formants' of its mouth pressure are those of the glottal pulse's spectrum, not of the tract. The",
-        "compressible F2 sits below the tract's modal F2 as the time scheme's dispersion at dt = 1e-4 s",
-        "predicts (measured on the duct: -5.2% at 1.3 kHz, -12.6% at 2.2 kHz); a run at a step with under 1%",
-        "dispersion at 2 kHz has not been made yet.",
+        "Only the compressible runs carry sound: the incompressible air has no acoustics, and Praat's",
+        "'formants' of its mouth pressure are those of the glottal pulse's spectrum, not of the tract.",
+        "",
+        "**The time step.** The time scheme's dispersion at dt = 1e-4 s (measured on the duct: -5.2% at",
+        "1.3 kHz, -12.6% at 2.2 kHz) falls below 1% at 2 kHz at dt = 2.5e-5 s. The two `explicit_linear_*`",
+        "rows are 60 ms runs of the phonating case with the explicit scheme and the linear predictor (which",
+        "gives the implicit scheme's oscillation, docs/coupling.md), at the two steps; their sound is",
+        "their last 30 ms. The finer step moves F1 and F3 towards the tract's modal values (F3 modal",
+        "2789 Hz). F2 stays 6-8% below the modal 1907 Hz at both steps, so that deficit is not the time",
+        "scheme's. The likely",
+        "cause: the tract's modal formants are computed with a closed glottis, and these folds never",
+        "close (OQ 1), so the trachea stays coupled to the tract through the open glottis.",
+    ]
+    dt_runs = [
+        os.path.join(RESULTS, f"phonating_linear-{t}_compressible.npz")
+        for t in ("dt1e-4", "dt2.5e-5")
+    ]
+    if all(os.path.exists(p) for p in dt_runs):
+        (m1, _), (m2, _) = (metrics_of(voxrs.load_result(p)) for p in dt_runs)
+        if m1 and m2:
+            lines += [
+                f"f0 ({m1['f0_hz']:.1f} and {m2['f0_hz']:.1f} Hz) and Wg_max ({m1['wg_max_mm']:.3f} and "
+                f"{m2['wg_max_mm']:.3f} mm) change by {100 * abs(m2['f0_hz'] / m1['f0_hz'] - 1):.1f}% and "
+                f"{100 * abs(m2['wg_max_mm'] / m1['wg_max_mm'] - 1):.1f}% between the steps; PSD peaks at "
+                f"2.5e-5 s: {fmt(m2['psd_peaks_hz'])} Hz.",
+            ]
+    lines += [
         "",
     ]
     return lines
