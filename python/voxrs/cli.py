@@ -93,27 +93,20 @@ def _cmd_figure(args) -> int:
 
 
 # What a run directory holds (an earlier run is never overwritten silently).
-_RUN_OUTPUTS = (
-    "result.h5",
-    "metrics.json",
-    "run.json",
-    "checkpoint.vxck",
-    "case.toml",
-    "sound.wav",
-    "report.md",
-    "phases.h5",
-    "phase_fields.png",
-    "phase_fields.pdf",
-    "centreline.png",
-    "centreline.pdf",
-    "fold_edges.png",
-    "fold_edges.pdf",
-    "waveforms.png",
-    "waveforms.pdf",
-    "fields.h5",
-    "fields_air.xdmf",
-    "fields_folds.xdmf",
-)
+RUN_SETTINGS = "run.json"
+CHECKPOINT = "checkpoint.vxck"
+
+
+def _run_outputs():
+    """The files a run directory holds (an earlier run is never overwritten silently)."""
+    from voxrs import report, results
+
+    figures = [f"{n}.{ext}" for n in report.FIGURES for ext in report.FIGURE_FORMATS]
+    snapshots = [results.SNAPSHOT_FILE, *(f"fields_{m}.xdmf" for m in ("air", "folds"))]
+    return [
+        results.RESULT_FILE, "metrics.json", RUN_SETTINGS, CHECKPOINT, "case.toml",
+        "sound.wav", "report.md", report.PHASE_FILE, *figures, *snapshots,
+    ]  # fmt: skip
 
 
 class _Progress:
@@ -167,7 +160,7 @@ def _run_directory(out: str, overwrite: bool) -> str:
     os.makedirs(out, exist_ok=True)
     if not os.access(out, os.W_OK):
         raise UsageError(f"--out: got '{out}'; the directory is not writable")
-    earlier = [f for f in _RUN_OUTPUTS if os.path.exists(os.path.join(out, f))]
+    earlier = [f for f in _run_outputs() if os.path.exists(os.path.join(out, f))]
     if earlier:
         if not overwrite:
             raise UsageError(
@@ -178,10 +171,6 @@ def _run_directory(out: str, overwrite: bool) -> str:
         for f in earlier:
             os.remove(os.path.join(out, f))
     return out
-
-
-RUN_SETTINGS = "run.json"
-CHECKPOINT = "checkpoint.vxck"
 
 
 def _resume_settings(args):

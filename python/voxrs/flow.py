@@ -6,7 +6,6 @@ boundary-condition lists and draws fields with matplotlib.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -113,17 +112,9 @@ def plot_flow_field(
 
         raise InputError(f"plot_flow_field: field: got {field!r}; allowed: {sorted(values)}")
     c = values[field]()
-    tris: list[Sequence[int]] = []
-    for cell, kind in zip(np.asarray(mesh.cells), np.asarray(mesh.cell_types)):
-        # Corners only (quadratic cells: tri6 = 22, quad9 = 28, drawn straight-sided).
-        n_corners = 3 if int(kind) in (5, 22) else 4
-        nodes = [int(n) for n in cell[:n_corners]]
-        if len(nodes) == 3:
-            tris.append(nodes)
-        else:
-            tris.append([nodes[0], nodes[1], nodes[2]])
-            tris.append([nodes[0], nodes[2], nodes[3]])
-    tri = mtri.Triangulation(xy[:, 0], xy[:, 1], np.asarray(tris))
+    from voxrs.plotting import corner_triangles
+
+    tri = mtri.Triangulation(xy[:, 0], xy[:, 1], corner_triangles(mesh.cells, mesh.cell_types))
     fig = None
     if ax is None:
         fig, ax = plt.subplots(figsize=(8, 3))

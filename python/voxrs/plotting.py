@@ -88,6 +88,18 @@ def region_label(mesh, region: int) -> str:
 _CORNERS = {5: 3, 9: 4, 22: 3, 28: 4}
 
 
+def corner_triangles(cells, cell_types) -> np.ndarray:
+    """Triangles over the cells' corners, shape (k, 3): a triangle as it is, a quad as
+    two (quadratic cells by their corners), for matplotlib's ``Triangulation``."""
+    tris = []
+    for c, t in zip(np.asarray(cells), np.asarray(cell_types)):
+        n = [int(i) for i in c[: _CORNERS[int(t)]]]
+        tris.append(n[:3])
+        if len(n) == 4:
+            tris.append([n[0], n[2], n[3]])
+    return np.asarray(tris)
+
+
 def cell_polygons(mesh, nodes: Optional[np.ndarray] = None) -> list:
     """Corner coordinates of every cell (list of (k, 2) arrays), optionally at moved nodes.
 

@@ -17,8 +17,13 @@ from typing import Any, Dict, List, Optional, Sequence
 import numpy as np
 
 from . import analysis
+from .plotting import corner_triangles
 
 __all__ = ["plot_fold_edges", "write_report", "compare", "metrics_table", "TABLE_KEYS"]
+
+# The figures write_report draws of a run, and their formats.
+FIGURES = ("fold_edges", "waveforms", "phase_fields", "centreline")
+FIGURE_FORMATS = ("png", "pdf")
 
 # The paper's Table 4 columns, then the flow and spectrum.
 TABLE_KEYS = (
@@ -136,7 +141,7 @@ def _save_both(fig, stem: str, formats: Sequence[str]) -> List[str]:
 def write_report(
     result,
     directory: str,
-    formats: Sequence[str] = ("png", "pdf"),
+    formats: Sequence[str] = FIGURE_FORMATS,
     phases_path: Optional[str] = None,
 ) -> Dict[str, Any]:
     """Writes the figures of ``result`` into ``directory``: ``fold_edges.*`` (Fig. 3),
@@ -211,7 +216,7 @@ def write_report(
     return {"metrics": metrics, "written": written, "notes": notes}
 
 
-def compare(results: Dict[str, Any], path_stem: Optional[str] = None, formats=("png", "pdf")):
+def compare(results: Dict[str, Any], path_stem: Optional[str] = None, formats=FIGURE_FORMATS):
     """Two (or more) runs side by side: the metrics table (as the paper's Table 4) and a
     figure with the fold edges, two aligned settled periods, and the PSDs of the mouth
     pressure (over the settled cycles, or the second half of a run whose settled cycles
@@ -333,6 +338,7 @@ class PhaseCapture:
             f.attrs["format"] = "voxrs-phases"
             for name, mesh in (("air", self.air), ("folds", self.folds)):
                 f.create_dataset(f"{name}_cells", data=np.asarray(mesh.cells, dtype=np.int64))
+                f.create_dataset(f"{name}_cell_types", data=np.asarray(mesh.cell_types))
             for phase, d in selected.items():
                 g = f.create_group(phase)
                 g.attrs["t"] = d["t"]
@@ -350,8 +356,9 @@ def read_phases(path: str) -> Dict[str, Any]:
     h5py = _h5py()
     out: Dict[str, Any] = {}
     with h5py.File(path, "r") as f:
-        out["air_cells"] = f["air_cells"][()]
-        out["folds_cells"] = f["folds_cells"][()]
+        for name in ("air", "folds"):
+            out[f"{name}_cells"] = f[f"{name}_cells"][()]
+            out[f"{name}_cell_types"] = f[f"{name}_cell_types"][()]
         for phase in PHASES:
             if phase in f:
                 g = f[phase]
@@ -360,20 +367,12 @@ def read_phases(path: str) -> Dict[str, Any]:
     return out
 
 
-def _triangles(cells) -> np.ndarray:
-    tris = []
-    for c in np.asarray(cells):
-        n = [int(i) for i in c if i >= 0][: 3 if (c[3:] < 0).all() else 4]
-        tris.append(n[:3])
-        if len(n) == 4:
-            tris.append([n[0], n[2], n[3]])
-    return np.asarray(tris)
-
-
-def _fold_outline(ax, nodes, cells, scale=1e3):
+def _fold_outline(ax, nodes, cells, cell_types, scale=1e3):
     from matplotlib.collections import PolyCollection
 
-    polys = [nodes[[i for i in c if i >= 0][:4]] * scale for c in np.asarray(cells)]
+    from voxrs.plotting import _CORNERS
+
+    polys = [nodes[c[: _CORNERS[int(t)]]] * scale for c, t in zip(cells, cell_types)]
     ax.add_collection(PolyCollection(polys, facecolor="0.75", edgecolor="none", zorder=3))
 
 
@@ -390,7 +389,7 @@ def plot_phase_fields(
     names = [p for p in PHASES if p in phases]
     fig, axes = plt.subplots(1, len(names), figsize=(3.6 * len(names), 5.0), layout="constrained")
     axes = np.atleast_1d(axes)
-    tris = _triangles(phases["air_cells"])
+    tris = corner_triangles(phases["air_cells"], phases["air_cell_types"])
     vmax = max(float(np.linalg.norm(phases[p]["velocity"], axis=1).max()) for p in names)
     for a, name in zip(axes, names):
         d = phases[name]
@@ -403,7 +402,7 @@ def plot_phase_fields(
         idx = np.flatnonzero(m)[:: max(1, int(m.sum() // 600))]
         a.quiver(x[idx, 0], x[idx, 1], d["velocity"][idx, 0], d["velocity"][idx, 1],
                  color="w", scale=vmax * 25, width=0.004)  # fmt: skip
-        _fold_outline(a, d["fold_nodes"], phases["folds_cells"])
+        _fold_outline(a, d["fold_nodes"], phases["folds_cells"], phases["folds_cell_types"])
         a.set_xlim(x0, x1)
         a.set_ylim(y0, y1)
         a.set_aspect("equal")
@@ -421,7 +420,7 @@ def centreline_profiles(phases: Dict[str, Any], y_mm=(-20.0, 40.0), n: int = 400
     at each phase, linearly interpolated on the air mesh: ``{phase: (y_m, p, v_y)}``."""
     import matplotlib.tri as mtri
 
-    tris = _triangles(phases["air_cells"])
+    tris = corner_triangles(phases["air_cells"], phases["air_cell_types"])
     y = np.linspace(y_mm[0], y_mm[1], n) * 1e-3
     out = {}
     for name in PHASES:

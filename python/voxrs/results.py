@@ -38,6 +38,7 @@ from . import _core
 __all__ = ["write_result", "open_result", "SnapshotWriter", "RESULT_FILE", "FORMAT_VERSION"]
 
 RESULT_FILE = "result.h5"
+SNAPSHOT_FILE = "fields.h5"
 FORMAT = "voxrs-result"
 FORMAT_VERSION = 1
 
@@ -221,7 +222,7 @@ class SnapshotWriter:
 
     def __init__(self, directory: str, sim, resume: bool = False):
         self.dir = os.fspath(directory)
-        self.h5 = os.path.join(self.dir, "fields.h5")
+        self.h5 = os.path.join(self.dir, SNAPSHOT_FILE)
         self.sim = sim
         self.times: list = []
         air, folds = sim._sim.meshes()

@@ -62,7 +62,35 @@ def checkpoint_info(path: Union[str, os.PathLike]) -> Dict[str, Any]:
     return dict(_core.checkpoint_info(_as_path(path, "checkpoint_info: path")))
 
 
-class Simulation:
+class _LevelQueries:
+    """The queries of a run at its current (a live Simulation) or last recorded (a
+    Result) time level, from ``_last(key)`` and ``_probe_names()``."""
+
+    def glottal_width(self) -> float:
+        """Smallest distance in x between the folds [m]."""
+        return self._last("glottal_width_m")
+
+    def fold_edges(self) -> np.ndarray:
+        """x of the most medial point of the left and the right fold [m]."""
+        return np.array([self._last("left_edge_x_m"), self._last("right_edge_x_m")])
+
+    def probes(self) -> Dict[str, Dict[str, float]]:
+        """Pressure [Pa] and flow velocity along the airway [m/s] at each probe."""
+        return {
+            n: {"p_pa": self._last(f"p_{n}_pa"), "v_m_s": self._last(f"v_{n}_m_s")}
+            for n in self._probe_names()
+        }
+
+    def glottal_flow(self) -> float:
+        """Glottal flow rate U_g [m^2/s] (per unit depth)."""
+        return self._last("flow_rate_m2_s")
+
+    def contact_elements(self) -> int:
+        """Medial contact elements of the left fold in contact (of 24)."""
+        return int(self._last("contact_elements"))
+
+
+class Simulation(_LevelQueries):
     """The paper's coupled model of ``case`` (a :class:`voxrs.Case` or a path).
 
     ``flow`` ("compressible" / "incompressible") overrides the case's ``[flow] model``
@@ -228,29 +256,8 @@ class Simulation:
     def _last(self, key: str) -> float:
         return float(self._sim.history(last_only=True)[key])
 
-    def glottal_width(self) -> float:
-        """Smallest distance in x between the folds now [m]."""
-        return self._last("glottal_width_m")
-
-    def fold_edges(self) -> np.ndarray:
-        """x of the most medial point of the left and the right fold now [m]."""
-        h = self._sim.history(last_only=True)
-        return np.array([h["left_edge_x_m"], h["right_edge_x_m"]])
-
-    def probes(self) -> Dict[str, Dict[str, float]]:
-        """Pressure [Pa] and flow velocity along the airway [m/s] at each probe now."""
-        h = self._sim.history(last_only=True)
-        return {
-            n: {"p_pa": h[f"p_{n}_pa"], "v_m_s": h[f"v_{n}_m_s"]} for n in self._sim.probe_names
-        }
-
-    def glottal_flow(self) -> float:
-        """Glottal flow rate U_g now [m^2/s] (per unit depth)."""
-        return self._last("flow_rate_m2_s")
-
-    def contact_elements(self) -> int:
-        """Medial contact elements of the left fold in contact now (of 24)."""
-        return int(self._last("contact_elements"))
+    def _probe_names(self):
+        return self._sim.probe_names
 
     def displacement(self, nodes) -> np.ndarray:
         """Displacement [m] of fold nodes (indices of the fold mesh), shape (k, 2)."""
@@ -356,7 +363,7 @@ class Simulation:
         return Result(self.history(), meta)
 
 
-class Result:
+class Result(_LevelQueries):
     """The recorded signals of a run (``record``, a dict of numpy arrays) and its
     metadata (``meta``); :meth:`metrics` computes the paper's quantities."""
 
@@ -385,30 +392,10 @@ class Result:
         """Coupled steps the run took."""
         return int(self.meta.get("steps", len(self.record.get("t", [])) - 1))
 
-    def glottal_width(self) -> float:
-        """Smallest distance in x between the folds at the end [m]."""
-        return self._last("glottal_width_m")
-
-    def fold_edges(self) -> np.ndarray:
-        """x of the most medial point of the left and the right fold at the end [m]."""
-        return np.array([self._last("left_edge_x_m"), self._last("right_edge_x_m")])
-
-    def probes(self) -> Dict[str, Dict[str, float]]:
-        """Pressure [Pa] and flow velocity [m/s] at each probe at the end."""
-        names = self.meta.get("probe_names") or sorted(
+    def _probe_names(self):
+        return self.meta.get("probe_names") or sorted(
             k[2:-3] for k in self.record if k.startswith("p_") and k.endswith("_pa")
         )
-        return {
-            n: {"p_pa": self._last(f"p_{n}_pa"), "v_m_s": self._last(f"v_{n}_m_s")} for n in names
-        }
-
-    def glottal_flow(self) -> float:
-        """Glottal flow rate U_g at the end [m^2/s] (per unit depth)."""
-        return self._last("flow_rate_m2_s")
-
-    def contact_elements(self) -> int:
-        """Medial contact elements of the left fold in contact at the end."""
-        return int(self._last("contact_elements"))
 
     @property
     def duration_s(self) -> float:
