@@ -62,3 +62,58 @@ def test_moved_mesh_steps_a_flow_with_moving_walls():
     # The wall nodes carry the mesh velocity (moving downwards while squeezed).
     assert np.all(np.asarray(sim.velocity)[top, 1] <= 1e-12)
     assert np.asarray(sim.velocity)[top, 1].min() < 0.0
+
+
+def annulus(nt=32, nr=8, r0=0.25, r1=1.0):
+    """Quads between radii r0 and r1, graded towards the inner ring."""
+    r = r0 * (r1 / r0) ** (np.arange(nr + 1) / nr)
+    t = 2 * np.pi * np.arange(nt) / nt
+    nodes = np.array([[ri * np.cos(ti), ri * np.sin(ti)] for ri in r for ti in t])
+    cells = [
+        [j * nt + i, (j + 1) * nt + i, (j + 1) * nt + (i + 1) % nt, j * nt + (i + 1) % nt]
+        for j in range(nr)
+        for i in range(nt)
+    ]
+    return voxrs.Mesh(nodes, np.array(cells))
+
+
+def turned(mesh, angle):
+    xy = np.asarray(mesh.nodes)
+    u = np.zeros_like(xy)
+    inner = np.isclose(np.hypot(xy[:, 0], xy[:, 1]), 0.25)
+    c, s = np.cos(angle), np.sin(angle)
+    u[inner, 0] = c * xy[inner, 0] - s * xy[inner, 1] - xy[inner, 0]
+    u[inner, 1] = s * xy[inner, 0] + c * xy[inner, 1] - xy[inner, 1]
+    return u
+
+
+def test_rebasing_on_the_moved_mesh_follows_a_turn_the_reference_refuses():
+    # The inner ring of an annulus turned in 5-degree steps: the operator on the
+    # reference mesh sees the turn as a stretch and is refused on the way; linearized
+    # about the last mesh whenever a cell has lost 30% of its shape, it follows.
+    mesh = annulus()
+    reached = {}
+    for name, motion in (
+        ("reference", voxrs.MeshMotion(mesh)),
+        ("rebased", voxrs.MeshMotion(mesh, rebase_quality=0.7)),
+    ):
+        reached[name] = 0
+        for deg in range(5, 181, 5):
+            try:
+                x = motion.positions(turned(mesh, np.radians(deg)))
+            except voxrs.MeshError:
+                break
+            motion.rebase_if_distorted(x)
+            reached[name] = deg
+    assert reached["rebased"] >= 1.5 * reached["reference"], reached
+    assert motion.rebases >= 1
+    # The boundary still goes exactly where it is sent.
+    b = np.asarray(motion.constrained_nodes)
+    u = turned(mesh, np.radians(reached["rebased"]))
+    xy = motion.positions(u)
+    assert np.allclose(xy[b], np.asarray(mesh.nodes)[b] + u[b], atol=1e-15)
+    # A rebase onto an inverted mesh is refused; a bad threshold names itself.
+    with pytest.raises(voxrs.MeshError, match="cell"):
+        motion.rebase(-np.asarray(mesh.nodes)[:, ::-1])
+    with pytest.raises(voxrs.InputError, match="rebase_quality"):
+        voxrs.MeshMotion(mesh, rebase_quality=1.5)

@@ -239,6 +239,12 @@ class Simulation(_LevelQueries):
         """How the closed glottis stops the flow: "downstream", "whole" or "valve"."""
         return self._sim.seal
 
+    @property
+    def mesh_rebases(self) -> int:
+        """How many times the air mesh motion was re-linearized about the current mesh
+        (``[flow] mesh_motion = "incremental"``; 0 for the reference motion)."""
+        return self._sim.mesh_rebases
+
     # -- queries (current time level) ---------------------------------------------
     def history(self) -> Dict[str, np.ndarray]:
         """The signals recorded at every time level, initial state first (dict of numpy

@@ -32,11 +32,11 @@
 //! between steps through [`Phonation::simulation_mut`] (a boundary condition, a
 //! load) are not in a checkpoint.
 //!
-//! # File format (version 1), little-endian
+//! # File format (version 2: version 1 plus the mesh motion's base), little-endian
 //!
 //! ```text
 //!   0   8 bytes  magic "VOXRSCKP"
-//!   8   u32      format version (1)
+//!   8   u32      format version (2)
 //!  12   u32      reserved (0)
 //!  16   u64      body length B
 //!  24   B bytes  body, a voxrs_fem::stateio stream:
@@ -85,7 +85,7 @@ use voxrs_phonation::case::Case;
 /// The first bytes of a checkpoint file.
 pub const MAGIC: &[u8; 8] = b"VOXRSCKP";
 /// The layout this version writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// Bytes of the fixed header (magic, version, reserved, body length) and the checksum.
 const HEADER_BYTES: usize = 24;
 const CHECKSUM_BYTES: usize = 8;

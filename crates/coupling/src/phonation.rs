@@ -79,6 +79,21 @@ impl PhonationOptions {
     }
 }
 
+/// The air mesh motion the case asks for (`[flow] mesh_motion`, `mesh_stiffening`,
+/// `mesh_rebase_quality`; docs/coupling.md).
+pub fn mesh_motion_options(case: &Case) -> MeshMotionOptions {
+    let incremental = case.flow.mesh_motion == "incremental";
+    MeshMotionOptions {
+        stiffening_exponent: case.flow.mesh_stiffening,
+        rebase_quality: if incremental {
+            case.flow.mesh_rebase_quality
+        } else {
+            0.0
+        },
+        ..MeshMotionOptions::default()
+    }
+}
+
 /// The signals of a phonation run, one entry per recorded time level (the initial
 /// state first). Units in the names.
 #[derive(Debug, Clone, Default)]
@@ -226,7 +241,7 @@ impl Phonation {
             },
         ];
         let flow = FlowSolver::new(mesh.clone(), fopts, bcs)?;
-        let motion = MeshMotion::new(mesh.clone(), MeshMotionOptions::default(), None)?;
+        let motion = MeshMotion::new(mesh.clone(), mesh_motion_options(case), None)?;
         // The structure: the pre-adducted folds, at rest, with their contact pair.
         let Preadduction {
             model: solid_model,

@@ -25,6 +25,7 @@ use crate::interface::InterfaceMap;
 use std::time::Instant;
 use voxrs_fem::solid::HhtIntegrator;
 use voxrs_fem::stateio::{StateReader, StateWriter};
+use voxrs_flow::error::FlowError;
 use voxrs_flow::mesh_motion::MeshMotion;
 use voxrs_flow::solver::FlowSolver;
 
@@ -337,7 +338,15 @@ impl Simulation {
             interface_dofs,
         };
         let u0 = sim.solid.state().u.clone();
-        let x0 = sim.fluid_mesh_at(&u0)?;
+        let x_ref = sim.x_ref.clone();
+        let x0 = if sim.motion.options().rebase_quality > 0.0 {
+            // An incremental motion reaches a first mesh far from the reference (the
+            // pre-adducted folds) in increments, if one go is refused.
+            sim.prescribe_fluid_boundary(&u0);
+            sim.motion.positions_in_increments(&sim.u_fluid, 16)?
+        } else {
+            sim.fluid_mesh_at(&u0, &x_ref)?
+        };
         sim.flow.set_coordinates(&x0)?;
         sim.flow
             .set_zero_velocity_nodes(&sim.closure_state.zero_velocity_nodes)?;
@@ -396,6 +405,14 @@ impl Simulation {
                 u_n.iter().zip(v).map(|(u, v)| u + dt * v).collect()
             }
         };
+        // The mesh motion is linearized about the mesh at t_n once its cells have
+        // departed far enough from the last base (never with a reference motion).
+        let t = Instant::now();
+        let x_n = self.flow.coordinates().to_vec();
+        self.motion
+            .rebase_if_distorted(&x_n)
+            .map_err(|e| ("mesh motion", e.into()))?;
+        rep.times.mesh_motion_s += t.elapsed().as_secs_f64();
         let iface = self.interface_dofs.clone();
         let mut prev_r: Option<Vec<f64>> = None;
         let mut omega = self.options.initial_relaxation;
@@ -418,7 +435,9 @@ impl Simulation {
             // the fixed-point iteration stalls (measured at 6.7 ms of the [i:] case).
             let t = Instant::now();
             let frozen = (pass > 0).then(|| self.closure_state.zero_velocity_nodes.clone());
-            let x_next = self.fluid_mesh_at(&d).map_err(|e| ("mesh motion", e))?;
+            let x_next = self
+                .fluid_mesh_at(&d, &x_n)
+                .map_err(|e| ("mesh motion", e))?;
             if let Some(z) = frozen {
                 self.closure_state.zero_velocity_nodes = z;
             }
@@ -577,14 +596,37 @@ impl Simulation {
     /// Positions of the fluid nodes for the solid displacement `u_solid`: the
     /// interface follows the solid, the closure is applied (and its state kept), the
     /// rest by the mesh motion.
-    fn fluid_mesh_at(&mut self, u_solid: &[f64]) -> Result<Vec<[f64; 2]>> {
+    /// With rebasing enabled, a motion refused for its quality is tried once more
+    /// linearized about the mesh at t_n, `x_n` (if that is not already the base).
+    fn fluid_mesh_at(&mut self, u_solid: &[f64], x_n: &[[f64; 2]]) -> Result<Vec<[f64; 2]>> {
+        self.prescribe_fluid_boundary(u_solid);
+        match self.motion.positions(&self.u_fluid) {
+            Err(FlowError::MeshQuality { .. })
+                if self.motion.options().rebase_quality > 0.0
+                    && self.motion.base() != Some(x_n) =>
+            {
+                self.motion.rebase(x_n)?;
+                Ok(self.motion.positions(&self.u_fluid)?)
+            }
+            r => Ok(r?),
+        }
+    }
+
+    /// The displacement of the fluid's constrained nodes (`u_fluid`) for the solid
+    /// displacement `u_solid`: the interface follows the solid, then the closure is
+    /// applied (and its state kept).
+    fn prescribe_fluid_boundary(&mut self, u_solid: &[f64]) {
         self.u_fluid.iter_mut().for_each(|v| *v = [0.0; 2]);
         self.interface.displacement(u_solid, &mut self.u_fluid);
         self.closure_state = match &self.closure {
             Some(c) => c.apply(&self.x_ref, &mut self.u_fluid),
             None => ClosureState::default(),
         };
-        Ok(self.motion.positions(&self.u_fluid)?)
+    }
+
+    /// The fluid mesh motion (its base configuration and how often it was rebased).
+    pub fn mesh_motion(&self) -> &MeshMotion {
+        &self.motion
     }
 
     /// Writes everything the next steps depend on to a checkpoint stream: the flow
@@ -604,6 +646,15 @@ impl Simulation {
         w.f64(c.min_gap_m);
         w.f64s(&c.row_gaps_m);
         w.f64s(&self.f_solid);
+        w.section("mesh_motion");
+        w.usize(self.motion.rebases());
+        match self.motion.base() {
+            Some(b) => {
+                w.bool(true);
+                w.points(b);
+            }
+            None => w.bool(false),
+        }
         w.usize(self.steps);
         w.f64(self.interface_work_j_per_m);
         write_times(w, &self.times);
@@ -640,6 +691,13 @@ impl Simulation {
         let min_gap_m = r.f64("coupling.min_gap")?;
         let row_gaps_m = r.f64s_exact("coupling.row_gaps", self.closure_state.row_gaps_m.len())?;
         r.f64s_into("coupling.interface_forces", &mut self.f_solid)?;
+        r.section("mesh_motion")?;
+        let rebases = r.usize("mesh_motion.rebases")?;
+        if r.bool("mesh_motion.rebased")? {
+            let b = r.points_exact("mesh_motion.base", self.x_ref.len())?;
+            self.motion.rebase(&b)?;
+        }
+        self.motion.set_rebases(rebases);
         self.steps = r.usize("coupling.steps")?;
         self.interface_work_j_per_m = r.f64("coupling.interface_work")?;
         self.times = read_times(r)?;

@@ -165,6 +165,26 @@ fn implicit_incompressible_run_with_modified_newton_continues_bit_for_bit() {
     restart_matches(&c, opts, 8, "implicit.ckpt");
 }
 
+#[test]
+fn incremental_mesh_motion_continues_bit_for_bit_with_its_base() {
+    // Rebased whenever a cell has lost 0.5% of its shape, so that the base changes
+    // within the first half and again after the checkpoint; the base and the rebase
+    // count are part of the checkpoint.
+    let mut c = case("vowel_i_phonating.toml");
+    c.flow.mesh_motion = "incremental".into();
+    c.flow.mesh_rebase_quality = 0.995;
+    let mut opts = PhonationOptions::from_case(&c).unwrap();
+    opts.coupling.scheme = Scheme::Explicit;
+    opts.flow_model = FlowModel::Incompressible;
+    let mut probe = Phonation::new(&c, opts).unwrap();
+    for _ in 0..8 {
+        probe.step().unwrap();
+    }
+    let rebases = probe.simulation().mesh_motion().rebases();
+    assert!(rebases >= 2, "{rebases} rebases in 8 steps");
+    restart_matches(&c, opts, 8, "incremental.ckpt");
+}
+
 fn problem_of(e: CouplingError) -> String {
     match e {
         CouplingError::Checkpoint { problem, .. } => problem,

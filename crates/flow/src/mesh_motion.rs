@@ -21,7 +21,12 @@
 //!
 //! Assembled on the reference mesh, `K` is constant: it is reduced by the strong
 //! conditions and factored once (sparse Cholesky); each motion costs one lifting
-//! product and one back-substitution. Before a motion is accepted every cell's
+//! product and one back-substitution. For large motions the operator can be
+//! re-assembled on a deformed configuration ([`MeshMotion::rebase`], or
+//! [`MeshMotion::rebase_if_distorted`] with `rebase_quality > 0`): later motions
+//! are then linearized about that mesh, so a large rotation or tangential motion of
+//! a wall is taken as a sequence of small ones (tests/mesh_motion.rs: an annulus's
+//! inner ring is followed through 104 degrees instead of 54, chi = 0). Before a motion is accepted every cell's
 //! quality `q` is checked: `q = min(A_e / A_e,ref, s_e)` with the area ratio to the
 //! reference cell and, for quads, the shape factor `s_e = min_i c_i / A_e`,
 //! `c_i = (x_{i+1}-x_i) × (x_{i-1}-x_i)` the corner Jacobians (1 for any
@@ -43,6 +48,11 @@ pub struct MeshMotionOptions {
     pub poisson_ratio: f64,
     /// Smallest accepted cell quality, in (0, 1).
     pub min_quality: f64,
+    /// Rebase threshold, in [0, 1): [`MeshMotion::rebase_if_distorted`] re-assembles
+    /// the pseudo-solid on the given configuration once some cell has lost more than
+    /// this fraction of its area or shape since the last base. 0 never rebases (the
+    /// operator stays on the reference mesh).
+    pub rebase_quality: f64,
 }
 
 impl Default for MeshMotionOptions {
@@ -51,6 +61,7 @@ impl Default for MeshMotionOptions {
             stiffening_exponent: 0.0,
             poisson_ratio: 0.3,
             min_quality: 0.02,
+            rebase_quality: 0.0,
         }
     }
 }
@@ -94,16 +105,46 @@ pub fn cell_quality(kind: CellKind, corners: &[[f64; 2]], reference_area: f64) -
     }
 }
 
-/// The pseudo-elastic mesh motion, factored once.
+/// The pseudo-elastic mesh motion, factored once per base configuration.
 pub struct MeshMotion {
     mesh: Arc<Mesh>,
     opts: MeshMotionOptions,
     constrained_nodes: Vec<usize>,
+    asm: Assembler,
+    degree: usize,
+    mean_area: f64,
     stiffness: Vec<f64>,
     dirichlet: DirichletBc,
     chol: SparseCholesky,
     pattern: Arc<voxrs_fem::SparsityPattern>,
     reference_areas: Vec<f64>,
+    /// The configuration the operator is assembled on (`None`: the reference mesh).
+    base: Option<Vec<[f64; 2]>>,
+    /// Area and shape factor of every cell on the base configuration.
+    base_areas: Vec<f64>,
+    base_shapes: Vec<f64>,
+    rebases: usize,
+}
+
+/// Shape factor of a cell: for quads the smallest corner Jacobian over the area (1
+/// for a parallelogram, 0 when a corner degenerates), 1 for triangles.
+fn shape_factor(kind: CellKind, corners: &[[f64; 2]]) -> f64 {
+    let corners = &corners[..kind.n_corners().min(corners.len())];
+    match kind.linear() {
+        CellKind::Tri3 | CellKind::Tri6 => 1.0,
+        CellKind::Quad4 | CellKind::Quad9 => {
+            let area = signed_area(corners);
+            let mut cmin = f64::INFINITY;
+            for i in 0..4 {
+                let p = corners[i];
+                let a = corners[(i + 1) % 4];
+                let b = corners[(i + 3) % 4];
+                let c = (a[0] - p[0]) * (b[1] - p[1]) - (a[1] - p[1]) * (b[0] - p[0]);
+                cmin = cmin.min(c);
+            }
+            cmin / area
+        }
+    }
 }
 
 impl MeshMotion {
@@ -136,6 +177,13 @@ impl MeshMotion {
         if !(opts.min_quality > 0.0 && opts.min_quality < 1.0) {
             return Err(bad("min_quality", opts.min_quality, "must lie in (0, 1)"));
         }
+        if !(0.0..1.0).contains(&opts.rebase_quality) {
+            return Err(bad(
+                "rebase_quality",
+                opts.rebase_quality,
+                "must lie in [0, 1) (0: never rebase)",
+            ));
+        }
         let nodes: Vec<usize> = match constrained_nodes {
             Some(n) => {
                 let mut v = n.to_vec();
@@ -154,12 +202,8 @@ impl MeshMotion {
         }
         let dm = DofMap::new(mesh.n_nodes(), 2).map_err(FlowError::Fem)?;
         let (flat, offs) = dm.cell_dofs(&mesh);
-        let mut asm = Assembler::new(dm.n_dofs(), &flat, &offs, &[]).map_err(FlowError::Fem)?;
+        let asm = Assembler::new(dm.n_dofs(), &flat, &offs, &[]).map_err(FlowError::Fem)?;
         let pattern = asm.pattern().clone();
-        let a0 = mesh.area() / mesh.n_cells() as f64;
-        let (chi, nu) = (opts.stiffening_exponent, opts.poisson_ratio);
-        let m = &mesh;
-        let mut values = vec![0.0; pattern.nnz()];
         // Degree 2 as verified on linear meshes; degree 4 (exact stiffness of straight
         // quadratic cells, no spurious modes) when the mesh has quadratic cells.
         let degree = if mesh.cell_kinds().iter().any(|k| k.is_quadratic()) {
@@ -167,59 +211,257 @@ impl MeshMotion {
         } else {
             2
         };
-        asm.assemble(
-            Some(&mut values),
-            None,
-            || (CellValues::new(degree), Vec::with_capacity(4)),
-            |(cv, buf): &mut (CellValues, Vec<[f64; 2]>), local| {
-                let e = local.element;
-                buf.clear();
-                buf.extend(m.cell(e).iter().map(|&i| m.node(i)));
-                cv.reinit(m.cell_kind(e), buf)?;
-                let area: f64 = (0..cv.n_points()).map(|q| cv.jxw(q)).sum();
-                let young = (a0 / area).powf(chi);
-                let lambda = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
-                let mu = young / (2.0 * (1.0 + nu));
-                let nn = buf.len();
-                for q in 0..cv.n_points() {
-                    let g = cv.gradients(q);
-                    let dx = cv.jxw(q);
-                    for a in 0..nn {
-                        for b in 0..nn {
-                            for i in 0..2 {
-                                for j in 0..2 {
-                                    // lambda div div + mu (grad + grad^T)
-                                    let mut k = lambda * g[a][i] * g[b][j] + mu * g[a][j] * g[b][i];
-                                    if i == j {
-                                        k += mu * (g[a][0] * g[b][0] + g[a][1] * g[b][1]);
-                                    }
-                                    local.add(2 * a + i, 2 * b + j, k * dx);
-                                }
-                            }
-                        }
-                    }
-                }
-                Ok(())
-            },
-        )
-        .map_err(FlowError::Fem)?;
         let dofs: Vec<usize> = nodes.iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
         let dirichlet = DirichletBc::new(&pattern, &dofs).map_err(FlowError::Fem)?;
-        let stiffness = values.clone();
-        dirichlet.apply(&pattern, &mut values, None, None);
-        let mut chol = SparseCholesky::new(pattern.clone()).map_err(FlowError::Fem)?;
-        chol.factorize(&values).map_err(FlowError::Fem)?;
-        let reference_areas = (0..mesh.n_cells()).map(|c| mesh.cell_area(c)).collect();
-        Ok(MeshMotion {
+        let chol = SparseCholesky::new(pattern.clone()).map_err(FlowError::Fem)?;
+        let reference_areas: Vec<f64> = (0..mesh.n_cells()).map(|c| mesh.cell_area(c)).collect();
+        let mean_area = mesh.area() / mesh.n_cells() as f64;
+        let mut motion = MeshMotion {
+            base_areas: reference_areas.clone(),
+            base_shapes: Vec::new(),
             reference_areas,
             mesh,
             opts,
             constrained_nodes: nodes,
-            stiffness,
+            asm,
+            degree,
+            mean_area,
+            stiffness: Vec::new(),
             dirichlet,
             chol,
             pattern,
-        })
+            base: None,
+            rebases: 0,
+        };
+        let x0: Vec<[f64; 2]> = (0..motion.mesh.n_nodes())
+            .map(|i| motion.mesh.node(i))
+            .collect();
+        motion.factor_on(&x0)?;
+        Ok(motion)
+    }
+
+    /// Assembles the pseudo-solid on the configuration `x` (cell stiffness from its
+    /// areas there), factors it and records `x`'s cell areas and shapes as the base.
+    fn factor_on(&mut self, x: &[[f64; 2]]) -> Result<()> {
+        let (chi, nu) = (self.opts.stiffening_exponent, self.opts.poisson_ratio);
+        let (m, a0, degree) = (&self.mesh, self.mean_area, self.degree);
+        let mut values = vec![0.0; self.pattern.nnz()];
+        self.asm
+            .assemble(
+                Some(&mut values),
+                None,
+                || (CellValues::new(degree), Vec::with_capacity(4)),
+                |(cv, buf): &mut (CellValues, Vec<[f64; 2]>), local| {
+                    let e = local.element;
+                    buf.clear();
+                    buf.extend(m.cell(e).iter().map(|&i| x[i]));
+                    cv.reinit(m.cell_kind(e), buf)?;
+                    let area: f64 = (0..cv.n_points()).map(|q| cv.jxw(q)).sum();
+                    let young = (a0 / area).powf(chi);
+                    let lambda = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+                    let mu = young / (2.0 * (1.0 + nu));
+                    let nn = buf.len();
+                    for q in 0..cv.n_points() {
+                        let g = cv.gradients(q);
+                        let dx = cv.jxw(q);
+                        for a in 0..nn {
+                            for b in 0..nn {
+                                for i in 0..2 {
+                                    for j in 0..2 {
+                                        // lambda div div + mu (grad + grad^T)
+                                        let mut k =
+                                            lambda * g[a][i] * g[b][j] + mu * g[a][j] * g[b][i];
+                                        if i == j {
+                                            k += mu * (g[a][0] * g[b][0] + g[a][1] * g[b][1]);
+                                        }
+                                        local.add(2 * a + i, 2 * b + j, k * dx);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    Ok(())
+                },
+            )
+            .map_err(FlowError::Fem)?;
+        let stiffness = values.clone();
+        self.dirichlet.apply(&self.pattern, &mut values, None, None);
+        self.chol.factorize(&values).map_err(FlowError::Fem)?;
+        self.stiffness = stiffness;
+        let mut buf = Vec::with_capacity(9);
+        let (mut areas, mut shapes) = (Vec::new(), Vec::new());
+        for c in 0..m.n_cells() {
+            buf.clear();
+            buf.extend(m.cell(c).iter().map(|&i| x[i]));
+            let k = m.cell_kind(c);
+            areas.push(signed_area(&buf[..k.n_corners().min(buf.len())]));
+            shapes.push(shape_factor(k, &buf));
+        }
+        self.base_areas = areas;
+        self.base_shapes = shapes;
+        Ok(())
+    }
+
+    /// Makes the configuration `x` (positions of every node, for example the mesh of
+    /// the last accepted step) the base of the motion: the pseudo-solid is assembled
+    /// on `x`, with the stiffening from its cell areas, and factored again. Later
+    /// motions are `x` plus the elastic response to the boundary displacement from
+    /// `x`, so a large motion is taken as a sequence of small ones, each linearized
+    /// about a recent configuration (an updated-Lagrangian pseudo-solid, in the
+    /// manner of Tezduyar's incremental mesh moving). Refused, leaving the motion as
+    /// it was, if any cell of `x` is inverted or degenerate.
+    pub fn rebase(&mut self, x: &[[f64; 2]]) -> Result<()> {
+        let n = self.mesh.n_nodes();
+        if x.len() != n {
+            return Err(FlowError::InvalidParameter {
+                field: "base positions",
+                value: format!("{} entries", x.len()),
+                allowed: format!("one per mesh node ({n})"),
+            });
+        }
+        if x.iter().any(|p| !(p[0].is_finite() && p[1].is_finite())) {
+            return Err(FlowError::InvalidParameter {
+                field: "base positions",
+                value: "a non-finite coordinate".into(),
+                allowed: "finite coordinates [m]".into(),
+            });
+        }
+        let (cell, q) = self.worst_cell(x);
+        if q.is_nan() || q <= 0.0 {
+            return Err(FlowError::MeshQuality {
+                cell,
+                quality: q,
+                limit: 0.0,
+            });
+        }
+        let saved = (
+            std::mem::take(&mut self.stiffness),
+            std::mem::take(&mut self.base_areas),
+            std::mem::take(&mut self.base_shapes),
+        );
+        if let Err(e) = self.factor_on(x) {
+            // Back to the previous base (its factorization is recomputed from it).
+            self.stiffness = saved.0;
+            self.base_areas = saved.1;
+            self.base_shapes = saved.2;
+            let mut v = self.stiffness.clone();
+            self.dirichlet.apply(&self.pattern, &mut v, None, None);
+            self.chol.factorize(&v).map_err(FlowError::Fem)?;
+            return Err(e);
+        }
+        self.base = Some(x.to_vec());
+        self.rebases += 1;
+        Ok(())
+    }
+
+    /// The base configuration, `None` while it is the reference mesh.
+    pub fn base(&self) -> Option<&[[f64; 2]]> {
+        self.base.as_deref()
+    }
+
+    /// How many times the motion was rebased.
+    pub fn rebases(&self) -> usize {
+        self.rebases
+    }
+
+    /// Sets the rebase count (restoring a checkpoint).
+    pub fn set_rebases(&mut self, n: usize) {
+        self.rebases = n;
+    }
+
+    /// The options the motion was built with.
+    pub fn options(&self) -> &MeshMotionOptions {
+        &self.opts
+    }
+
+    /// The cell whose shape at `x` has departed most from the base configuration, and
+    /// its relative quality `min(A / A_base, s / s_base)` (1 for cells that only
+    /// translate or rotate; `s` the shape factor of the module docs).
+    pub fn worst_relative_cell(&self, x: &[[f64; 2]]) -> (usize, f64) {
+        let mut worst = (0, f64::INFINITY);
+        let mut buf = Vec::with_capacity(9);
+        for c in 0..self.mesh.n_cells() {
+            buf.clear();
+            buf.extend(self.mesh.cell(c).iter().map(|&i| x[i]));
+            let k = self.mesh.cell_kind(c);
+            let area = signed_area(&buf[..k.n_corners().min(buf.len())]);
+            let q = (area / self.base_areas[c]).min(shape_factor(k, &buf) / self.base_shapes[c]);
+            if q < worst.1 || q.is_nan() {
+                worst = (c, q);
+            }
+        }
+        worst
+    }
+
+    /// Rebases onto `x` (see [`MeshMotion::rebase`]) if rebasing is enabled
+    /// (`rebase_quality > 0`) and some cell of `x` has lost more than that fraction
+    /// of its base area or shape; returns whether it did.
+    pub fn rebase_if_distorted(&mut self, x: &[[f64; 2]]) -> Result<bool> {
+        if self.opts.rebase_quality <= 0.0 || x.len() != self.mesh.n_nodes() {
+            return Ok(false);
+        }
+        if self.worst_relative_cell(x).1 >= self.opts.rebase_quality {
+            return Ok(false);
+        }
+        self.rebase(x)?;
+        Ok(true)
+    }
+
+    /// Positions for a large displacement `u_boundary` from the reference mesh (as
+    /// [`MeshMotion::positions`]), reached in increments if need be: if the motion in
+    /// one go is refused for its quality, it is tried again in 2, 4, ... up to
+    /// `max_increments` equal increments from the base it started from, rebasing on
+    /// the mesh of each increment. For a first mesh far from the reference (a
+    /// pre-deformed structure); the motion is left based on the last increment's mesh.
+    pub fn positions_in_increments(
+        &mut self,
+        u_boundary: &[[f64; 2]],
+        max_increments: usize,
+    ) -> Result<Vec<[f64; 2]>> {
+        let first = match self.positions(u_boundary) {
+            Err(e @ FlowError::MeshQuality { .. }) => e,
+            r => return r,
+        };
+        let start: Vec<[f64; 2]> = match &self.base {
+            Some(b) => b.clone(),
+            None => (0..self.mesh.n_nodes())
+                .map(|i| self.mesh.node(i))
+                .collect(),
+        };
+        // Displacement of the start configuration from the reference, where constrained.
+        let u_start: Vec<[f64; 2]> = (0..self.mesh.n_nodes())
+            .map(|i| {
+                let x = self.mesh.node(i);
+                [start[i][0] - x[0], start[i][1] - x[1]]
+            })
+            .collect();
+        let mut last = first;
+        let mut n = 2;
+        while n <= max_increments {
+            self.rebase(&start)?;
+            let mut ok = None;
+            for k in 1..=n {
+                let s = k as f64 / n as f64;
+                let u: Vec<[f64; 2]> = u_boundary
+                    .iter()
+                    .zip(&u_start)
+                    .map(|(a, b)| [b[0] + s * (a[0] - b[0]), b[1] + s * (a[1] - b[1])])
+                    .collect();
+                match self.positions(&u) {
+                    Ok(x) if k == n => ok = Some(x),
+                    Ok(x) => self.rebase(&x)?,
+                    Err(e) => {
+                        last = e;
+                        break;
+                    }
+                }
+            }
+            if let Some(x) = ok {
+                return Ok(x);
+            }
+            n *= 2;
+        }
+        Err(last)
     }
 
     /// The nodes whose displacement is prescribed.
@@ -238,10 +480,21 @@ impl MeshMotion {
                 allowed: format!("one per mesh node ({n})"),
             });
         }
+        // The prescribed displacement from the base configuration.
         let mut g = vec![0.0; 2 * n];
         for &c in &self.constrained_nodes {
-            g[2 * c] = u_boundary[c][0];
-            g[2 * c + 1] = u_boundary[c][1];
+            let d = match &self.base {
+                None => u_boundary[c],
+                Some(b) => {
+                    let x = self.mesh.node(c);
+                    [
+                        x[0] + u_boundary[c][0] - b[c][0],
+                        x[1] + u_boundary[c][1] - b[c][1],
+                    ]
+                }
+            };
+            g[2 * c] = d[0];
+            g[2 * c + 1] = d[1];
         }
         // Lifting: b_f = -K_fc g, b_c = d_c g_c (d_c = diagonal kept by DirichletBc).
         let mut kg = vec![0.0; 2 * n];
@@ -259,7 +512,10 @@ impl MeshMotion {
         self.chol.solve_in_place(&mut rhs).map_err(FlowError::Fem)?;
         let pos: Vec<[f64; 2]> = (0..n)
             .map(|i| {
-                let x = self.mesh.node(i);
+                let x = match &self.base {
+                    None => self.mesh.node(i),
+                    Some(b) => b[i],
+                };
                 [x[0] + rhs[2 * i], x[1] + rhs[2 * i + 1]]
             })
             .collect();

@@ -111,3 +111,171 @@ fn quality_check_fires_before_a_cell_inverts() {
     let msg = MeshMotion::new(mesh, bad, None).err().unwrap().to_string();
     assert!(msg.contains("poisson_ratio"), "{msg}");
 }
+
+/// An annulus, radii 0.25 and 1, 48 cells around and 12 across (graded towards the
+/// inner ring, as a fluid mesh is refined next to a body).
+fn annulus() -> Arc<voxrs_fem::Mesh> {
+    let (nt, nr) = (48usize, 12usize);
+    let (r0, r1) = (0.25f64, 1.0f64);
+    let mut nodes = Vec::new();
+    for j in 0..=nr {
+        let s = j as f64 / nr as f64;
+        let r = r0 * (r1 / r0).powf(s);
+        for i in 0..nt {
+            let t = 2.0 * std::f64::consts::PI * i as f64 / nt as f64;
+            nodes.push([r * t.cos(), r * t.sin()]);
+        }
+    }
+    let id = |i: usize, j: usize| j * nt + i % nt;
+    let cells: Vec<(CellKind, Vec<usize>)> = (0..nr)
+        .flat_map(|j| {
+            (0..nt).map(move |i| {
+                (
+                    CellKind::Quad4,
+                    vec![id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)],
+                )
+            })
+        })
+        .collect();
+    let n = cells.len();
+    Arc::new(voxrs_fem::Mesh::new(nodes, &cells, vec![0; n]).unwrap())
+}
+
+/// The inner ring turned by `angle` about the origin, the outer ring fixed.
+fn turned(mesh: &voxrs_fem::Mesh, angle: f64) -> Vec<[f64; 2]> {
+    let (c, s) = (angle.cos(), angle.sin());
+    mesh.nodes()
+        .iter()
+        .map(|p| {
+            if (p[0].hypot(p[1]) - 0.25).abs() < 1e-9 {
+                [c * p[0] - s * p[1] - p[0], s * p[0] + c * p[1] - p[1]]
+            } else {
+                [0.0, 0.0]
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn rebased_motion_follows_a_body_turned_far_beyond_the_reference_motion() {
+    // A linear pseudo-solid on the reference mesh sees a large rotation of the body
+    // as a stretch and inverts cells; rebased on the last accepted mesh whenever a
+    // cell has lost 30% of its shape, it follows the turning body in 2-degree steps.
+    let mesh = annulus();
+    let deg = std::f64::consts::PI / 180.0;
+    // The largest angle, in 2-degree steps up to 180, that each motion follows.
+    let reach = |chi: f64, rebase_quality: f64| {
+        let opts = MeshMotionOptions {
+            stiffening_exponent: chi,
+            rebase_quality,
+            ..Default::default()
+        };
+        let mut mm = MeshMotion::new(mesh.clone(), opts, None).unwrap();
+        let mut reached = 0.0;
+        for k in 1..=90 {
+            let a = 2.0 * k as f64;
+            let Ok(x) = mm.positions(&turned(&mesh, a * deg)) else {
+                break;
+            };
+            reached = a;
+            mm.rebase_if_distorted(&x).unwrap();
+        }
+        println!(
+            "chi = {chi}, rebase below {rebase_quality}: {reached} degrees, {} rebases",
+            mm.rebases()
+        );
+        reached
+    };
+    // Measured: 54 (chi 0) and 92 (chi 1) degrees on the reference mesh; rebased, 104
+    // and the whole 180 degrees.
+    let (ref0, ref1) = (reach(0.0, 0.0), reach(1.0, 0.0));
+    let (inc0, inc1) = (reach(0.0, 0.7), reach(1.0, 0.7));
+    assert!(ref0 < 90.0 && ref1 < 120.0, "{ref0} {ref1}");
+    assert!(inc0 >= 1.5 * ref0, "{inc0} against {ref0}");
+    assert!(inc1 >= 1.5 * ref1, "{inc1} against {ref1}");
+    assert_eq!(inc1, 180.0);
+}
+
+#[test]
+fn rebasing_keeps_the_motion_a_function_of_the_boundary_at_the_base() {
+    // Without distortion nothing is rebased and positions are bit-identical to the
+    // reference motion; a rebase onto the reference itself changes nothing but the
+    // round-off of the displacement; a rebase onto an inverted mesh is refused and
+    // leaves the motion as it was.
+    let mesh = graded_channel(CellKind::Quad4);
+    let opts = MeshMotionOptions {
+        rebase_quality: 0.7,
+        ..Default::default()
+    };
+    let mut a = MeshMotion::new(mesh.clone(), MeshMotionOptions::default(), None).unwrap();
+    let mut b = MeshMotion::new(mesh.clone(), opts, None).unwrap();
+    let u = bump_displacement(&mesh, 0.05);
+    let (xa, xb) = (a.positions(&u).unwrap(), b.positions(&u).unwrap());
+    assert_eq!(xa, xb);
+    assert!(!b.rebase_if_distorted(&xb).unwrap());
+    assert_eq!(b.rebases(), 0);
+    b.rebase(mesh.nodes()).unwrap();
+    let xc = b.positions(&u).unwrap();
+    let d = xa
+        .iter()
+        .zip(&xc)
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .fold(0.0, f64::max);
+    assert!(d < 1e-15, "{d}");
+    let mut bad = mesh.nodes().to_vec();
+    let c = mesh.cell(0).to_vec();
+    bad.swap(c[0], c[2]);
+    let err = b.rebase(&bad).unwrap_err();
+    assert!(matches!(err, FlowError::MeshQuality { .. }), "{err}");
+    assert_eq!(b.positions(&u).unwrap(), xc);
+    let bad_opts = MeshMotionOptions {
+        rebase_quality: 1.0,
+        ..Default::default()
+    };
+    let msg = MeshMotion::new(mesh, bad_opts, None)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(msg.contains("rebase_quality"), "{msg}");
+}
+
+#[test]
+fn a_first_mesh_far_from_the_reference_is_reached_in_increments() {
+    // The inner ring sent 80 degrees round (along the chord: increments of a
+    // displacement are straight lines) is refused in one go (the reference motion
+    // follows a turn to 54 degrees); in up to 16 increments, rebasing on each, it is
+    // reached with every cell valid.
+    let mesh = annulus();
+    let opts = MeshMotionOptions {
+        stiffening_exponent: 0.0,
+        rebase_quality: 0.7,
+        ..Default::default()
+    };
+    let mut mm = MeshMotion::new(mesh.clone(), opts, None).unwrap();
+    let u = turned(&mesh, 80f64.to_radians());
+    assert!(mm.positions(&u).is_err());
+    let x = mm.positions_in_increments(&u, 16).unwrap();
+    let q = mm.worst_cell(&x).1;
+    println!(
+        "80 degrees in increments: worst quality {q:.3}, {} rebases",
+        mm.rebases()
+    );
+    assert!(q > 0.02, "{q}");
+    // The inner ring is where it was sent.
+    for (p, (x0, d)) in x.iter().zip(mesh.nodes().iter().zip(&u)) {
+        if (x0[0].hypot(x0[1]) - 0.25).abs() < 1e-9 {
+            assert!((p[0] - x0[0] - d[0]).hypot(p[1] - x0[1] - d[1]) < 1e-12);
+        }
+    }
+    // And a motion that no number of increments makes valid is still refused.
+    let mut inverted = turned(&mesh, 0.0);
+    for (d, p) in inverted.iter_mut().zip(mesh.nodes()) {
+        if (p[0].hypot(p[1]) - 0.25).abs() < 1e-9 {
+            *d = [-2.0 * p[0], -2.0 * p[1]];
+        }
+    }
+    assert!(matches!(
+        mm.positions_in_increments(&inverted, 4),
+        Err(FlowError::MeshQuality { .. })
+    ));
+}

@@ -216,6 +216,30 @@ pub struct Flow {
     pub model: String,
     pub incompressible_bulk_modulus_pa: f64,
     pub energy_equation: bool,
+    /// How the air mesh follows the folds: `reference` (one pseudo-elastic operator
+    /// on the reference mesh) or `incremental` (the operator re-assembled on the
+    /// current mesh whenever a cell has lost `mesh_rebase_quality` of its shape;
+    /// docs/coupling.md).
+    #[serde(default = "default_mesh_motion")]
+    pub mesh_motion: String,
+    /// Stiffening exponent chi of the mesh motion (cell stiffness `(A_mean/A)^chi`).
+    #[serde(default = "default_mesh_stiffening")]
+    pub mesh_stiffening: f64,
+    /// Relative cell quality below which the incremental motion is rebased.
+    #[serde(default = "default_mesh_rebase_quality")]
+    pub mesh_rebase_quality: f64,
+}
+
+fn default_mesh_motion() -> String {
+    "reference".into()
+}
+
+fn default_mesh_stiffening() -> f64 {
+    0.0
+}
+
+fn default_mesh_rebase_quality() -> f64 {
+    0.7
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -574,6 +598,27 @@ impl Case {
             "time.predictor",
             &self.time.predictor,
             &["previous", "linear"],
+        );
+        c.one_of(
+            "flow.mesh_motion",
+            &self.flow.mesh_motion,
+            &["reference", "incremental"],
+        );
+        c.range(
+            "flow.mesh_stiffening",
+            self.flow.mesh_stiffening,
+            0.0,
+            3.0,
+            false,
+            "",
+        );
+        c.range(
+            "flow.mesh_rebase_quality",
+            self.flow.mesh_rebase_quality,
+            0.0,
+            0.999,
+            true,
+            "",
         );
         c.one_of(
             "boundary.closure_seal",

@@ -34,6 +34,10 @@ fn rows2(obj: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Vec<[f64; 2]>
 /// is factored once; each motion is one back-substitution. A motion that would bring
 /// any cell's quality (min of area / reference area and, for quads, corner Jacobian /
 /// area) below ``min_quality`` raises ``MeshError`` and moves nothing.
+///
+/// For large motions, ``rebase(x)`` (or ``rebase_if_distorted(x)`` with
+/// ``rebase_quality > 0``) re-assembles the pseudo-solid on a deformed configuration
+/// ``x``, usually the last accepted mesh; later motions are linearized about it.
 #[pyclass(name = "MeshMotion", module = "voxrs._core")]
 pub struct PyMeshMotion {
     inner: MeshMotion,
@@ -43,7 +47,7 @@ pub struct PyMeshMotion {
 #[pymethods]
 impl PyMeshMotion {
     #[new]
-    #[pyo3(signature = (mesh, constrained_nodes=None, stiffening_exponent=0.0, poisson_ratio=0.3, min_quality=0.02))]
+    #[pyo3(signature = (mesh, constrained_nodes=None, stiffening_exponent=0.0, poisson_ratio=0.3, min_quality=0.02, rebase_quality=0.0))]
     fn new(
         py: Python<'_>,
         mesh: &PyMesh,
@@ -51,6 +55,7 @@ impl PyMeshMotion {
         #[pyo3(from_py_with = crate::convert::real)] stiffening_exponent: f64,
         #[pyo3(from_py_with = crate::convert::real)] poisson_ratio: f64,
         #[pyo3(from_py_with = crate::convert::real)] min_quality: f64,
+        #[pyo3(from_py_with = crate::convert::real)] rebase_quality: f64,
     ) -> PyResult<Self> {
         let nodes = match constrained_nodes {
             Some(obj) => {
@@ -79,6 +84,7 @@ impl PyMeshMotion {
             stiffening_exponent,
             poisson_ratio,
             min_quality,
+            rebase_quality,
         };
         let mesh = mesh.inner.clone();
         let n_nodes = mesh.n_nodes();
@@ -115,6 +121,34 @@ impl PyMeshMotion {
         })?;
         let flat: Vec<f64> = pos.iter().flat_map(|p| [p[0], p[1]]).collect();
         PyArray1::from_vec(py, flat).reshape([self.n_nodes, 2])
+    }
+
+    /// Makes the node positions ``x`` (n_nodes, 2) the base of later motions (the
+    /// pseudo-solid is assembled and factored on them). Raises ``MeshError`` if a
+    /// cell of ``x`` is inverted.
+    fn rebase(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<()> {
+        let x = rows2(x, "MeshMotion.rebase: x", self.n_nodes)?;
+        let inner = &mut self.inner;
+        interruptible(py, "MeshMotion.rebase", move || {
+            inner.rebase(&x).map_err(flow_err)
+        })
+    }
+
+    /// Rebases onto ``x`` if some cell there has lost more than ``rebase_quality`` of
+    /// its base area or shape (never when ``rebase_quality`` is 0); returns whether
+    /// it did.
+    fn rebase_if_distorted(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let x = rows2(x, "MeshMotion.rebase_if_distorted: x", self.n_nodes)?;
+        let inner = &mut self.inner;
+        interruptible(py, "MeshMotion.rebase_if_distorted", move || {
+            inner.rebase_if_distorted(&x).map_err(flow_err)
+        })
+    }
+
+    /// How many times the motion was rebased.
+    #[getter]
+    fn rebases(&self) -> usize {
+        self.inner.rebases()
     }
 
     /// ``(cell, quality)`` of the worst cell at node positions ``x`` (n_nodes, 2).

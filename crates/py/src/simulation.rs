@@ -300,6 +300,12 @@ impl PySimulation {
     fn seal(&self) -> &'static str {
         self.inner.options().seal.name()
     }
+    /// How many times the air mesh motion was re-linearized about the current mesh
+    /// (`[flow] mesh_motion = "incremental"`; 0 for the reference motion).
+    #[getter]
+    fn mesh_rebases(&self) -> usize {
+        self.inner.simulation().mesh_motion().rebases()
+    }
     /// Speed of sound [m/s].
     #[getter]
     fn sound_speed_m_s(&self) -> f64 {
