@@ -117,3 +117,20 @@ def test_rebasing_on_the_moved_mesh_follows_a_turn_the_reference_refuses():
         motion.rebase(-np.asarray(mesh.nodes)[:, ::-1])
     with pytest.raises(voxrs.InputError, match="rebase_quality"):
         voxrs.MeshMotion(mesh, rebase_quality=1.5)
+
+
+def test_a_rebased_motion_returns_to_the_reference_operator():
+    # Turned to 140 degrees and back in 4-degree steps (the reference operator, chi =
+    # 1, is refused at 100): rebased on the way out, back on the reference operator on
+    # the way back, so the mesh returns exactly (a rebased motion alone depends on its
+    # path).
+    mesh = annulus()
+    x0 = np.asarray(mesh.nodes)
+    motion = voxrs.MeshMotion(mesh, stiffening_exponent=1.0, rebase_quality=0.7)
+    x, changes = x0, 0
+    for deg in list(range(4, 141, 4)) + list(range(136, -1, -4)):
+        # A motion refused on the way is retried rebased onto the last mesh.
+        x = motion.positions(turned(mesh, np.radians(deg)), last=x)
+        changes += motion.rebase_if_distorted(x)
+    assert motion.rebases >= 1 and changes >= 2
+    assert np.array_equal(x, x0)

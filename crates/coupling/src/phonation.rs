@@ -80,7 +80,8 @@ impl PhonationOptions {
 }
 
 /// The air mesh motion the case asks for (`[flow] mesh_motion`, `mesh_stiffening`,
-/// `mesh_rebase_quality`; docs/coupling.md).
+/// `mesh_rebase_quality`;
+/// docs/coupling.md).
 pub fn mesh_motion_options(case: &Case) -> MeshMotionOptions {
     let incremental = case.flow.mesh_motion == "incremental";
     MeshMotionOptions {

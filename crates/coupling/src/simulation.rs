@@ -25,7 +25,6 @@ use crate::interface::InterfaceMap;
 use std::time::Instant;
 use voxrs_fem::solid::HhtIntegrator;
 use voxrs_fem::stateio::{StateReader, StateWriter};
-use voxrs_flow::error::FlowError;
 use voxrs_flow::mesh_motion::MeshMotion;
 use voxrs_flow::solver::FlowSolver;
 
@@ -600,16 +599,7 @@ impl Simulation {
     /// linearized about the mesh at t_n, `x_n` (if that is not already the base).
     fn fluid_mesh_at(&mut self, u_solid: &[f64], x_n: &[[f64; 2]]) -> Result<Vec<[f64; 2]>> {
         self.prescribe_fluid_boundary(u_solid);
-        match self.motion.positions(&self.u_fluid) {
-            Err(FlowError::MeshQuality { .. })
-                if self.motion.options().rebase_quality > 0.0
-                    && self.motion.base() != Some(x_n) =>
-            {
-                self.motion.rebase(x_n)?;
-                Ok(self.motion.positions(&self.u_fluid)?)
-            }
-            r => Ok(r?),
-        }
+        Ok(self.motion.positions_or_rebase(&self.u_fluid, x_n)?)
     }
 
     /// The displacement of the fluid's constrained nodes (`u_fluid`) for the solid

@@ -105,7 +105,20 @@ pub fn cell_quality(kind: CellKind, corners: &[[f64; 2]], reference_area: f64) -
     }
 }
 
-/// The pseudo-elastic mesh motion, factored once per base configuration.
+/// The pseudo-solid assembled and factored on one configuration.
+struct Operator {
+    /// The configuration (`None`: the reference mesh).
+    x: Option<Vec<[f64; 2]>>,
+    /// The unreduced matrix (for the lifting) and the factors of the reduced one.
+    stiffness: Vec<f64>,
+    chol: SparseCholesky,
+    /// Area and shape factor of every cell on the configuration.
+    areas: Vec<f64>,
+    shapes: Vec<f64>,
+}
+
+/// The pseudo-elastic mesh motion: the operator on the reference mesh, factored
+/// once, and (after a rebase) one on a deformed configuration.
 pub struct MeshMotion {
     mesh: Arc<Mesh>,
     opts: MeshMotionOptions,
@@ -113,16 +126,11 @@ pub struct MeshMotion {
     asm: Assembler,
     degree: usize,
     mean_area: f64,
-    stiffness: Vec<f64>,
     dirichlet: DirichletBc,
-    chol: SparseCholesky,
     pattern: Arc<voxrs_fem::SparsityPattern>,
     reference_areas: Vec<f64>,
-    /// The configuration the operator is assembled on (`None`: the reference mesh).
-    base: Option<Vec<[f64; 2]>>,
-    /// Area and shape factor of every cell on the base configuration.
-    base_areas: Vec<f64>,
-    base_shapes: Vec<f64>,
+    reference: Operator,
+    rebased: Option<Operator>,
     rebases: usize,
 }
 
@@ -144,6 +152,82 @@ fn shape_factor(kind: CellKind, corners: &[[f64; 2]]) -> f64 {
             }
             cmin / area
         }
+    }
+}
+
+impl Operator {
+    /// Assembles the pseudo-solid on the configuration `x` (cell stiffness from its
+    /// areas there), factors it and records `x`'s cell areas and shapes.
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        m: &Mesh,
+        asm: &mut Assembler,
+        pattern: &Arc<voxrs_fem::SparsityPattern>,
+        dirichlet: &DirichletBc,
+        degree: usize,
+        a0: f64,
+        opts: &MeshMotionOptions,
+        x: &[[f64; 2]],
+        keep: Option<Vec<[f64; 2]>>,
+    ) -> Result<Operator> {
+        let (chi, nu) = (opts.stiffening_exponent, opts.poisson_ratio);
+        let mut values = vec![0.0; pattern.nnz()];
+        asm.assemble(
+            Some(&mut values),
+            None,
+            || (CellValues::new(degree), Vec::with_capacity(4)),
+            |(cv, buf): &mut (CellValues, Vec<[f64; 2]>), local| {
+                let e = local.element;
+                buf.clear();
+                buf.extend(m.cell(e).iter().map(|&i| x[i]));
+                cv.reinit(m.cell_kind(e), buf)?;
+                let area: f64 = (0..cv.n_points()).map(|q| cv.jxw(q)).sum();
+                let young = (a0 / area).powf(chi);
+                let lambda = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+                let mu = young / (2.0 * (1.0 + nu));
+                let nn = buf.len();
+                for q in 0..cv.n_points() {
+                    let g = cv.gradients(q);
+                    let dx = cv.jxw(q);
+                    for a in 0..nn {
+                        for b in 0..nn {
+                            for i in 0..2 {
+                                for j in 0..2 {
+                                    // lambda div div + mu (grad + grad^T)
+                                    let mut k = lambda * g[a][i] * g[b][j] + mu * g[a][j] * g[b][i];
+                                    if i == j {
+                                        k += mu * (g[a][0] * g[b][0] + g[a][1] * g[b][1]);
+                                    }
+                                    local.add(2 * a + i, 2 * b + j, k * dx);
+                                }
+                            }
+                        }
+                    }
+                }
+                Ok(())
+            },
+        )
+        .map_err(FlowError::Fem)?;
+        let stiffness = values.clone();
+        dirichlet.apply(pattern, &mut values, None, None);
+        let mut chol = SparseCholesky::new(pattern.clone()).map_err(FlowError::Fem)?;
+        chol.factorize(&values).map_err(FlowError::Fem)?;
+        let mut buf = Vec::with_capacity(9);
+        let (mut areas, mut shapes) = (Vec::new(), Vec::new());
+        for c in 0..m.n_cells() {
+            buf.clear();
+            buf.extend(m.cell(c).iter().map(|&i| x[i]));
+            let k = m.cell_kind(c);
+            areas.push(signed_area(&buf[..k.n_corners().min(buf.len())]));
+            shapes.push(shape_factor(k, &buf));
+        }
+        Ok(Operator {
+            x: keep,
+            stiffness,
+            chol,
+            areas,
+            shapes,
+        })
     }
 }
 
@@ -213,12 +297,14 @@ impl MeshMotion {
         };
         let dofs: Vec<usize> = nodes.iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
         let dirichlet = DirichletBc::new(&pattern, &dofs).map_err(FlowError::Fem)?;
-        let chol = SparseCholesky::new(pattern.clone()).map_err(FlowError::Fem)?;
         let reference_areas: Vec<f64> = (0..mesh.n_cells()).map(|c| mesh.cell_area(c)).collect();
         let mean_area = mesh.area() / mesh.n_cells() as f64;
-        let mut motion = MeshMotion {
-            base_areas: reference_areas.clone(),
-            base_shapes: Vec::new(),
+        let x0: Vec<[f64; 2]> = (0..mesh.n_nodes()).map(|i| mesh.node(i)).collect();
+        let mut asm = asm;
+        let reference = Operator::build(
+            &mesh, &mut asm, &pattern, &dirichlet, degree, mean_area, &opts, &x0, None,
+        )?;
+        Ok(MeshMotion {
             reference_areas,
             mesh,
             opts,
@@ -226,80 +312,12 @@ impl MeshMotion {
             asm,
             degree,
             mean_area,
-            stiffness: Vec::new(),
             dirichlet,
-            chol,
             pattern,
-            base: None,
+            reference,
+            rebased: None,
             rebases: 0,
-        };
-        let x0: Vec<[f64; 2]> = (0..motion.mesh.n_nodes())
-            .map(|i| motion.mesh.node(i))
-            .collect();
-        motion.factor_on(&x0)?;
-        Ok(motion)
-    }
-
-    /// Assembles the pseudo-solid on the configuration `x` (cell stiffness from its
-    /// areas there), factors it and records `x`'s cell areas and shapes as the base.
-    fn factor_on(&mut self, x: &[[f64; 2]]) -> Result<()> {
-        let (chi, nu) = (self.opts.stiffening_exponent, self.opts.poisson_ratio);
-        let (m, a0, degree) = (&self.mesh, self.mean_area, self.degree);
-        let mut values = vec![0.0; self.pattern.nnz()];
-        self.asm
-            .assemble(
-                Some(&mut values),
-                None,
-                || (CellValues::new(degree), Vec::with_capacity(4)),
-                |(cv, buf): &mut (CellValues, Vec<[f64; 2]>), local| {
-                    let e = local.element;
-                    buf.clear();
-                    buf.extend(m.cell(e).iter().map(|&i| x[i]));
-                    cv.reinit(m.cell_kind(e), buf)?;
-                    let area: f64 = (0..cv.n_points()).map(|q| cv.jxw(q)).sum();
-                    let young = (a0 / area).powf(chi);
-                    let lambda = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
-                    let mu = young / (2.0 * (1.0 + nu));
-                    let nn = buf.len();
-                    for q in 0..cv.n_points() {
-                        let g = cv.gradients(q);
-                        let dx = cv.jxw(q);
-                        for a in 0..nn {
-                            for b in 0..nn {
-                                for i in 0..2 {
-                                    for j in 0..2 {
-                                        // lambda div div + mu (grad + grad^T)
-                                        let mut k =
-                                            lambda * g[a][i] * g[b][j] + mu * g[a][j] * g[b][i];
-                                        if i == j {
-                                            k += mu * (g[a][0] * g[b][0] + g[a][1] * g[b][1]);
-                                        }
-                                        local.add(2 * a + i, 2 * b + j, k * dx);
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    Ok(())
-                },
-            )
-            .map_err(FlowError::Fem)?;
-        let stiffness = values.clone();
-        self.dirichlet.apply(&self.pattern, &mut values, None, None);
-        self.chol.factorize(&values).map_err(FlowError::Fem)?;
-        self.stiffness = stiffness;
-        let mut buf = Vec::with_capacity(9);
-        let (mut areas, mut shapes) = (Vec::new(), Vec::new());
-        for c in 0..m.n_cells() {
-            buf.clear();
-            buf.extend(m.cell(c).iter().map(|&i| x[i]));
-            let k = m.cell_kind(c);
-            areas.push(signed_area(&buf[..k.n_corners().min(buf.len())]));
-            shapes.push(shape_factor(k, &buf));
-        }
-        self.base_areas = areas;
-        self.base_shapes = shapes;
-        Ok(())
+        })
     }
 
     /// Makes the configuration `x` (positions of every node, for example the mesh of
@@ -334,29 +352,35 @@ impl MeshMotion {
                 limit: 0.0,
             });
         }
-        let saved = (
-            std::mem::take(&mut self.stiffness),
-            std::mem::take(&mut self.base_areas),
-            std::mem::take(&mut self.base_shapes),
-        );
-        if let Err(e) = self.factor_on(x) {
-            // Back to the previous base (its factorization is recomputed from it).
-            self.stiffness = saved.0;
-            self.base_areas = saved.1;
-            self.base_shapes = saved.2;
-            let mut v = self.stiffness.clone();
-            self.dirichlet.apply(&self.pattern, &mut v, None, None);
-            self.chol.factorize(&v).map_err(FlowError::Fem)?;
-            return Err(e);
-        }
-        self.base = Some(x.to_vec());
+        self.rebased = Some(Operator::build(
+            &self.mesh,
+            &mut self.asm,
+            &self.pattern,
+            &self.dirichlet,
+            self.degree,
+            self.mean_area,
+            &self.opts,
+            x,
+            Some(x.to_vec()),
+        )?);
         self.rebases += 1;
         Ok(())
     }
 
+    /// Goes back to the operator on the reference mesh (no factorization): later
+    /// motions are again a function of the boundary displacement alone.
+    pub fn return_to_reference(&mut self) {
+        self.rebased = None;
+    }
+
+    /// The operator motions are taken with.
+    fn operator(&self) -> &Operator {
+        self.rebased.as_ref().unwrap_or(&self.reference)
+    }
+
     /// The base configuration, `None` while it is the reference mesh.
     pub fn base(&self) -> Option<&[[f64; 2]]> {
-        self.base.as_deref()
+        self.rebased.as_ref().and_then(|o| o.x.as_deref())
     }
 
     /// How many times the motion was rebased.
@@ -378,6 +402,11 @@ impl MeshMotion {
     /// its relative quality `min(A / A_base, s / s_base)` (1 for cells that only
     /// translate or rotate; `s` the shape factor of the module docs).
     pub fn worst_relative_cell(&self, x: &[[f64; 2]]) -> (usize, f64) {
+        self.relative_quality(self.operator(), x)
+    }
+
+    /// The worst cell of `x` relative to the configuration of `op`.
+    fn relative_quality(&self, op: &Operator, x: &[[f64; 2]]) -> (usize, f64) {
         let mut worst = (0, f64::INFINITY);
         let mut buf = Vec::with_capacity(9);
         for c in 0..self.mesh.n_cells() {
@@ -385,7 +414,7 @@ impl MeshMotion {
             buf.extend(self.mesh.cell(c).iter().map(|&i| x[i]));
             let k = self.mesh.cell_kind(c);
             let area = signed_area(&buf[..k.n_corners().min(buf.len())]);
-            let q = (area / self.base_areas[c]).min(shape_factor(k, &buf) / self.base_shapes[c]);
+            let q = (area / op.areas[c]).min(shape_factor(k, &buf) / op.shapes[c]);
             if q < worst.1 || q.is_nan() {
                 worst = (c, q);
             }
@@ -393,12 +422,35 @@ impl MeshMotion {
         worst
     }
 
-    /// Rebases onto `x` (see [`MeshMotion::rebase`]) if rebasing is enabled
-    /// (`rebase_quality > 0`) and some cell of `x` has lost more than that fraction
-    /// of its base area or shape; returns whether it did.
+    /// Chooses the operator for the motions from the mesh `x` (the last accepted
+    /// one), if rebasing is enabled (`rebase_quality > 0`); returns whether it
+    /// changed. Rebases onto `x` once some cell there has lost more than
+    /// `rebase_quality` of its base area or shape. Rebased, it first checks whether
+    /// the reference operator would do again: if its motion of `x`'s boundary
+    /// displacement keeps every cell within `(1 + rebase_quality) / 2` of its
+    /// reference area and shape, the motion goes back to it, so that a rebased
+    /// motion does not drift over many cycles (a rebased motion depends on its path,
+    /// the reference one only on the boundary).
     pub fn rebase_if_distorted(&mut self, x: &[[f64; 2]]) -> Result<bool> {
         if self.opts.rebase_quality <= 0.0 || x.len() != self.mesh.n_nodes() {
             return Ok(false);
+        }
+        if self.rebased.is_some() {
+            let u: Vec<[f64; 2]> = (0..self.mesh.n_nodes())
+                .map(|i| {
+                    let r = self.mesh.node(i);
+                    [x[i][0] - r[0], x[i][1] - r[1]]
+                })
+                .collect();
+            let back = self.solve(true, &u)?;
+            let ok = self.worst_cell(&back).1 >= self.opts.min_quality;
+            if ok
+                && self.relative_quality(&self.reference, &back).1
+                    >= 0.5 * (1.0 + self.opts.rebase_quality)
+            {
+                self.return_to_reference();
+                return Ok(true);
+            }
         }
         if self.worst_relative_cell(x).1 >= self.opts.rebase_quality {
             return Ok(false);
@@ -422,8 +474,8 @@ impl MeshMotion {
             Err(e @ FlowError::MeshQuality { .. }) => e,
             r => return r,
         };
-        let start: Vec<[f64; 2]> = match &self.base {
-            Some(b) => b.clone(),
+        let start: Vec<[f64; 2]> = match self.base() {
+            Some(b) => b.to_vec(),
             None => (0..self.mesh.n_nodes())
                 .map(|i| self.mesh.node(i))
                 .collect(),
@@ -480,10 +532,30 @@ impl MeshMotion {
                 allowed: format!("one per mesh node ({n})"),
             });
         }
-        // The prescribed displacement from the base configuration.
+        let pos = self.solve(false, u_boundary)?;
+        let (cell, q) = self.worst_cell(&pos);
+        if q < self.opts.min_quality {
+            return Err(FlowError::MeshQuality {
+                cell,
+                quality: q,
+                limit: self.opts.min_quality,
+            });
+        }
+        Ok(pos)
+    }
+
+    /// Positions for `u_boundary` by the reference operator (`reference`) or the one
+    /// motions are taken with, unchecked.
+    fn solve(&mut self, reference: bool, u_boundary: &[[f64; 2]]) -> Result<Vec<[f64; 2]>> {
+        let op = match &mut self.rebased {
+            Some(o) if !reference => o,
+            _ => &mut self.reference,
+        };
+        let n = self.mesh.n_nodes();
+        // The prescribed displacement from the operator's configuration.
         let mut g = vec![0.0; 2 * n];
         for &c in &self.constrained_nodes {
-            let d = match &self.base {
+            let d = match &op.x {
                 None => u_boundary[c],
                 Some(b) => {
                     let x = self.mesh.node(c);
@@ -498,36 +570,46 @@ impl MeshMotion {
         }
         // Lifting: b_f = -K_fc g, b_c = d_c g_c (d_c = diagonal kept by DirichletBc).
         let mut kg = vec![0.0; 2 * n];
-        voxrs_fem::sparse::mul_vec(&self.pattern, &self.stiffness, &g, &mut kg);
+        voxrs_fem::sparse::mul_vec(&self.pattern, &op.stiffness, &g, &mut kg);
         let mut rhs: Vec<f64> = kg.iter().map(|v| -v).collect();
         let (cp, ri) = (self.pattern.col_ptr(), self.pattern.row_idx());
         for &d in self.dirichlet.dofs() {
             let diag = (cp[d]..cp[d + 1])
                 .find(|&p| ri[p] == d)
-                .map(|p| self.stiffness[p].abs())
+                .map(|p| op.stiffness[p].abs())
                 .unwrap_or(1.0);
             let diag = if diag != 0.0 { diag } else { 1.0 };
             rhs[d] = diag * g[d];
         }
-        self.chol.solve_in_place(&mut rhs).map_err(FlowError::Fem)?;
-        let pos: Vec<[f64; 2]> = (0..n)
+        op.chol.solve_in_place(&mut rhs).map_err(FlowError::Fem)?;
+        Ok((0..n)
             .map(|i| {
-                let x = match &self.base {
+                let x = match &op.x {
                     None => self.mesh.node(i),
                     Some(b) => b[i],
                 };
                 [x[0] + rhs[2 * i], x[1] + rhs[2 * i + 1]]
             })
-            .collect();
-        let (cell, q) = self.worst_cell(&pos);
-        if q < self.opts.min_quality {
-            return Err(FlowError::MeshQuality {
-                cell,
-                quality: q,
-                limit: self.opts.min_quality,
-            });
+            .collect())
+    }
+
+    /// Positions for `u_boundary` as [`MeshMotion::positions`]; if that is refused for
+    /// its quality and rebasing is enabled, the motion is rebased onto `x_last` (the
+    /// last accepted mesh, unless it is the base already) and tried once more.
+    pub fn positions_or_rebase(
+        &mut self,
+        u_boundary: &[[f64; 2]],
+        x_last: &[[f64; 2]],
+    ) -> Result<Vec<[f64; 2]>> {
+        match self.positions(u_boundary) {
+            Err(FlowError::MeshQuality { .. })
+                if self.opts.rebase_quality > 0.0 && self.base() != Some(x_last) =>
+            {
+                self.rebase(x_last)?;
+                self.positions(u_boundary)
+            }
+            r => r,
         }
-        Ok(pos)
     }
 
     /// The cell of lowest quality at positions `x`, and its quality.

@@ -279,3 +279,48 @@ fn a_first_mesh_far_from_the_reference_is_reached_in_increments() {
         Err(FlowError::MeshQuality { .. })
     ));
 }
+
+#[test]
+fn a_rebased_motion_returns_to_the_reference_and_leaves_no_drift() {
+    // The inner ring turned to 100 degrees and back to 0 in 2-degree steps, three
+    // times. A rebased motion depends on its path: without the way back to the
+    // reference operator the interior had drifted by 0.103 (a tenth of the outer
+    // radius) at the end (measured before the return was added). Rebased on the way
+    // out and back on the reference operator on the way back, the mesh returns
+    // exactly to the reference.
+    let mesh = annulus();
+    let deg = std::f64::consts::PI / 180.0;
+    let path: Vec<f64> = (0..3)
+        .flat_map(|_| (1..=50).chain((0..50).rev()).map(|k| 2.0 * k as f64))
+        .collect();
+    let opts = MeshMotionOptions {
+        stiffening_exponent: 1.0,
+        rebase_quality: 0.7,
+        ..Default::default()
+    };
+    let mut mm = MeshMotion::new(mesh.clone(), opts, None).unwrap();
+    let (mut x, mut worst, mut changes) = (mesh.nodes().to_vec(), 1.0f64, 0);
+    for &a in &path {
+        x = mm.positions_or_rebase(&turned(&mesh, a * deg), &x).unwrap();
+        worst = worst.min(mm.worst_cell(&x).1);
+        changes += usize::from(mm.rebase_if_distorted(&x).unwrap());
+    }
+    let drift = x
+        .iter()
+        .zip(mesh.nodes())
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .fold(0.0, f64::max);
+    println!(
+        "drift {drift:.3e}, worst quality {worst:.3}, {} rebases, {changes} operator changes",
+        mm.rebases()
+    );
+    assert!(mm.base().is_none());
+    assert_eq!(drift, 0.0);
+    assert!(worst > 0.05, "{worst}");
+    // Out and back three times: rebased and returned at least once each way.
+    assert!(
+        mm.rebases() >= 3 && changes >= 6,
+        "{} {changes}",
+        mm.rebases()
+    );
+}

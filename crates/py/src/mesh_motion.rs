@@ -108,16 +108,28 @@ impl PyMeshMotion {
 
     /// Node positions [m], shape (n_nodes, 2), for the displacements ``u`` [m] of shape
     /// (n_nodes, 2) (only the rows of the constrained nodes are read). Raises
-    /// ``MeshError`` if a cell would fall below ``min_quality``.
+    /// ``MeshError`` if a cell would fall below ``min_quality``. With ``last`` (the
+    /// last accepted positions) and rebasing enabled, a refused motion is tried once
+    /// more rebased onto ``last``.
+    #[pyo3(signature = (u, last=None))]
     fn positions<'py>(
         &mut self,
         py: Python<'py>,
         u: &Bound<'py, PyAny>,
+        last: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let u = rows2(u, "MeshMotion.positions: u", self.n_nodes)?;
+        let last = match last {
+            Some(x) => Some(rows2(x, "MeshMotion.positions: last", self.n_nodes)?),
+            None => None,
+        };
         let inner = &mut self.inner;
         let pos = interruptible(py, "MeshMotion.positions", move || {
-            inner.positions(&u).map_err(flow_err)
+            match &last {
+                Some(x) => inner.positions_or_rebase(&u, x),
+                None => inner.positions(&u),
+            }
+            .map_err(flow_err)
         })?;
         let flat: Vec<f64> = pos.iter().flat_map(|p| [p[0], p[1]]).collect();
         PyArray1::from_vec(py, flat).reshape([self.n_nodes, 2])
@@ -134,9 +146,11 @@ impl PyMeshMotion {
         })
     }
 
-    /// Rebases onto ``x`` if some cell there has lost more than ``rebase_quality`` of
-    /// its base area or shape (never when ``rebase_quality`` is 0); returns whether
-    /// it did.
+    /// Chooses the operator from the accepted mesh ``x`` (never when
+    /// ``rebase_quality`` is 0): rebases onto ``x`` once a cell has lost more than
+    /// ``rebase_quality`` of its base area or shape, and goes back to the reference
+    /// operator once its motion keeps every cell within ``(1 + rebase_quality) / 2``
+    /// of the reference (no drift over cycles). Returns whether the operator changed.
     fn rebase_if_distorted(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<bool> {
         let x = rows2(x, "MeshMotion.rebase_if_distorted: x", self.n_nodes)?;
         let inner = &mut self.inner;
