@@ -266,10 +266,14 @@ def details(out):
     return lines
 
 
-# The phonating case's earlier 0.2 s runs with the explicit (staggered) coupling, kept for
-# the comparison with the case's implicit coupling.
+# The phonating case's 0.2 s runs with the explicit (staggered) coupling, kept for the
+# comparison with the case's implicit coupling: the paper's scheme (the structure's
+# previous position for the air's mesh) and the linear predictor (u + dt v).
 EXPLICIT_RECORDS = {
-    m: os.path.join(RESULTS, f"phonating_explicit_{m}.npz")
+    m: [
+        ("explicit", os.path.join(RESULTS, f"phonating_explicit_{m}.npz")),
+        ("explicit, linear predictor", os.path.join(RESULTS, f"phonating_explicit-linear_{m}.npz")),
+    ]
     for m in ("incompressible", "compressible")
 }
 
@@ -287,22 +291,42 @@ def coupling_comparison(implicit_runs):
         "| air | coupling | simulated [s] | f0 [Hz] | Wg_max [mm] | OQ | cycles with contact | largest Mach |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    for model, path in EXPLICIT_RECORDS.items():
-        rows = []
-        if os.path.exists(path):
-            rows.append(("explicit", voxrs.load_result(path)))
+    against = []
+    for model, records in EXPLICIT_RECORDS.items():
+        rows = [(name, voxrs.load_result(p)) for name, p in records if os.path.exists(p)]
         if model in implicit_runs:
             rows.append(("implicit", implicit_runs[model]))
+        found = {}
         for name, res in rows:
             m, _ = metrics_of(res)
             m = m or {}
+            found[name] = (m, res)
             n, nc, _ = cycles_with_contact(res.record)
             lines.append(
                 f"| {model} | {name} | {res.duration_s:.3f} | {fmt(m.get('f0_hz'))} | "
                 f"{fmt(m.get('wg_max_mm'))} | {fmt(m.get('oq'))} | {nc} of {n} | "
                 f"{float(res.record['mach'].max()):.3f} |"
             )
-    return lines + [""]
+        lin, imp = found.get("explicit, linear predictor"), found.get("implicit")
+        if lin and imp and lin[1].duration_s >= imp[1].duration_s - 1e-9:
+            d = {
+                k: 100 * (lin[0][k] - imp[0][k]) / imp[0][k]
+                for k in ("f0_hz", "wg_max_mm")
+                if lin[0].get(k) and imp[0].get(k)
+            }
+            wall = [r.meta.get("wall_s") for _, r in (lin, imp)]
+            text = f"{model}: f0 {d.get('f0_hz', float('nan')):+.1f}%, Wg_max {d.get('wg_max_mm', float('nan')):+.1f}%"
+            if all(isinstance(w, (int, float)) for w in wall):
+                text += f" (wall time {wall[0]:.0f} s against {wall[1]:.0f} s)"
+            against.append(text)
+    lines.append("")
+    if against:
+        lines += [
+            "The explicit scheme with the linear predictor against the implicit scheme over the same",
+            "0.2 s: " + "; ".join(against) + ".",
+            "",
+        ]
+    return lines
 
 
 SOUND = os.path.join(RESULTS, "sound_analysis.json")

@@ -77,6 +77,18 @@ fn signed_area(corners: &[[f64; 2]]) -> f64 {
     0.5 * a2
 }
 
+/// The smallest corner Jacobian `(x_{i+1}-x_i) x (x_{i-1}-x_i)` of a quad's corners.
+fn min_corner_jacobian(corners: &[[f64; 2]]) -> f64 {
+    (0..4)
+        .map(|i| {
+            let p = corners[i];
+            let a = corners[(i + 1) % 4];
+            let b = corners[(i + 3) % 4];
+            (a[0] - p[0]) * (b[1] - p[1]) - (a[1] - p[1]) * (b[0] - p[0])
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Quality of a cell with `corners` whose reference area is `reference_area` (see the
 /// module documentation). Quadratic cells: the quality of their corner polygon
 /// (`corners` may hold all the cell's nodes; only the corners are read); a folded
@@ -88,14 +100,7 @@ pub fn cell_quality(kind: CellKind, corners: &[[f64; 2]], reference_area: f64) -
     match kind.linear() {
         CellKind::Tri3 | CellKind::Tri6 => ratio,
         CellKind::Quad4 | CellKind::Quad9 => {
-            let mut cmin = f64::INFINITY;
-            for i in 0..4 {
-                let p = corners[i];
-                let a = corners[(i + 1) % 4];
-                let b = corners[(i + 3) % 4];
-                let c = (a[0] - p[0]) * (b[1] - p[1]) - (a[1] - p[1]) * (b[0] - p[0]);
-                cmin = cmin.min(c);
-            }
+            let cmin = min_corner_jacobian(corners);
             if area <= 0.0 {
                 ratio.min(cmin / reference_area)
             } else {
@@ -142,14 +147,7 @@ fn shape_factor(kind: CellKind, corners: &[[f64; 2]]) -> f64 {
         CellKind::Tri3 | CellKind::Tri6 => 1.0,
         CellKind::Quad4 | CellKind::Quad9 => {
             let area = signed_area(corners);
-            let mut cmin = f64::INFINITY;
-            for i in 0..4 {
-                let p = corners[i];
-                let a = corners[(i + 1) % 4];
-                let b = corners[(i + 3) % 4];
-                let c = (a[0] - p[0]) * (b[1] - p[1]) - (a[1] - p[1]) * (b[0] - p[0]);
-                cmin = cmin.min(c);
-            }
+            let cmin = min_corner_jacobian(corners);
             cmin / area
         }
     }
