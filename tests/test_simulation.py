@@ -220,3 +220,27 @@ def test_phonating_case_opens_and_lets_the_air_through():
     assert r["glottal_width_m"].max() > 0.05e-3
     assert r["flow_rate_m2_s"].max() > 1e-3
     assert np.all(r["worst_cell_quality"] > 0.1)
+
+
+def test_incremental_mesh_motion_from_the_case():
+    # The phonating case with the incremental air-mesh motion, rebased whenever a
+    # cell has lost 0.5% of its shape: rebases happen, are counted in the result's
+    # meta, and the run's glottal width follows the reference motion's closely
+    # (the interior nodes differ, the boundary does not).
+    from voxrs.case import with_overrides
+
+    base = voxrs.load_case(os.path.join(ROOT, "cases", "vowel_i_phonating.toml"))
+    case = with_overrides(base, ["flow.mesh_motion=incremental", "flow.mesh_rebase_quality=0.995"])
+    kw = dict(flow="incompressible", coupling="explicit", predictor="linear")
+    inc = voxrs.Simulation(case, **kw)
+    ref = voxrs.Simulation(base, **kw)
+    assert ref.mesh_rebases == 0
+    inc.step(6)
+    ref.step(6)
+    assert inc.mesh_rebases >= 2
+    assert ref.mesh_rebases == 0
+    assert inc.result().meta["mesh_rebases"] == inc.mesh_rebases
+    w_inc, w_ref = inc.history()["glottal_width_m"], ref.history()["glottal_width_m"]
+    assert np.allclose(w_inc, w_ref, rtol=0, atol=1e-3 * np.abs(w_ref).max() + 1e-12)
+    with pytest.raises(voxrs.CaseError, match="flow.mesh_motion"):
+        with_overrides(base, ["flow.mesh_motion=bogus"])

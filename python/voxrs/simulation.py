@@ -362,6 +362,7 @@ class Simulation(_LevelQueries):
             "wall_s": wall_s,
             "steps": self.steps,
             "preadduction": self.preadduction(),
+            "mesh_rebases": self.mesh_rebases,
             "version": _core.__version__,
             "commit": getattr(_core, "__commit__", "unknown"),
             "probe_names": list(self._sim.probe_names),
