@@ -39,6 +39,11 @@ pub struct ClosureOptions {
     pub viscosity_pa_s: f64,
     /// [`Seal::Valve`]: the smallest gap its drag uses, as a fraction of `min_gap_m`.
     pub valve_floor: f64,
+    /// Keep every glottal row straight: its inner nodes get the displacement
+    /// interpolated linearly (by their reference x) between its two end nodes, so
+    /// that the mesh motion needs to constrain them (see [`GlottalClosure::row_nodes`]).
+    /// Off, the inner nodes are left to the mesh motion.
+    pub straight_rows: bool,
 }
 
 /// Which rows of a run of rows below the minimal gap stop the flow.
@@ -96,6 +101,7 @@ impl Default for ClosureOptions {
             seal: Seal::Downstream,
             viscosity_pa_s: 1.81351e-5,
             valve_floor: 0.1,
+            straight_rows: false,
         }
     }
 }
@@ -309,6 +315,19 @@ impl GlottalClosure {
                 u[r.left][0] = mid - 0.5 * o * g - x_ref[r.left][0];
                 u[r.right][0] = mid + 0.5 * o * g - x_ref[r.right][0];
                 closed[k] = true;
+            }
+        }
+        // Straight rows: inner nodes between the (possibly clamped) ends.
+        if self.options.straight_rows {
+            for r in &self.rows {
+                let (ul, ur) = (u[r.left], u[r.right]);
+                let (xl, xr) = (x_ref[r.left][0], x_ref[r.right][0]);
+                for &n in &r.nodes {
+                    if n != r.left && n != r.right {
+                        let s = (x_ref[n][0] - xl) / (xr - xl);
+                        u[n] = [ul[0] + s * (ur[0] - ul[0]), ul[1] + s * (ur[1] - ul[1])];
+                    }
+                }
             }
         }
         // Interface nodes beside the rows: not closer than g/2 to the axis.

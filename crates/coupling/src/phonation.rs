@@ -79,11 +79,17 @@ impl PhonationOptions {
     }
 }
 
+/// Whether the case asks for the incremental air mesh motion (rebased, with straight
+/// glottal rows).
+fn incremental_mesh_motion(case: &Case) -> bool {
+    case.flow.mesh_motion == "incremental"
+}
+
 /// The air mesh motion the case asks for (`[flow] mesh_motion`, `mesh_stiffening`,
 /// `mesh_rebase_quality`;
 /// docs/coupling.md).
 pub fn mesh_motion_options(case: &Case) -> MeshMotionOptions {
-    let incremental = case.flow.mesh_motion == "incremental";
+    let incremental = incremental_mesh_motion(case);
     MeshMotionOptions {
         stiffening_exponent: case.flow.mesh_stiffening,
         rebase_quality: if incremental {
@@ -242,7 +248,6 @@ impl Phonation {
             },
         ];
         let flow = FlowSolver::new(mesh.clone(), fopts, bcs)?;
-        let motion = MeshMotion::new(mesh.clone(), mesh_motion_options(case), None)?;
         // The structure: the pre-adducted folds, at rest, with their contact pair.
         let Preadduction {
             model: solid_model,
@@ -283,8 +288,20 @@ impl Phonation {
                 seal: options.seal,
                 viscosity_pa_s: case.air.dynamic_viscosity_pa_s,
                 valve_floor: options.valve_floor,
+                straight_rows: incremental_mesh_motion(case),
             },
         )?;
+        // The air mesh motion; with straight glottal rows their inner nodes are
+        // prescribed too (by the closure, between the row ends).
+        let motion = if closure.options().straight_rows {
+            let mut nodes = mesh.exterior_nodes();
+            for k in 0..closure.n_rows() {
+                nodes.extend_from_slice(closure.row_nodes(k));
+            }
+            MeshMotion::new(mesh.clone(), mesh_motion_options(case), Some(&nodes))?
+        } else {
+            MeshMotion::new(mesh.clone(), mesh_motion_options(case), None)?
+        };
         let probes_wanted = &case.output.probes;
         let mut probe_names = Vec::new();
         let mut probes = Vec::new();

@@ -273,3 +273,55 @@ fn closure_options_are_checked() {
         .contains("min_gap_m"));
     assert!(GlottalClosure::new(&mesh, 7, "left", "right", ClosureOptions::default()).is_err());
 }
+
+#[test]
+fn straight_rows_put_the_inner_nodes_between_the_row_ends() {
+    // Walls moved in and up by different amounts per row (one row clamped): with
+    // straight rows every inner node lies on the segment between its row's ends, at
+    // its reference fraction; without, inner nodes are left as they were.
+    let mesh = channel();
+    let x: Vec<[f64; 2]> = (0..mesh.n_nodes()).map(|n| mesh.node(n)).collect();
+    let mut u = squeeze(&mesh, |y| {
+        if (y - 1.5e-3).abs() < 1e-9 {
+            0.45e-3
+        } else {
+            0.1e-3 + 0.05 * y
+        }
+    });
+    for n in mesh.tag_nodes("left").unwrap() {
+        u[n][1] = 0.2e-3 + 0.1 * mesh.node(n)[1];
+    }
+    for n in mesh.tag_nodes("right").unwrap() {
+        u[n][1] = 0.1e-3;
+    }
+    for straight in [false, true] {
+        let opts = ClosureOptions {
+            min_gap_m: 0.15e-3,
+            min_rows: 2,
+            seal: Seal::Valve,
+            straight_rows: straight,
+            ..Default::default()
+        };
+        let c = GlottalClosure::new(&mesh, 0, "left", "right", opts).unwrap();
+        let mut v = u.clone();
+        let s = c.apply(&x, &mut v);
+        assert!(s.closed_rows.contains(&5));
+        for k in 0..c.n_rows() {
+            let (l, r) = c.row_ends(k);
+            for &n in c.row_nodes(k) {
+                if n == l || n == r {
+                    continue;
+                }
+                if !straight {
+                    assert_eq!(v[n], u[n]);
+                    continue;
+                }
+                let f = (x[n][0] - x[l][0]) / (x[r][0] - x[l][0]);
+                for i in 0..2 {
+                    let want = v[l][i] + f * (v[r][i] - v[l][i]);
+                    assert!((v[n][i] - want).abs() < 1e-18, "row {k} node {n}");
+                }
+            }
+        }
+    }
+}
