@@ -230,21 +230,25 @@ def test_a_bad_set_value_is_refused_before_any_work(tmp_path):
         assert not (tmp_path / "bad" / "result.h5").exists()
 
 
-def test_an_inverted_fold_element_stops_the_run_with_its_data_on_disk(tmp_path):
-    # 20 kPa on free plane-stress folds crushes a fold element within two steps.
-    out = tmp_path / "crushed"
+def stopped_run(out, flow, duration, *sets):
+    """A coarse run on free plane-stress folds that must stop with an error (exit 2):
+    the last line of its stderr and the result it left on disk."""
     r = voxrs_cli(
-        "run", CASE, "--flow", "incompressible", "--duration", "0.005", "--out", out,
-        *COARSE,
-        "--set", "boundary.lung_pressure_pa=20000",
+        "run", CASE, "--flow", flow, "--duration", duration, "--out", out, *COARSE,
+        *[a for s in sets for a in ("--set", s)],
         "--set", "adduction.lateral_displacement_mm=0",
         "--set", "materials.plane=plane_stress",
     )  # fmt: skip
     assert r.returncode == 2
-    last = r.stderr.strip().splitlines()[-1]
+    return r.stderr.strip().splitlines()[-1], voxrs.open_result(out)
+
+
+def test_an_inverted_fold_element_stops_the_run_with_its_data_on_disk(tmp_path):
+    # 20 kPa on free plane-stress folds crushes a fold element within two steps.
+    out = tmp_path / "crushed"
+    last, res = stopped_run(out, "incompressible", "0.005", "boundary.lung_pressure_pa=20000")
     assert last.startswith("voxrs: error: the run stopped at t = ")
     assert "inverted" in last and "element" in last and "result.h5" in last
-    res = voxrs.open_result(out)
     assert "inverted" in res.meta["error"]
     assert res.steps >= 1 and len(res.record["t"]) == res.steps + 1
     assert np.all(np.isfinite(res.record["p_s_pa"]))
@@ -390,17 +394,9 @@ def test_a_diverging_flow_stops_the_run_with_its_data_on_disk(tmp_path):
     # Free folds and a 5 ms time step: the compressible air's Newton iteration diverges
     # within ten steps, also when the step is cut to dt/16 (about 50 s on 2 busy cores).
     out = tmp_path / "diverged"
-    r = voxrs_cli(
-        "run", CASE, "--flow", "compressible", "--duration", "0.05", "--out", out, *COARSE,
-        "--set", "time.step_s=0.005",
-        "--set", "adduction.lateral_displacement_mm=0",
-        "--set", "materials.plane=plane_stress",
-    )  # fmt: skip
-    assert r.returncode == 2
-    last = r.stderr.strip().splitlines()[-1]
+    last, res = stopped_run(out, "compressible", "0.05", "time.step_s=0.005")
     assert "failed in the fluid" in last and "residual history" in last
     assert "smaller dt" in last  # what to try
-    res = voxrs.open_result(out)
     assert "failed in the fluid" in res.meta["error"]
     assert res.steps >= 2 and np.all(np.isfinite(res.record["p_s_pa"]))
     summary = json.loads((out / "metrics.json").read_text())

@@ -337,14 +337,13 @@ impl Simulation {
             interface_dofs,
         };
         let u0 = sim.solid.state().u.clone();
-        let x_ref = sim.x_ref.clone();
+        // An incremental motion reaches a first mesh far from the reference (the
+        // pre-adducted folds) in increments, if one go is refused.
+        sim.prescribe_fluid_boundary(&u0);
         let x0 = if sim.motion.options().rebase_quality > 0.0 {
-            // An incremental motion reaches a first mesh far from the reference (the
-            // pre-adducted folds) in increments, if one go is refused.
-            sim.prescribe_fluid_boundary(&u0);
             sim.motion.positions_in_increments(&sim.u_fluid, 16)?
         } else {
-            sim.fluid_mesh_at(&u0, &x_ref)?
+            sim.motion.positions(&sim.u_fluid)?
         };
         sim.flow.set_coordinates(&x0)?;
         sim.flow

@@ -317,9 +317,9 @@ fn straight_rows_put_the_inner_nodes_between_the_row_ends() {
                     continue;
                 }
                 let f = (x[n][0] - x[l][0]) / (x[r][0] - x[l][0]);
-                for i in 0..2 {
+                for (i, got) in v[n].iter().enumerate() {
                     let want = v[l][i] + f * (v[r][i] - v[l][i]);
-                    assert!((v[n][i] - want).abs() < 1e-18, "row {k} node {n}");
+                    assert!((got - want).abs() < 1e-18, "row {k} node {n}");
                 }
             }
         }

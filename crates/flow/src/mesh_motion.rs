@@ -129,8 +129,6 @@ pub struct MeshMotion {
     opts: MeshMotionOptions,
     constrained_nodes: Vec<usize>,
     asm: Assembler,
-    degree: usize,
-    mean_area: f64,
     dirichlet: DirichletBc,
     pattern: Arc<voxrs_fem::SparsityPattern>,
     reference_areas: Vec<f64>,
@@ -154,20 +152,26 @@ fn shape_factor(kind: CellKind, corners: &[[f64; 2]]) -> f64 {
 }
 
 impl Operator {
-    /// Assembles the pseudo-solid on the configuration `x` (cell stiffness from its
-    /// areas there), factors it and records `x`'s cell areas and shapes.
-    #[allow(clippy::too_many_arguments)]
+    /// Assembles the pseudo-solid on the configuration `at` (`None`: the reference
+    /// mesh; cell stiffness from its areas there), factors it and records its cell
+    /// areas and shapes.
     fn build(
         m: &Mesh,
         asm: &mut Assembler,
-        pattern: &Arc<voxrs_fem::SparsityPattern>,
         dirichlet: &DirichletBc,
-        degree: usize,
-        a0: f64,
         opts: &MeshMotionOptions,
-        x: &[[f64; 2]],
-        keep: Option<Vec<[f64; 2]>>,
+        at: Option<Vec<[f64; 2]>>,
     ) -> Result<Operator> {
+        let pattern = asm.pattern().clone();
+        let x = at.as_deref().unwrap_or(m.nodes());
+        let a0 = m.area() / m.n_cells() as f64;
+        // Degree 2 as verified on linear meshes; degree 4 (exact stiffness of straight
+        // quadratic cells, no spurious modes) when the mesh has quadratic cells.
+        let degree = if m.cell_kinds().iter().any(|k| k.is_quadratic()) {
+            4
+        } else {
+            2
+        };
         let (chi, nu) = (opts.stiffening_exponent, opts.poisson_ratio);
         let mut values = vec![0.0; pattern.nnz()];
         asm.assemble(
@@ -207,7 +211,7 @@ impl Operator {
         )
         .map_err(FlowError::Fem)?;
         let stiffness = values.clone();
-        dirichlet.apply(pattern, &mut values, None, None);
+        dirichlet.apply(&pattern, &mut values, None, None);
         let mut chol = SparseCholesky::new(pattern.clone()).map_err(FlowError::Fem)?;
         chol.factorize(&values).map_err(FlowError::Fem)?;
         let mut buf = Vec::with_capacity(9);
@@ -220,7 +224,7 @@ impl Operator {
             shapes.push(shape_factor(k, &buf));
         }
         Ok(Operator {
-            x: keep,
+            x: at,
             stiffness,
             chol,
             areas,
@@ -286,30 +290,17 @@ impl MeshMotion {
         let (flat, offs) = dm.cell_dofs(&mesh);
         let asm = Assembler::new(dm.n_dofs(), &flat, &offs, &[]).map_err(FlowError::Fem)?;
         let pattern = asm.pattern().clone();
-        // Degree 2 as verified on linear meshes; degree 4 (exact stiffness of straight
-        // quadratic cells, no spurious modes) when the mesh has quadratic cells.
-        let degree = if mesh.cell_kinds().iter().any(|k| k.is_quadratic()) {
-            4
-        } else {
-            2
-        };
         let dofs: Vec<usize> = nodes.iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
         let dirichlet = DirichletBc::new(&pattern, &dofs).map_err(FlowError::Fem)?;
         let reference_areas: Vec<f64> = (0..mesh.n_cells()).map(|c| mesh.cell_area(c)).collect();
-        let mean_area = mesh.area() / mesh.n_cells() as f64;
-        let x0: Vec<[f64; 2]> = (0..mesh.n_nodes()).map(|i| mesh.node(i)).collect();
         let mut asm = asm;
-        let reference = Operator::build(
-            &mesh, &mut asm, &pattern, &dirichlet, degree, mean_area, &opts, &x0, None,
-        )?;
+        let reference = Operator::build(&mesh, &mut asm, &dirichlet, &opts, None)?;
         Ok(MeshMotion {
             reference_areas,
             mesh,
             opts,
             constrained_nodes: nodes,
             asm,
-            degree,
-            mean_area,
             dirichlet,
             pattern,
             reference,
@@ -327,14 +318,7 @@ impl MeshMotion {
     /// manner of Tezduyar's incremental mesh moving). Refused, leaving the motion as
     /// it was, if any cell of `x` is inverted or degenerate.
     pub fn rebase(&mut self, x: &[[f64; 2]]) -> Result<()> {
-        let n = self.mesh.n_nodes();
-        if x.len() != n {
-            return Err(FlowError::InvalidParameter {
-                field: "base positions",
-                value: format!("{} entries", x.len()),
-                allowed: format!("one per mesh node ({n})"),
-            });
-        }
+        self.check_per_node(x, "base positions")?;
         if x.iter().any(|p| !(p[0].is_finite() && p[1].is_finite())) {
             return Err(FlowError::InvalidParameter {
                 field: "base positions",
@@ -353,12 +337,8 @@ impl MeshMotion {
         self.rebased = Some(Operator::build(
             &self.mesh,
             &mut self.asm,
-            &self.pattern,
             &self.dirichlet,
-            self.degree,
-            self.mean_area,
             &self.opts,
-            x,
             Some(x.to_vec()),
         )?);
         self.rebases += 1;
@@ -472,12 +452,7 @@ impl MeshMotion {
             Err(e @ FlowError::MeshQuality { .. }) => e,
             r => return r,
         };
-        let start: Vec<[f64; 2]> = match self.base() {
-            Some(b) => b.to_vec(),
-            None => (0..self.mesh.n_nodes())
-                .map(|i| self.mesh.node(i))
-                .collect(),
-        };
+        let start: Vec<[f64; 2]> = self.base().unwrap_or(self.mesh.nodes()).to_vec();
         // Displacement of the start configuration from the reference, where constrained.
         let u_start: Vec<[f64; 2]> = (0..self.mesh.n_nodes())
             .map(|i| {
@@ -514,6 +489,19 @@ impl MeshMotion {
         Err(last)
     }
 
+    /// Refuses `v` unless it has one entry per mesh node.
+    fn check_per_node(&self, v: &[[f64; 2]], field: &'static str) -> Result<()> {
+        let n = self.mesh.n_nodes();
+        if v.len() == n {
+            return Ok(());
+        }
+        Err(FlowError::InvalidParameter {
+            field,
+            value: format!("{} entries", v.len()),
+            allowed: format!("one per mesh node ({n})"),
+        })
+    }
+
     /// The nodes whose displacement is prescribed.
     pub fn constrained_nodes(&self) -> &[usize] {
         &self.constrained_nodes
@@ -522,14 +510,7 @@ impl MeshMotion {
     /// Node positions for the prescribed displacements `u_boundary` [m] (one per mesh
     /// node; only the constrained nodes' entries are read), after the quality check.
     pub fn positions(&mut self, u_boundary: &[[f64; 2]]) -> Result<Vec<[f64; 2]>> {
-        let n = self.mesh.n_nodes();
-        if u_boundary.len() != n {
-            return Err(FlowError::InvalidParameter {
-                field: "boundary displacements",
-                value: format!("{} entries", u_boundary.len()),
-                allowed: format!("one per mesh node ({n})"),
-            });
-        }
+        self.check_per_node(u_boundary, "boundary displacements")?;
         let pos = self.solve(false, u_boundary)?;
         let (cell, q) = self.worst_cell(&pos);
         if q < self.opts.min_quality {
