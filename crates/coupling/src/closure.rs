@@ -40,8 +40,13 @@ pub struct ClosureOptions {
     /// [`Seal::Valve`]: the smallest gap its drag uses, as a fraction of `min_gap_m`.
     pub valve_floor: f64,
     /// Keep every glottal row straight: its inner nodes get the displacement
-    /// interpolated linearly (by their reference x) between its two end nodes, so
-    /// that the mesh motion needs to constrain them (see [`GlottalClosure::row_nodes`]).
+    /// interpolated linearly (by their reference x) between its two end nodes. The
+    /// fan rows beyond the glottis (the rows of the structured mesh that continue
+    /// the glottal rows above and below it with both ends on the fold interfaces,
+    /// [`GlottalClosure::fan_rows`]) get the displacement interpolated the same way,
+    /// by reference arc length along the row, so that the shear of the glottal
+    /// rows is not passed on to one row of cells beside them. The mesh motion must
+    /// then constrain all these nodes ([`GlottalClosure::interpolated_nodes`]).
     /// Off, the inner nodes are left to the mesh motion.
     pub straight_rows: bool,
 }
@@ -115,6 +120,15 @@ struct Row {
     nodes: Vec<usize>,
 }
 
+/// A row of the structured mesh beyond the glottis, between the two fold
+/// interfaces: its nodes from the left end to the right one, and the fraction of
+/// the row's reference length at each node (0 at the left end, 1 at the right).
+#[derive(Debug, Clone)]
+struct FanRow {
+    nodes: Vec<usize>,
+    fraction: Vec<f64>,
+}
+
 /// The state of the closure after [`GlottalClosure::apply`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ClosureState {
@@ -135,6 +149,9 @@ pub struct GlottalClosure {
     left: Vec<usize>,
     right: Vec<usize>,
     is_row_end: Vec<bool>,
+    /// Rows beyond the glottis with both ends on the interfaces (below it, then
+    /// above it), outward from the glottal rows.
+    fans: Vec<FanRow>,
     /// Cells of the region between row `k` and row `k + 1`, per `k`.
     bands: Vec<Vec<usize>>,
     axis_x: f64,
@@ -260,11 +277,20 @@ impl GlottalClosure {
                 }
             }
         }
+        let fans = if rows.len() >= 2 {
+            let below = trace_fan(mesh, &rows[0].nodes, &rows[1].nodes, &left, &right);
+            let n = rows.len();
+            let above = trace_fan(mesh, &rows[n - 1].nodes, &rows[n - 2].nodes, &left, &right);
+            below.into_iter().chain(above).collect()
+        } else {
+            Vec::new()
+        };
         Ok(GlottalClosure {
             rows,
             left,
             right,
             is_row_end,
+            fans,
             bands,
             axis_x: mid,
             orientation,
@@ -291,6 +317,33 @@ impl GlottalClosure {
     /// x of the reference axis [m].
     pub fn axis_x(&self) -> f64 {
         self.axis_x
+    }
+    /// Number of fan rows (rows of the structured mesh beyond the glottis, above and
+    /// below it, whose two ends are on the fold interfaces).
+    pub fn n_fan_rows(&self) -> usize {
+        self.fans.len()
+    }
+    /// All nodes of fan row `k`, from its left end to its right one.
+    pub fn fan_row_nodes(&self, k: usize) -> &[usize] {
+        &self.fans[k].nodes
+    }
+    /// The nodes whose displacement [`GlottalClosure::apply`] sets with
+    /// [`ClosureOptions::straight_rows`]: every node of the glottal rows and of the
+    /// fan rows (sorted; empty without straight rows). The mesh motion has to
+    /// prescribe them.
+    pub fn interpolated_nodes(&self) -> Vec<usize> {
+        if !self.options.straight_rows {
+            return Vec::new();
+        }
+        let mut nodes: Vec<usize> = self
+            .rows
+            .iter()
+            .flat_map(|r| r.nodes.iter().copied())
+            .chain(self.fans.iter().flat_map(|f| f.nodes.iter().copied()))
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        nodes
     }
 
     /// Applies the closure to the displacements `u` [m] of the fluid interface nodes
@@ -340,6 +393,16 @@ impl GlottalClosure {
                 let limit = self.axis_x + side * o * 0.5 * g;
                 if side * o * (x - limit) < 0.0 {
                     u[n][0] = limit - x_ref[n][0];
+                }
+            }
+        }
+        // Fan rows: inner nodes between their ends (after the ends' clamp above).
+        if self.options.straight_rows {
+            for f in &self.fans {
+                let last = f.nodes.len() - 1;
+                let (ul, ur) = (u[f.nodes[0]], u[f.nodes[last]]);
+                for (&n, &s) in f.nodes[1..last].iter().zip(&f.fraction[1..last]) {
+                    u[n] = [ul[0] + s * (ur[0] - ul[0]), ul[1] + s * (ur[1] - ul[1])];
                 }
             }
         }
@@ -452,5 +515,96 @@ impl GlottalClosure {
             }
         }
         drag
+    }
+}
+
+/// The rows of a structured quad mesh that continue `row` away from `previous` (the
+/// row beside it on the other side), as long as each has the same number of nodes
+/// and its two ends are on `left` and `right` (sorted node lists). A row is the far
+/// side of the strip of quads that share an edge of the row before it; tracing stops
+/// where the mesh is not a strip of quads there.
+fn trace_fan(
+    mesh: &Mesh,
+    row: &[usize],
+    previous: &[usize],
+    left: &[usize],
+    right: &[usize],
+) -> Vec<FanRow> {
+    use std::collections::HashMap;
+    let mut cells_of_edge: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
+    for c in 0..mesh.n_cells() {
+        let cell = mesh.cell(c);
+        for i in 0..cell.len() {
+            let (a, b) = (cell[i], cell[(i + 1) % cell.len()]);
+            cells_of_edge
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push(c);
+        }
+    }
+    let mut fans = Vec::new();
+    let (mut row, mut previous) = (row.to_vec(), previous.to_vec());
+    // The node of `cell` joined by an edge to `n` that is not in `row`.
+    let across = |cell: &[usize], n: usize, row: &[usize]| -> Option<usize> {
+        let j = cell.iter().position(|&m| m == n)?;
+        let k = cell.len();
+        [cell[(j + 1) % k], cell[(j + k - 1) % k]]
+            .into_iter()
+            .find(|m| !row.contains(m))
+    };
+    loop {
+        let mut next: Vec<usize> = Vec::with_capacity(row.len());
+        for w in row.windows(2) {
+            let key = (w[0].min(w[1]), w[0].max(w[1]));
+            let Some(cells) = cells_of_edge.get(&key) else {
+                return fans;
+            };
+            let beyond: Vec<usize> = cells
+                .iter()
+                .copied()
+                .filter(|&c| !mesh.cell(c).iter().any(|n| previous.contains(n)))
+                .collect();
+            let [c] = beyond[..] else {
+                return fans;
+            };
+            let cell = mesh.cell(c);
+            if cell.len() != 4 {
+                return fans;
+            }
+            let (Some(a), Some(b)) = (across(cell, w[0], &row), across(cell, w[1], &row)) else {
+                return fans;
+            };
+            match next.last() {
+                Some(&m) if m != a => return fans,
+                Some(_) => {}
+                None => next.push(a),
+            }
+            next.push(b);
+        }
+        let ends_on_interfaces = left.binary_search(&next[0]).is_ok()
+            && right.binary_search(&next[next.len() - 1]).is_ok();
+        let inner_free = next[1..next.len() - 1]
+            .iter()
+            .all(|n| left.binary_search(n).is_err() && right.binary_search(n).is_err());
+        if !ends_on_interfaces || !inner_free {
+            return fans;
+        }
+        let mut fraction = vec![0.0; next.len()];
+        for k in 1..next.len() {
+            let (p, q) = (mesh.node(next[k - 1]), mesh.node(next[k]));
+            fraction[k] = fraction[k - 1] + (q[0] - p[0]).hypot(q[1] - p[1]);
+        }
+        let total = fraction[next.len() - 1];
+        if total.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return fans;
+        }
+        for f in fraction.iter_mut() {
+            *f /= total;
+        }
+        fans.push(FanRow {
+            nodes: next.clone(),
+            fraction,
+        });
+        previous = std::mem::replace(&mut row, next);
     }
 }

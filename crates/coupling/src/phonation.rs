@@ -295,9 +295,7 @@ impl Phonation {
         // prescribed too (by the closure, between the row ends).
         let motion = if closure.options().straight_rows {
             let mut nodes = mesh.exterior_nodes();
-            for k in 0..closure.n_rows() {
-                nodes.extend_from_slice(closure.row_nodes(k));
-            }
+            nodes.extend(closure.interpolated_nodes());
             MeshMotion::new(mesh.clone(), mesh_motion_options(case), Some(&nodes))?
         } else {
             MeshMotion::new(mesh.clone(), mesh_motion_options(case), None)?

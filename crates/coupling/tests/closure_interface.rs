@@ -325,3 +325,119 @@ fn straight_rows_put_the_inner_nodes_between_the_row_ends() {
         }
     }
 }
+
+/// A channel 1 mm wide, 6 cells across and 12 rows: the glottis (region 1) is node
+/// rows 4..=8 (y in [1, 2] mm), the rows beyond it (region 0) funnel out below and
+/// above it and bend into a V above it, as the exit of the airway mesh does. The
+/// walls are tagged "left" / "right" up to the reference height `wall_top` [m].
+fn funnel(wall_top: f64) -> voxrs_fem::mesh::Mesh {
+    let base = structured_rectangle(6, 12, [-0.5e-3, 0.0], [1e-3, 3e-3], CellKind::Quad4).unwrap();
+    let nodes: Vec<[f64; 2]> = base
+        .nodes()
+        .iter()
+        .map(|&[x, y]| {
+            let above = (y - 2e-3).max(0.0) / 1e-3; // 0..1 above the glottis
+            let below = (1e-3 - y).max(0.0) / 1e-3; // 0..1 below it
+            let widen = 1.0 + 1.5 * above + 0.8 * below;
+            let bend = 0.3e-3 * above * (1.0 - (2.0 * x / 1e-3).powi(2));
+            [
+                x * widen * (1.0 + 0.3 * above * (x / 0.5e-3).powi(2)),
+                y + bend,
+            ]
+        })
+        .collect();
+    let cells: Vec<(CellKind, Vec<usize>)> = (0..base.n_cells())
+        .map(|c| (CellKind::Quad4, base.cell(c).to_vec()))
+        .collect();
+    let regions: Vec<u32> = (0..base.n_cells())
+        .map(|c| {
+            let y = base.cell(c).iter().map(|&n| base.node(n)[1]).sum::<f64>() / 4.0;
+            u32::from(y > 1e-3 && y < 2e-3)
+        })
+        .collect();
+    let mut mesh = voxrs_fem::mesh::Mesh::new(nodes, &cells, regions).unwrap();
+    for side in ["left", "right"] {
+        let edges: Vec<[usize; 2]> = base
+            .edges_with_tag(side)
+            .unwrap()
+            .iter()
+            .map(|e| e.nodes)
+            .filter(|e| e.iter().all(|&n| base.node(n)[1] <= wall_top + 1e-12))
+            .collect();
+        mesh.add_tagged_edges(side, &edges).unwrap();
+    }
+    mesh
+}
+
+#[test]
+fn fan_rows_beyond_the_glottis_are_traced_and_interpolated_by_arc_length() {
+    let mesh = funnel(3e-3);
+    let x: Vec<[f64; 2]> = (0..mesh.n_nodes()).map(|n| mesh.node(n)).collect();
+    // The walls move in by 0.2 mm, the left one also up by 0.1 mm, the right one
+    // down by 0.05 mm with a tilt: every row's ends move differently.
+    let mut u = vec![[0.0; 2]; mesh.n_nodes()];
+    for n in mesh.tag_nodes("left").unwrap() {
+        u[n] = [0.2e-3, 0.1e-3 + 0.02 * x[n][1]];
+    }
+    for n in mesh.tag_nodes("right").unwrap() {
+        u[n] = [-0.2e-3, -0.05e-3 - 0.01 * x[n][1]];
+    }
+    for straight in [false, true] {
+        let opts = ClosureOptions {
+            min_gap_m: 0.15e-3,
+            seal: Seal::Valve,
+            straight_rows: straight,
+            ..Default::default()
+        };
+        let c = GlottalClosure::new(&mesh, 1, "left", "right", opts).unwrap();
+        assert_eq!(c.n_rows(), 5, "glottal node rows 4..=8");
+        // Node rows 0..=3 below and 9..=12 above.
+        assert_eq!(c.n_fan_rows(), 8);
+        let mut v = u.clone();
+        c.apply(&x, &mut v);
+        for k in 0..c.n_fan_rows() {
+            let row = c.fan_row_nodes(k);
+            assert_eq!(row.len(), 7);
+            let (l, r) = (row[0], row[6]);
+            assert!(x[l][0] < 0.0 && x[r][0] > 0.0);
+            let lengths: Vec<f64> = row
+                .windows(2)
+                .map(|w| (x[w[1]][0] - x[w[0]][0]).hypot(x[w[1]][1] - x[w[0]][1]))
+                .collect();
+            let total: f64 = lengths.iter().sum();
+            let mut along = 0.0;
+            for (i, &n) in row.iter().enumerate().skip(1).take(5) {
+                along += lengths[i - 1];
+                if !straight {
+                    assert_eq!(v[n], [0.0; 2], "fan node {n} left to the mesh motion");
+                    continue;
+                }
+                let f = along / total;
+                for (d, got) in v[n].iter().enumerate() {
+                    let want = v[l][d] + f * (v[r][d] - v[l][d]);
+                    assert!((got - want).abs() < 1e-15, "fan row {k} node {n}");
+                }
+            }
+        }
+        let interpolated = c.interpolated_nodes();
+        if straight {
+            // Every node of the mesh is on a glottal or a fan row here.
+            assert_eq!(interpolated, (0..mesh.n_nodes()).collect::<Vec<_>>());
+        } else {
+            assert!(interpolated.is_empty());
+        }
+    }
+}
+
+#[test]
+fn fan_rows_stop_where_a_row_leaves_the_interfaces() {
+    // Walls tagged only up to y = 2.5 mm (reference): above the glottis node rows 9
+    // and 10 end on them, row 11 does not, and tracing stops there.
+    let mesh = funnel(2.5e-3);
+    let opts = ClosureOptions {
+        straight_rows: true,
+        ..Default::default()
+    };
+    let c = GlottalClosure::new(&mesh, 1, "left", "right", opts).unwrap();
+    assert_eq!(c.n_fan_rows(), 4 + 2);
+}
