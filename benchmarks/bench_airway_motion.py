@@ -198,6 +198,9 @@ def run_model(model, case, args, **options):
         "model": model,
         "options": {k: v for k, v in options.items()},
         "rho_inf": sim.rho_inf,
+        # The reused factors in use ("auto" resolved; "general" after a breakdown).
+        "factorization": sim.factorization,
+        "factorization_is_split": sim.factorization_is_split,
         "dt_s": dt,
         "setup_s": setup_s,
         "settle_steps": args.settle,

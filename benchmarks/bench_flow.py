@@ -103,10 +103,13 @@ def run(
     gmres_guess_steps=2,
     split_factorization=True,
     rho_inf=None,
+    factorization=None,
 ):
     t0 = time.perf_counter()
-    # rho_inf and every option not named here at the library's default.
+    # rho_inf, factorization and every option not named here at the library's default.
     extra = {} if rho_inf is None else {"rho_inf": rho_inf}
+    if factorization is not None:
+        extra["factorization"] = factorization
     sim = voxrs.FlowSimulation(
         mesh,
         conds,
@@ -144,6 +147,7 @@ def run(
         # Asked for, and whether the factorization really ran on two subdomains.
         "split_factorization": split_factorization,
         "factorization_is_split": sim.factorization_is_split,
+        "factorization": sim.factorization,
         "newton_rtol": rtol,
         "newton_xtol": xtol,
         "predictor": predictor,

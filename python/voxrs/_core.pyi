@@ -95,6 +95,7 @@ class FlowSimulation:
         atol: float = ...,
         gmres_guess_steps: int = ...,
         split_factorization: bool = ...,
+        factorization: str = ...,
         max_step_cuts: int = ...,
         stabilization_velocity: str = ...,
         linearization: str = ...,
@@ -124,6 +125,8 @@ class FlowSimulation:
     def dt(self) -> float: ...
     @property
     def factorization_is_split(self) -> bool: ...
+    @property
+    def factorization(self) -> str: ...
     @property
     def n_dofs(self) -> int: ...
     @property

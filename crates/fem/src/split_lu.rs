@@ -33,6 +33,7 @@
 //! (a preconditioner accurate to about `1e-7` relative, as for [`crate::SparseLu`]);
 //! the Schur complement and all products with the interface stay in `f64`.
 
+use crate::envelope_lu::EnvelopeLu;
 use crate::error::{FemError, Result};
 use crate::linsolve::{FactorPrecision, SparseLu};
 use crate::sparse::SparsityPattern;
@@ -60,10 +61,128 @@ impl Coupling {
     }
 }
 
+/// `Factorization::Auto` takes the envelope LU for a block whose envelope has an
+/// RMS bandwidth of at most this many unknowns ([`EnvelopeLu::rms_bandwidth`]).
+/// Measured (flow Jacobians, 3 fields, two threads, `f32` factors): the [i:] airway
+/// (RMS bandwidth about 60) refactors 5 times faster with the envelope LU
+/// (28 against 148 ms); a 220 x 50 channel (about 170) 3.1 times slower (418
+/// against 135 ms). The ratio grows about as the square of the bandwidth, so the
+/// two break even near 110; the limit leaves a margin.
+pub const AUTO_MAX_RMS_BANDWIDTH: f64 = 90.0;
+
+/// The factorization of a block (the whole matrix or a subdomain).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Factorization {
+    /// faer's sparse LU: COLAMD ordering, partial pivoting ([`SparseLu`]).
+    #[default]
+    General,
+    /// Envelope LU in reverse Cuthill–McKee order, no pivoting ([`EnvelopeLu`]):
+    /// far less work on long, thin domains; a breakdown falls back to `General`.
+    Envelope,
+    /// `Envelope` where the block's envelope is narrow (at most
+    /// [`AUTO_MAX_RMS_BANDWIDTH`]), else `General`: decided from the pattern alone,
+    /// so the same matrix always gets the same factorization.
+    Auto,
+}
+
+impl Factorization {
+    /// The name [`Factorization::parse`] reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            Factorization::General => "general",
+            Factorization::Envelope => "envelope",
+            Factorization::Auto => "auto",
+        }
+    }
+    /// Parses "general" / "envelope" / "auto".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "general" => Ok(Factorization::General),
+            "envelope" => Ok(Factorization::Envelope),
+            "auto" => Ok(Factorization::Auto),
+            o => Err(FemError::InvalidInput(format!(
+                "factorization '{o}': expected \"general\", \"envelope\" or \"auto\""
+            ))),
+        }
+    }
+}
+
+/// One block's factors: [`Factorization::General`] or [`Factorization::Envelope`].
+pub enum BlockLu {
+    General(Box<SparseLu>),
+    Envelope(Box<EnvelopeLu>),
+}
+
+impl BlockLu {
+    /// Analyses `pattern` for the chosen factorization.
+    pub fn new(
+        pattern: Arc<SparsityPattern>,
+        precision: FactorPrecision,
+        kind: Factorization,
+    ) -> Result<Self> {
+        Ok(match kind {
+            Factorization::General => {
+                BlockLu::General(Box::new(SparseLu::with_precision(pattern, precision)?))
+            }
+            Factorization::Envelope => {
+                BlockLu::Envelope(Box::new(EnvelopeLu::new(pattern, precision)?))
+            }
+            Factorization::Auto => {
+                let envelope = EnvelopeLu::new(pattern.clone(), precision)?;
+                if envelope.rms_bandwidth() <= AUTO_MAX_RMS_BANDWIDTH {
+                    BlockLu::Envelope(Box::new(envelope))
+                } else {
+                    BlockLu::General(Box::new(SparseLu::with_precision(pattern, precision)?))
+                }
+            }
+        })
+    }
+    /// Which factorization this is (`General` or `Envelope`, never `Auto`).
+    pub fn kind(&self) -> Factorization {
+        match self {
+            BlockLu::General(_) => Factorization::General,
+            BlockLu::Envelope(_) => Factorization::Envelope,
+        }
+    }
+    /// Numeric factorization. An envelope LU that breaks down (a pivot too small
+    /// without row exchanges) is replaced by the general LU, for this and all later
+    /// factorizations.
+    pub fn factorize(&mut self, values: &[f64]) -> Result<()> {
+        match self {
+            BlockLu::General(lu) => lu.factorize(values),
+            BlockLu::Envelope(lu) => match lu.factorize(values) {
+                Ok(()) => Ok(()),
+                Err(FemError::LinearSolver(_)) => {
+                    let mut general =
+                        SparseLu::with_precision(lu.pattern().clone(), lu.precision())?;
+                    general.set_sequential(true);
+                    general.factorize(values)?;
+                    *self = BlockLu::General(Box::new(general));
+                    Ok(())
+                }
+                Err(e) => Err(e),
+            },
+        }
+    }
+    /// Solves in place with the current factors.
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<()> {
+        match self {
+            BlockLu::General(lu) => lu.solve_in_place(rhs),
+            BlockLu::Envelope(lu) => lu.solve_in_place(rhs),
+        }
+    }
+    fn solve_columns_in_place(&mut self, rhs: &mut [f64], ncols: usize) -> Result<()> {
+        match self {
+            BlockLu::General(lu) => lu.solve_columns_in_place(rhs, ncols),
+            BlockLu::Envelope(lu) => lu.solve_columns_in_place(rhs, ncols),
+        }
+    }
+}
+
 struct Subdomain {
     /// Global unknowns, sorted.
     dofs: Vec<usize>,
-    lu: SparseLu,
+    lu: BlockLu,
     /// Positions in the global values of the entries of `A_kk` (its pattern's order).
     sub_positions: Vec<usize>,
     sub_values: Vec<f64>,
@@ -99,6 +218,16 @@ impl SplitLu {
         pattern: Arc<SparsityPattern>,
         key: &[f64],
         precision: FactorPrecision,
+    ) -> Result<Self> {
+        Self::with_factorization(pattern, key, precision, Factorization::General)
+    }
+
+    /// [`SplitLu::new`] with the subdomains factored by `kind`.
+    pub fn with_factorization(
+        pattern: Arc<SparsityPattern>,
+        key: &[f64],
+        precision: FactorPrecision,
+        kind: Factorization,
     ) -> Result<Self> {
         let n = pattern.n();
         if key.len() != n {
@@ -182,8 +311,10 @@ impl SplitLu {
                     from_interface: Vec<(usize, usize, usize)>|
          -> Result<Subdomain> {
             let (p, sub_positions) = pattern.submatrix(&dofs);
-            let mut lu = SparseLu::with_precision(Arc::new(p), precision)?;
-            lu.set_sequential(true);
+            let mut lu = BlockLu::new(Arc::new(p), precision, kind)?;
+            if let BlockLu::General(lu) = &mut lu {
+                lu.set_sequential(true);
+            }
             let nk = dofs.len();
             Ok(Subdomain {
                 sub_values: vec![0.0; sub_positions.len()],
@@ -453,7 +584,7 @@ fn subtract_columns_generic<T: Widen>(w: &[T], x: &[f64], y: &mut [f64]) {
 /// ([`SplitLu`]), chosen at construction; one interface for the solvers that use it.
 pub enum AnyLu {
     /// One factorization.
-    Whole(Box<SparseLu>),
+    Whole(Box<BlockLu>),
     /// Two subdomains and their interface.
     Split(Box<SplitLu>),
 }
@@ -470,16 +601,35 @@ impl AnyLu {
         precision: FactorPrecision,
         key: Option<&[f64]>,
     ) -> Result<Self> {
+        Self::with_factorization(pattern, precision, key, Factorization::General)
+    }
+
+    /// [`AnyLu::new`] with the blocks factored by `kind`.
+    pub fn with_factorization(
+        pattern: Arc<SparsityPattern>,
+        precision: FactorPrecision,
+        key: Option<&[f64]>,
+        kind: Factorization,
+    ) -> Result<Self> {
         if let Some(key) = key {
             if pattern.n() >= MIN_SPLIT_UNKNOWNS && rayon::current_num_threads() > 1 {
-                if let Ok(s) = SplitLu::new(pattern.clone(), key, precision) {
+                if let Ok(s) = SplitLu::with_factorization(pattern.clone(), key, precision, kind) {
                     return Ok(AnyLu::Split(Box::new(s)));
                 }
             }
         }
-        Ok(AnyLu::Whole(Box::new(SparseLu::with_precision(
-            pattern, precision,
+        Ok(AnyLu::Whole(Box::new(BlockLu::new(
+            pattern, precision, kind,
         )?)))
+    }
+
+    /// The factorization of the blocks (of subdomain 0 for a split one; `Auto`
+    /// resolved): an envelope LU that broke down reports `General` from then on.
+    pub fn factorization(&self) -> Factorization {
+        match self {
+            AnyLu::Whole(lu) => lu.kind(),
+            AnyLu::Split(s) => s.sub[0].lu.kind(),
+        }
     }
 
     /// True for the two-subdomain factorization.
@@ -493,7 +643,7 @@ impl AnyLu {
     pub fn make_whole(&mut self) -> Result<()> {
         if let AnyLu::Split(s) = self {
             let lu = SparseLu::with_precision(s.pattern().clone(), s.precision())?;
-            *self = AnyLu::Whole(Box::new(lu));
+            *self = AnyLu::Whole(Box::new(BlockLu::General(Box::new(lu))));
         }
         Ok(())
     }
@@ -509,7 +659,7 @@ impl AnyLu {
                 Err(FemError::LinearSolver(_)) => {
                     let mut lu = SparseLu::with_precision(s.pattern().clone(), s.precision())?;
                     lu.factorize(values)?;
-                    *self = AnyLu::Whole(Box::new(lu));
+                    *self = AnyLu::Whole(Box::new(BlockLu::General(Box::new(lu))));
                     Ok(())
                 }
                 Err(e) => Err(e),
@@ -529,6 +679,56 @@ impl AnyLu {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The pattern of `nx x ny` quads with `d` unknowns per node.
+    fn grid_pattern(nx: usize, ny: usize, d: usize) -> Arc<SparsityPattern> {
+        let id = |i: usize, j: usize| j * (nx + 1) + i;
+        let lists: Vec<Vec<usize>> = (0..ny)
+            .flat_map(|j| (0..nx).map(move |i| (i, j)))
+            .map(|(i, j)| {
+                [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]
+                    .iter()
+                    .flat_map(|&v| (0..d).map(move |c| v * d + c))
+                    .collect()
+            })
+            .collect();
+        let n = (nx + 1) * (ny + 1) * d;
+        Arc::new(SparsityPattern::from_element_dofs(n, lists.iter().map(|l| l.as_slice())).unwrap())
+    }
+
+    /// `Auto` takes the envelope LU on a long strip (about 21 unknowns wide) and
+    /// the general one on a square (about 180), whole and split; names parse.
+    #[test]
+    fn auto_chooses_the_envelope_on_thin_domains_only() {
+        for (nx, ny, want) in [
+            (300, 6, Factorization::Envelope),
+            (60, 60, Factorization::General),
+        ] {
+            let p = grid_pattern(nx, ny, 3);
+            let lu = BlockLu::new(p.clone(), FactorPrecision::Single, Factorization::Auto).unwrap();
+            assert_eq!(lu.kind(), want, "{nx} x {ny}");
+            // The key: the node's x (3 unknowns per node).
+            let key: Vec<f64> = (0..p.n()).map(|k| ((k / 3) % (nx + 1)) as f64).collect();
+            let split =
+                SplitLu::with_factorization(p, &key, FactorPrecision::Single, Factorization::Auto)
+                    .unwrap();
+            assert!(
+                split.sub.iter().all(|s| s.lu.kind() == want),
+                "{nx} x {ny} split"
+            );
+        }
+        for f in [
+            Factorization::General,
+            Factorization::Envelope,
+            Factorization::Auto,
+        ] {
+            assert_eq!(Factorization::parse(f.name()).unwrap(), f);
+        }
+        assert!(Factorization::parse("band")
+            .unwrap_err()
+            .to_string()
+            .contains("'band'"));
+    }
 
     /// The blocked kernel (and its AVX2 build, where the processor has it) against the
     /// textbook column-by-column loop, for column counts that are and are not

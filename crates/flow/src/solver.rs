@@ -35,7 +35,7 @@ use crate::time::GeneralizedAlpha;
 use std::sync::Arc;
 use std::time::Instant;
 use voxrs_fem::krylov::{Gmres, GmresOptions};
-use voxrs_fem::split_lu::AnyLu;
+use voxrs_fem::split_lu::{AnyLu, Factorization};
 use voxrs_fem::{
     Assembler, BoundaryEdgeValues, CellValues, DirichletBc, DofMap, FactorPrecision, FemError, Mesh,
 };
@@ -306,6 +306,18 @@ pub struct FlowOptions {
     /// (otherwise, or if the cut fails, one factorization). The solutions are those of
     /// the same matrix (to round-off in double precision).
     pub split_factorization: bool,
+    /// The factorization of the `ModifiedNewton` and `GmresStaleLu` modes
+    /// (`Direct` always uses the general, pivoting LU):
+    /// [`Factorization::General`] (faer's sparse LU, COLAMD, partial pivoting),
+    /// [`Factorization::Envelope`] (reverse Cuthill–McKee order, no pivoting,
+    /// [`voxrs_fem::EnvelopeLu`]), far cheaper on long, thin domains such as an
+    /// airway, or [`Factorization::Auto`] (the default: the envelope LU where the
+    /// matrix's envelope is narrow, [`voxrs_fem::split_lu::AUTO_MAX_RMS_BANDWIDTH`],
+    /// else the general one). The converged steps are the same to the Newton tolerance: these
+    /// factors only precondition (GMRES) or approximate (modified Newton) the
+    /// Jacobian, and the residual is always exact. An envelope factorization that
+    /// breaks down falls back to the general one.
+    pub factorization: Factorization,
     /// When a step's Newton iteration fails, retry the interval as two half steps
     /// (the mesh moving linearly between its two positions), each of which may be
     /// halved again, down to steps of `dt / 2^max_step_cuts`. 0: a failed step is an
@@ -346,7 +358,7 @@ impl Default for FlowOptions {
             reuse_max_ratio: 0.1,
             linear_solver: LinearSolverMode::Direct,
             gmres_rtol: 1e-5,
-            gmres_refactor_iterations: 15,
+            gmres_refactor_iterations: 10,
             gmres_max_iterations: 60,
             supg_pspg: 1.0,
             lsic: 1.0,
@@ -356,6 +368,7 @@ impl Default for FlowOptions {
             factor_precision: FactorPrecision::Double,
             gmres_guess_steps: 0,
             split_factorization: true,
+            factorization: Factorization::Auto,
             max_step_cuts: 4,
             stabilization_velocity: StabilizationVelocity::AlphaLevels,
             linearization: Linearization::Newton,
@@ -730,7 +743,12 @@ impl FlowSolver {
         let key = opts
             .split_factorization
             .then(|| principal_axis_key(mesh.nodes(), 3));
-        let lu = AnyLu::new(pattern.clone(), precision, key.as_deref()).map_err(fem)?;
+        let kind = match opts.effective_linear_solver() {
+            LinearSolverMode::Direct => Factorization::General,
+            _ => opts.factorization,
+        };
+        let lu = AnyLu::with_factorization(pattern.clone(), precision, key.as_deref(), kind)
+            .map_err(fem)?;
         let mut natural_edges = Vec::new();
         let mut strong_nodes = Vec::new();
         for (k, bc) in bcs.iter().enumerate() {
@@ -1337,6 +1355,13 @@ impl FlowSolver {
     /// after a split factorization met a singular block and fell back).
     pub fn factorization_is_split(&self) -> bool {
         self.lu.is_split()
+    }
+
+    /// The factorization of the reused factors in use
+    /// ([`FlowOptions::factorization`]; `General` after an envelope LU broke down,
+    /// and always in the `Direct` mode).
+    pub fn factorization(&self) -> Factorization {
+        self.lu.factorization()
     }
 
     /// The report of the last step.

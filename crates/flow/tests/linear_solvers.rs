@@ -4,6 +4,7 @@
 
 mod common;
 use common::*;
+use voxrs_fem::split_lu::Factorization;
 use voxrs_fem::{CellKind, FactorPrecision};
 use voxrs_flow::solver::{FlowOptions, FlowSolver, LinearSolverMode};
 use voxrs_flow::state::FlowModel;
@@ -26,6 +27,24 @@ fn run_with(
     gmres_guess_steps: usize,
     steps: usize,
 ) -> Run {
+    run_factored(
+        model,
+        mode,
+        factor_precision,
+        Factorization::General,
+        gmres_guess_steps,
+        steps,
+    )
+}
+
+fn run_factored(
+    model: FlowModel,
+    mode: LinearSolverMode,
+    factor_precision: FactorPrecision,
+    factorization: Factorization,
+    gmres_guess_steps: usize,
+    steps: usize,
+) -> Run {
     let mesh = channel(24, 8, 0.02, 0.004, CellKind::Quad4, 0.2);
     let opts = FlowOptions {
         model,
@@ -33,11 +52,16 @@ fn run_with(
         rho_inf: 0.5,
         linear_solver: mode,
         factor_precision,
+        factorization,
         gmres_guess_steps,
         ..Default::default()
     };
     let bcs = pressure_driven(10.0);
     let mut s = FlowSolver::new(mesh, opts, bcs).unwrap();
+    let expected = match mode {
+        LinearSolverMode::Direct => Factorization::General,
+        _ => factorization,
+    };
     let mut r = Run {
         state: Vec::new(),
         iterations: 0,
@@ -51,6 +75,7 @@ fn run_with(
         r.gmres_iterations += rep.gmres_iterations;
     }
     r.state = s.state().to_vec();
+    assert_eq!(s.factorization(), expected, "the factorization fell back");
     r
 }
 
@@ -142,6 +167,46 @@ fn single_precision_factors_give_the_same_steps() {
                 work(&single),
                 work(&double)
             );
+        }
+    }
+}
+
+/// Envelope factors (reverse Cuthill–McKee, no pivoting) in both precisions: the
+/// same steps as full Newton to the Newton tolerance, in both air models and both
+/// modes that reuse factors, and no breakdown (no fall back to the general LU).
+#[test]
+fn envelope_factors_give_the_same_steps() {
+    let steps = 15;
+    for model in [FlowModel::Compressible, FlowModel::Incompressible] {
+        let direct = run(model, LinearSolverMode::Direct, steps);
+        for mode in [
+            LinearSolverMode::GmresStaleLu,
+            LinearSolverMode::ModifiedNewton,
+        ] {
+            let general = run_with(model, mode, FactorPrecision::Single, 0, steps);
+            for precision in [FactorPrecision::Single, FactorPrecision::Double] {
+                let env = run_factored(model, mode, precision, Factorization::Envelope, 0, steps);
+                let (dv, dp) = rel_diff(&direct.state, &env.state);
+                println!(
+                    "{model:?} {mode:?} {precision:?}: envelope {} it / {} GMRES it, general \
+                     {} it / {} GMRES it; envelope - direct: v {dv:.2e}, p {dp:.2e}",
+                    env.iterations,
+                    env.gmres_iterations,
+                    general.iterations,
+                    general.gmres_iterations
+                );
+                assert!(
+                    dv < 1e-7 && dp < 1e-7,
+                    "{mode:?} envelope vs direct: {dv:e} {dp:e}"
+                );
+                let work = |r: &Run| r.iterations + r.gmres_iterations;
+                assert!(
+                    work(&env) <= work(&general) + steps / 3,
+                    "{mode:?}: envelope factors need {} iterations, general {}",
+                    work(&env),
+                    work(&general)
+                );
+            }
         }
     }
 }

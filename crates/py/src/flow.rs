@@ -12,6 +12,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::Arc;
+use voxrs_fem::split_lu::Factorization;
 use voxrs_flow::air::Air;
 use voxrs_flow::bc::BoundaryCondition;
 use voxrs_flow::error::FlowError;
@@ -317,6 +318,12 @@ fn parse_fix_pressure(
 /// on meshes of at least 20 000 unknowns and with two or more threads, the Jacobian
 /// is factored on two halves of the mesh and their interface, both halves side by
 /// side (the same solutions; ``factorization_is_split`` says whether it is in use).
+/// ``factorization``: ``"auto"`` (default: ``"envelope"`` where the matrix's
+/// envelope is narrow, an RMS bandwidth of at most 90 unknowns, else ``"general"``),
+/// ``"general"`` (faer's sparse LU with partial pivoting) or ``"envelope"`` (reverse
+/// Cuthill–McKee order, no pivoting: far cheaper on long, thin meshes such as an
+/// airway; a breakdown falls back to ``"general"``) for the reused factors of those
+/// two modes; ``"direct"`` always uses the general LU.
 ///
 /// ``rho_inf`` (default 0.8) is the spectral radius of generalized-alpha at infinite
 /// step: 1 is the undamped midpoint rule, whose end-of-step pressure saw-tooths and
@@ -355,7 +362,7 @@ pub struct PyFlowSimulation {
 #[pymethods]
 impl PyFlowSimulation {
     #[new]
-    #[pyo3(signature = (mesh, conditions, model="compressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic".to_string(), xtol=1e-12, predictor="constant_state".to_string(), linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=15, factor_precision="single".to_string(), atol=1e-14, gmres_guess_steps=2, split_factorization=true, max_step_cuts=4, stabilization_velocity="alpha_levels".to_string(), linearization="newton".to_string(), fix_pressure=None, round_off_factor=voxrs_fem::newton::ROUND_OFF_FACTOR, supg_pspg=1.0, lsic=1.0))]
+    #[pyo3(signature = (mesh, conditions, model="compressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, reuse_factorization=true, max_iterations=20, rtol=1e-9, thermal="barotropic".to_string(), xtol=1e-12, predictor="constant_state".to_string(), linear_solver=None, gmres_rtol=1e-5, gmres_refactor_iterations=10, factor_precision="single".to_string(), atol=1e-14, gmres_guess_steps=2, split_factorization=true, factorization="auto".to_string(), max_step_cuts=4, stabilization_velocity="alpha_levels".to_string(), linearization="newton".to_string(), fix_pressure=None, round_off_factor=voxrs_fem::newton::ROUND_OFF_FACTOR, supg_pspg=1.0, lsic=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -378,6 +385,7 @@ impl PyFlowSimulation {
         #[pyo3(from_py_with = crate::convert::real)] atol: f64,
         #[pyo3(from_py_with = crate::convert::non_negative)] gmres_guess_steps: usize,
         #[pyo3(from_py_with = crate::convert::flag)] split_factorization: bool,
+        factorization: String,
         #[pyo3(from_py_with = crate::convert::non_negative)] max_step_cuts: usize,
         #[pyo3(from_py_with = crate::convert::text)] stabilization_velocity: String,
         #[pyo3(from_py_with = crate::convert::text)] linearization: String,
@@ -422,6 +430,8 @@ impl PyFlowSimulation {
             factor_precision,
             gmres_guess_steps,
             split_factorization,
+            factorization: Factorization::parse(&factorization)
+                .map_err(|e| InputError::new_err(e.to_string()))?,
             max_iterations,
             rtol,
             atol,
@@ -551,6 +561,13 @@ impl PyFlowSimulation {
     #[getter]
     fn dt(&self) -> f64 {
         self.inner.options().dt
+    }
+    /// The factorization of the reused factors in use: ``"general"`` or
+    /// ``"envelope"`` (``"general"`` after an envelope LU broke down, and always for
+    /// ``linear_solver="direct"``).
+    #[getter]
+    fn factorization(&self) -> &'static str {
+        self.inner.factorization().name()
     }
     /// True while the Jacobian is factored on two subdomains (``split_factorization``).
     #[getter]
