@@ -7,6 +7,17 @@ steps after the first ``--skip``, and the extrapolated wall time of 0.1 s and 0.
 phonation. Writes benchmarks/results/bench_phonation_run.json.
 
     python benchmarks/bench_phonation_run.py [--steps 100] [--skip 5]
+
+Options for other runs than the shipped case at its defaults (written to ``--out``):
+``--case``, ``--set key=value`` (repeatable, as ``voxrs run --set``), ``--coupling``,
+``--predictor`` and ``--models``. For example the closing oscillation at the paper's
+adduction and 700 Pa, its first 10 ms left out:
+
+    python benchmarks/bench_phonation_run.py --case cases/vowel_i_phonating.toml \
+        --set adduction.lateral_displacement_mm=0.3 --set boundary.lung_pressure_pa=700 \
+        --set flow.mesh_motion=incremental --coupling explicit --predictor linear \
+        --models compressible --steps 400 --skip 100 \
+        --out benchmarks/results/bench_phonation_run_oscillating.json
 """
 
 import argparse
@@ -19,6 +30,7 @@ import subprocess
 import time
 
 import voxrs
+import voxrs.case
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -35,7 +47,9 @@ PHASES = (
 
 def run(model, args):
     t0 = time.perf_counter()
-    sim = voxrs.Simulation(os.path.join(ROOT, "cases", "vowel_i.toml"), flow=model)
+    case = voxrs.case.with_overrides(voxrs.load_case(args.case), args.set)
+    extra = {k: getattr(args, k) for k in ("coupling", "predictor") if getattr(args, k)}
+    sim = voxrs.Simulation(case, flow=model, **extra)
     setup = time.perf_counter() - t0
     t1 = time.perf_counter()
     sim.step(args.steps)
@@ -61,6 +75,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--skip", type=int, default=5)
+    ap.add_argument("--case", default=os.path.join(ROOT, "cases", "vowel_i.toml"))
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--coupling", default=None, help="explicit or implicit (default: the case's)")
+    ap.add_argument("--predictor", default=None)
+    ap.add_argument("--models", default="compressible,incompressible")
+    ap.add_argument(
+        "--out", default=os.path.join(HERE, "results", "bench_phonation_run.json")
+    )
     args = ap.parse_args()
     res = {
         "benchmark": "bench_phonation_run",
@@ -74,8 +96,13 @@ def main():
             "threads": voxrs.num_threads(),
         },
         "target": "0.2 s of compressible phonation in under 300 s (about 150 ms a step)",
+        "case": os.path.relpath(os.path.abspath(args.case), ROOT),
+        "set": args.set,
+        "coupling": args.coupling,
+        "predictor": args.predictor,
+        "skip_steps": args.skip,
     }
-    for model in ("compressible", "incompressible"):
+    for model in args.models.split(","):
         print(f"{model}: {args.steps} steps ...", flush=True)
         res[model] = run(model, args)
         r = res[model]
@@ -88,8 +115,8 @@ def main():
             flush=True,
         )
     res["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
-    with open(os.path.join(HERE, "results", "bench_phonation_run.json"), "w") as f:
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    with open(args.out, "w") as f:
         json.dump(res, f, indent=1)
     print(f"peak RSS {res['peak_rss_mib']:.0f} MiB")
 
