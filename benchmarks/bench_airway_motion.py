@@ -224,19 +224,34 @@ def run_model(model, case, args, **options):
 
 
 def deviation(fast, ref):
-    """Largest deviation over the cycles of each probe pressure and of the glottal flow,
-    relative to the signal's range over the cycles (so a pressure near 0 is not divided
-    by 0)."""
+    """Deviations over the cycles of each probe pressure and of the glottal flow from a
+    reference run: the largest point-by-point difference, and the differences of the
+    mean and of the standard deviation over the cycles, each relative to the reference
+    signal's range over the cycles (so a pressure near 0 is not divided by 0). The
+    point-by-point one has a floor of a few percent at the probes by the glottal exit
+    for any two correct solvers (benchmarks/studies/airway_speed.md); the cycle
+    statistics are what the speed levers must not change."""
     a = [r for r in fast["series"] if r["moving"]]
     b = [r for r in ref["series"] if r["moving"]]
-    out = {}
-    for name in a[0]["probes_pa"]:
-        x = np.array([r["probes_pa"][name] for r in a])
-        y = np.array([r["probes_pa"][name] for r in b])
-        out[f"p_{name}"] = float(np.abs(x - y).max() / max(np.ptp(y), 1e-12))
-    x = np.array([r["glottal_flow_m2_s"] for r in a])
-    y = np.array([r["glottal_flow_m2_s"] for r in b])
-    out["glottal_flow"] = float(np.abs(x - y).max() / max(np.ptp(y), 1e-30))
+    signals = {
+        f"p_{name}": (
+            np.array([r["probes_pa"][name] for r in a]),
+            np.array([r["probes_pa"][name] for r in b]),
+        )
+        for name in a[0]["probes_pa"]
+    }
+    signals["glottal_flow"] = (
+        np.array([r["glottal_flow_m2_s"] for r in a]),
+        np.array([r["glottal_flow_m2_s"] for r in b]),
+    )
+    out, cycle_mean, cycle_std = {}, {}, {}
+    for key, (x, y) in signals.items():
+        span = max(np.ptp(y), 1e-30)
+        out[key] = float(np.abs(x - y).max() / span)
+        cycle_mean[key] = float(abs(x.mean() - y.mean()) / span)
+        cycle_std[key] = float(abs(x.std() - y.std()) / span)
+    out["cycle_mean"] = cycle_mean
+    out["cycle_std"] = cycle_std
     return out
 
 

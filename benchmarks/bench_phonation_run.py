@@ -80,9 +80,7 @@ def main():
     ap.add_argument("--coupling", default=None, help="explicit or implicit (default: the case's)")
     ap.add_argument("--predictor", default=None)
     ap.add_argument("--models", default="compressible,incompressible")
-    ap.add_argument(
-        "--out", default=os.path.join(HERE, "results", "bench_phonation_run.json")
-    )
+    ap.add_argument("--out", default=os.path.join(HERE, "results", "bench_phonation_run.json"))
     args = ap.parse_args()
     res = {
         "benchmark": "bench_phonation_run",

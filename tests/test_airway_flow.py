@@ -96,3 +96,25 @@ def test_airway_at_defaults_for_50_ms(model):
         f"{model}: 500 steps, {substeps} sub-steps, "
         f"{np.mean([r['gmres_iterations'] for r in reports]):.1f} GMRES it/step"
     )
+
+
+def test_auto_factorization_takes_the_envelope_lu_on_the_airway_only():
+    """``factorization="auto"`` (the default) picks the envelope LU on the long, thin
+    airway and keeps the general LU on a square; a bad name is refused by name."""
+    case = voxrs.load_case(CASE_I)
+    conds = [flow.pressure("inlet", 270.0), flow.pressure("outlet", 0.0), flow.no_slip("walls")]
+    airway = voxrs.FlowSimulation(case.air_mesh(), conds + [flow.no_slip("fold_interface")])
+    assert airway.factorization == "envelope"
+    square = voxrs.Mesh.rectangle(60, 60, size=(0.01, 0.01))
+    box = [
+        flow.pressure("left", 1.0),
+        flow.pressure("right", 0.0),
+        flow.no_slip("top"),
+        flow.no_slip("bottom"),
+    ]
+    assert voxrs.FlowSimulation(square, box).factorization == "general"
+    assert voxrs.FlowSimulation(square, box, factorization="envelope").factorization == "envelope"
+    direct = voxrs.FlowSimulation(square, box, factorization="envelope", linear_solver="direct")
+    assert direct.factorization == "general"
+    with pytest.raises(voxrs.InputError, match="'band'"):
+        voxrs.FlowSimulation(square, box, factorization="band")

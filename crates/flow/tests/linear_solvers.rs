@@ -145,30 +145,42 @@ fn single_precision_factors_give_the_same_steps() {
         ] {
             let double = run(model, mode, steps);
             let single = run_with(model, mode, FactorPrecision::Single, 0, steps);
-            let (dv, dp) = rel_diff(&direct.state, &single.state);
-            println!(
-                "{model:?} {mode:?}: f32 factors {} it / {} LU / {} GMRES it, f64 factors \
-                 {} it / {} LU / {} GMRES it; f32 - direct: v {dv:.2e}, p {dp:.2e}",
-                single.iterations,
-                single.factorizations,
-                single.gmres_iterations,
-                double.iterations,
-                double.factorizations,
-                double.gmres_iterations
-            );
-            assert!(
-                dv < 1e-7 && dp < 1e-7,
-                "{mode:?} f32 vs direct: {dv:e} {dp:e}"
-            );
-            let work = |r: &Run| r.iterations + r.gmres_iterations;
-            assert!(
-                work(&single) <= work(&double) + steps / 3,
-                "{mode:?}: f32 factors need {} iterations, f64 {}",
-                work(&single),
-                work(&double)
-            );
+            let what = format!("{model:?} {mode:?} f32 factors");
+            assert_same_steps(&what, &direct, &single, "f64 factors", &double, steps);
         }
     }
+}
+
+/// `got` ends at the same state as the full-Newton run `direct` (below 1e-7
+/// relative in velocity and pressure) with at most `steps / 3` more Newton plus
+/// GMRES iterations than `base`.
+fn assert_same_steps(
+    what: &str,
+    direct: &Run,
+    got: &Run,
+    base_name: &str,
+    base: &Run,
+    steps: usize,
+) {
+    let (dv, dp) = rel_diff(&direct.state, &got.state);
+    println!(
+        "{what}: {} it / {} LU / {} GMRES it, {base_name} {} it / {} LU / {} GMRES it; \
+         - direct: v {dv:.2e}, p {dp:.2e}",
+        got.iterations,
+        got.factorizations,
+        got.gmres_iterations,
+        base.iterations,
+        base.factorizations,
+        base.gmres_iterations
+    );
+    assert!(dv < 1e-7 && dp < 1e-7, "{what} vs direct: {dv:e} {dp:e}");
+    let work = |r: &Run| r.iterations + r.gmres_iterations;
+    assert!(
+        work(got) <= work(base) + steps / 3,
+        "{what}: {} iterations, {base_name} {}",
+        work(got),
+        work(base)
+    );
 }
 
 /// Envelope factors (reverse Cuthill–McKee, no pivoting) in both precisions: the
@@ -186,26 +198,8 @@ fn envelope_factors_give_the_same_steps() {
             let general = run_with(model, mode, FactorPrecision::Single, 0, steps);
             for precision in [FactorPrecision::Single, FactorPrecision::Double] {
                 let env = run_factored(model, mode, precision, Factorization::Envelope, 0, steps);
-                let (dv, dp) = rel_diff(&direct.state, &env.state);
-                println!(
-                    "{model:?} {mode:?} {precision:?}: envelope {} it / {} GMRES it, general \
-                     {} it / {} GMRES it; envelope - direct: v {dv:.2e}, p {dp:.2e}",
-                    env.iterations,
-                    env.gmres_iterations,
-                    general.iterations,
-                    general.gmres_iterations
-                );
-                assert!(
-                    dv < 1e-7 && dp < 1e-7,
-                    "{mode:?} envelope vs direct: {dv:e} {dp:e}"
-                );
-                let work = |r: &Run| r.iterations + r.gmres_iterations;
-                assert!(
-                    work(&env) <= work(&general) + steps / 3,
-                    "{mode:?}: envelope factors need {} iterations, general {}",
-                    work(&env),
-                    work(&general)
-                );
+                let what = format!("{model:?} {mode:?} {precision:?} envelope factors");
+                assert_same_steps(&what, &direct, &env, "general f32", &general, steps);
             }
         }
     }
