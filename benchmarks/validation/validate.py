@@ -329,6 +329,85 @@ def coupling_comparison(implicit_runs):
     return lines
 
 
+# The paper's adduction (0.3 mm per side) at 700 Pa with the incremental air mesh motion
+# (rebased, straight glottal rows, fan rows), explicit coupling: the runs that close with
+# contact in (nearly) every cycle (docs/coupling.md). (air, interface predictor, record)
+ADDUCTED_RECORDS = [
+    (m, pred, os.path.join(RESULTS, f"phonating_fan-a03-p700{suffix}_{m}.npz"))
+    for m in ("incompressible", "compressible")
+    for pred, suffix in (("linear", ""), ("previous", "-previous"))
+]
+
+
+def adducted_section():
+    """The closing oscillation at the paper's adduction and 700 Pa, beside Table 4."""
+    rows = [(m, pred, voxrs.load_result(p)) for m, pred, p in ADDUCTED_RECORDS if os.path.exists(p)]
+    if not rows:
+        return []
+    lines = [
+        "## The paper's adduction with contact in every cycle (700 Pa)",
+        "",
+        "The phonating case's folds with the paper's 0.3 mm adduction per side, p_L = 700 Pa,",
+        '`[flow] mesh_motion = "incremental"` (rebased air mesh motion, straight glottal rows',
+        "and fan rows), explicit coupling with the interface predictor named. Records",
+        "`benchmarks/results/phonating_fan-a03-p700_*.npz`; the paper's values are at 270 Pa,",
+        "where these folds stay pressed together.",
+        "",
+        "| air | predictor | simulated [s] | cycles with contact | closing cycles | Wg_max [mm] "
+        "| OQ | ClQ | SQ | f0 [Hz] | PSD peaks [Hz] | largest Mach | energy residual |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for model, pred, res in rows:
+        m, _ = metrics_of(res)
+        m = m or {}
+        n, nc, nz = cycles_with_contact(res.record)
+        e = energy_balance(res.record)
+        rel = abs(e["residual_j_per_m"]) / max(abs(e["air_work_j_per_m"]), 1e-30)
+        peaks = ", ".join(f"{f:.0f}" for f in (m.get("psd_peaks_hz") or [])[:3]) or "–"
+        lines.append(
+            f"| {model} | {pred} | {res.duration_s:.3f} | {nc} of {n} | {nz} of {n} | "
+            f"{fmt(m.get('wg_max_mm'))} | {fmt(m.get('oq'))} | {fmt(m.get('clq'))} | "
+            f"{fmt(m.get('sq'))} | {fmt(m.get('f0_hz'))} | {peaks} | "
+            f"{float(res.record['mach'].max()):.3f} | {100 * rel:.1f}% |"
+        )
+        err = res.meta.get("error")
+        if err:
+            lines.append(f"| | | stopped: {str(err)[:160]} | | | | | | | | | | |")
+    for model in ("incompressible", "compressible"):
+        p = PAPER[model]
+        lines.append(
+            f"| paper, {model}, 270 Pa | explicit | 0.2 | every cycle | every cycle | {p['wg_max_mm']} | "
+            f"{p['oq']} | {p['clq']} | {p['sq']} | {p['f0_hz']} | | | |"
+        )
+    lines += [""]
+    for model, pred, res in rows:
+        m, _ = metrics_of(res)
+        e = energy_balance(res.record)
+        rel = abs(e["residual_j_per_m"]) / max(abs(e["air_work_j_per_m"]), 1e-30)
+        if not m or rel >= 0.1:
+            lines.append(
+                f"- {model}, {pred} predictor: "
+                + ("no settled cycles (the periods vary by more than 15%); " if not m else "")
+                + (
+                    f"the energy is not balanced (a residual of {100 * rel:.0f}% of the air's "
+                    + (
+                        "work, more dissipated than the air supplied: energy enters through the "
+                        "coupling, likely the explicit scheme's one-step lag), "
+                        if e["residual_j_per_m"] < 0
+                        else "work is not accounted for), "
+                    )
+                    + "so this run is not a result, only a sign that the coupling holds "
+                    "through the closures."
+                    if rel >= 0.1
+                    else ""
+                )
+            )
+    lines.append(
+        "- f0 stays about twice the paper's here too (benchmarks/studies/phonation_onset.md)."
+    )
+    return lines
+
+
 SOUND = os.path.join(RESULTS, "sound_analysis.json")
 
 
@@ -476,6 +555,7 @@ def report(results, formants):
                     f"friction and the change of their energy to {100 * rel:.1f}% of it ({why})."
                 )
     lines += ["", *coupling_comparison(results.get("phonating", {}))]
+    lines += ["", *adducted_section()]
     lines += sound_section(formants)
     lines += ["", "## Figures", ""]
     captions = {
