@@ -357,35 +357,25 @@ def adducted_section():
         "| OQ | ClQ | SQ | f0 [Hz] | PSD peaks [Hz] | largest Mach | energy residual |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    notes = []
     for model, pred, res in rows:
         m, _ = metrics_of(res)
-        m = m or {}
         n, nc, nz = cycles_with_contact(res.record)
         e = energy_balance(res.record)
         rel = abs(e["residual_j_per_m"]) / max(abs(e["air_work_j_per_m"]), 1e-30)
-        peaks = ", ".join(f"{f:.0f}" for f in (m.get("psd_peaks_hz") or [])[:3]) or "–"
+        peaks = ", ".join(f"{f:.0f}" for f in ((m or {}).get("psd_peaks_hz") or [])[:3]) or "–"
+        q = m or {}
         lines.append(
             f"| {model} | {pred} | {res.duration_s:.3f} | {nc} of {n} | {nz} of {n} | "
-            f"{fmt(m.get('wg_max_mm'))} | {fmt(m.get('oq'))} | {fmt(m.get('clq'))} | "
-            f"{fmt(m.get('sq'))} | {fmt(m.get('f0_hz'))} | {peaks} | "
+            f"{fmt(q.get('wg_max_mm'))} | {fmt(q.get('oq'))} | {fmt(q.get('clq'))} | "
+            f"{fmt(q.get('sq'))} | {fmt(q.get('f0_hz'))} | {peaks} | "
             f"{float(res.record['mach'].max()):.3f} | {100 * rel:.1f}% |"
         )
         err = res.meta.get("error")
         if err:
             lines.append(f"| | | stopped: {str(err)[:160]} | | | | | | | | | | |")
-    for model in ("incompressible", "compressible"):
-        p = PAPER[model]
-        lines.append(
-            f"| paper, {model}, 270 Pa | explicit | 0.2 | every cycle | every cycle | {p['wg_max_mm']} | "
-            f"{p['oq']} | {p['clq']} | {p['sq']} | {p['f0_hz']} | | | |"
-        )
-    lines += [""]
-    for model, pred, res in rows:
-        m, _ = metrics_of(res)
-        e = energy_balance(res.record)
-        rel = abs(e["residual_j_per_m"]) / max(abs(e["air_work_j_per_m"]), 1e-30)
         if not m or rel >= 0.1:
-            lines.append(
+            notes.append(
                 f"- {model}, {pred} predictor: "
                 + ("no settled cycles (the periods vary by more than 15%); " if not m else "")
                 + (
@@ -402,6 +392,13 @@ def adducted_section():
                     else ""
                 )
             )
+    for model in ("incompressible", "compressible"):
+        p = PAPER[model]
+        lines.append(
+            f"| paper, {model}, 270 Pa | explicit | 0.2 | every cycle | every cycle | {p['wg_max_mm']} | "
+            f"{p['oq']} | {p['clq']} | {p['sq']} | {p['f0_hz']} | | | |"
+        )
+    lines += ["", *notes]
     lines.append(
         "- f0 stays about twice the paper's here too (benchmarks/studies/phonation_onset.md)."
     )

@@ -23,6 +23,7 @@
 //! follows the folds by the mesh motion.
 
 use crate::error::{CouplingError, Result};
+use std::collections::HashMap;
 use voxrs_fem::mesh::Mesh;
 
 /// Options of the glottal closure.
@@ -278,10 +279,18 @@ impl GlottalClosure {
             }
         }
         let fans = if rows.len() >= 2 {
-            let below = trace_fan(mesh, &rows[0].nodes, &rows[1].nodes, &left, &right);
+            let edges = cells_of_edges(mesh);
             let n = rows.len();
-            let above = trace_fan(mesh, &rows[n - 1].nodes, &rows[n - 2].nodes, &left, &right);
-            below.into_iter().chain(above).collect()
+            let mut fans = trace_fan(mesh, &edges, &rows[0].nodes, &rows[1].nodes, &left, &right);
+            fans.extend(trace_fan(
+                mesh,
+                &edges,
+                &rows[n - 1].nodes,
+                &rows[n - 2].nodes,
+                &left,
+                &right,
+            ));
+            fans
         } else {
             Vec::new()
         };
@@ -370,19 +379,6 @@ impl GlottalClosure {
                 closed[k] = true;
             }
         }
-        // Straight rows: inner nodes between the (possibly clamped) ends.
-        if self.options.straight_rows {
-            for r in &self.rows {
-                let (ul, ur) = (u[r.left], u[r.right]);
-                let (xl, xr) = (x_ref[r.left][0], x_ref[r.right][0]);
-                for &n in &r.nodes {
-                    if n != r.left && n != r.right {
-                        let s = (x_ref[n][0] - xl) / (xr - xl);
-                        u[n] = [ul[0] + s * (ur[0] - ul[0]), ul[1] + s * (ur[1] - ul[1])];
-                    }
-                }
-            }
-        }
         // Interface nodes beside the rows: not closer than g/2 to the axis.
         for (nodes, side) in [(&self.left, -1.0), (&self.right, 1.0)] {
             for &n in nodes.iter() {
@@ -396,13 +392,26 @@ impl GlottalClosure {
                 }
             }
         }
-        // Fan rows: inner nodes between their ends (after the ends' clamp above).
+        // Straight rows: the inner nodes of the glottal rows (by reference x) and of the
+        // fan rows (by reference arc length) between their (possibly clamped) ends.
         if self.options.straight_rows {
+            let blend = |a: [f64; 2], b: [f64; 2], s: f64| {
+                [a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])]
+            };
+            for r in &self.rows {
+                let (ul, ur) = (u[r.left], u[r.right]);
+                let (xl, xr) = (x_ref[r.left][0], x_ref[r.right][0]);
+                for &n in &r.nodes {
+                    if n != r.left && n != r.right {
+                        u[n] = blend(ul, ur, (x_ref[n][0] - xl) / (xr - xl));
+                    }
+                }
+            }
             for f in &self.fans {
                 let last = f.nodes.len() - 1;
                 let (ul, ur) = (u[f.nodes[0]], u[f.nodes[last]]);
                 for (&n, &s) in f.nodes[1..last].iter().zip(&f.fraction[1..last]) {
-                    u[n] = [ul[0] + s * (ur[0] - ul[0]), ul[1] + s * (ur[1] - ul[1])];
+                    u[n] = blend(ul, ur, s);
                 }
             }
         }
@@ -518,19 +527,8 @@ impl GlottalClosure {
     }
 }
 
-/// The rows of a structured quad mesh that continue `row` away from `previous` (the
-/// row beside it on the other side), as long as each has the same number of nodes
-/// and its two ends are on `left` and `right` (sorted node lists). A row is the far
-/// side of the strip of quads that share an edge of the row before it; tracing stops
-/// where the mesh is not a strip of quads there.
-fn trace_fan(
-    mesh: &Mesh,
-    row: &[usize],
-    previous: &[usize],
-    left: &[usize],
-    right: &[usize],
-) -> Vec<FanRow> {
-    use std::collections::HashMap;
+/// The cells of every edge of `mesh` (keyed by its node pair, smaller first).
+fn cells_of_edges(mesh: &Mesh) -> HashMap<(usize, usize), Vec<usize>> {
     let mut cells_of_edge: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
     for c in 0..mesh.n_cells() {
         let cell = mesh.cell(c);
@@ -542,6 +540,23 @@ fn trace_fan(
                 .push(c);
         }
     }
+    cells_of_edge
+}
+
+/// The rows of a structured quad mesh that continue `row` away from `previous` (the
+/// row beside it on the other side), as long as each has the same number of nodes
+/// and its two ends are on `left` and `right` (sorted node lists). A row is the far
+/// side of the strip of quads that share an edge of the row before it
+/// (`cells_of_edge` from [`cells_of_edges`]); tracing stops where the mesh is not a
+/// strip of quads there.
+fn trace_fan(
+    mesh: &Mesh,
+    cells_of_edge: &HashMap<(usize, usize), Vec<usize>>,
+    row: &[usize],
+    previous: &[usize],
+    left: &[usize],
+    right: &[usize],
+) -> Vec<FanRow> {
     let mut fans = Vec::new();
     let (mut row, mut previous) = (row.to_vec(), previous.to_vec());
     // The node of `cell` joined by an edge to `n` that is not in `row`.

@@ -86,8 +86,7 @@ fn incremental_mesh_motion(case: &Case) -> bool {
 }
 
 /// The air mesh motion the case asks for (`[flow] mesh_motion`, `mesh_stiffening`,
-/// `mesh_rebase_quality`;
-/// docs/coupling.md).
+/// `mesh_rebase_quality`; docs/coupling.md).
 pub fn mesh_motion_options(case: &Case) -> MeshMotionOptions {
     let incremental = incremental_mesh_motion(case);
     MeshMotionOptions {
@@ -291,15 +290,19 @@ impl Phonation {
                 straight_rows: incremental_mesh_motion(case),
             },
         )?;
-        // The air mesh motion; with straight glottal rows their inner nodes are
-        // prescribed too (by the closure, between the row ends).
-        let motion = if closure.options().straight_rows {
+        // The air mesh motion; with straight glottal rows the nodes the closure
+        // interpolates between row ends are prescribed too.
+        let interpolated = closure.interpolated_nodes();
+        let constrained = (!interpolated.is_empty()).then(|| {
             let mut nodes = mesh.exterior_nodes();
-            nodes.extend(closure.interpolated_nodes());
-            MeshMotion::new(mesh.clone(), mesh_motion_options(case), Some(&nodes))?
-        } else {
-            MeshMotion::new(mesh.clone(), mesh_motion_options(case), None)?
-        };
+            nodes.extend(interpolated);
+            nodes
+        });
+        let motion = MeshMotion::new(
+            mesh.clone(),
+            mesh_motion_options(case),
+            constrained.as_deref(),
+        )?;
         let probes_wanted = &case.output.probes;
         let mut probe_names = Vec::new();
         let mut probes = Vec::new();

@@ -107,6 +107,20 @@ impl Factorization {
     }
 }
 
+/// The general LU of `pattern`, factored with `values`: what a factorization that
+/// broke down falls back to (`sequential` for a subdomain, whose sibling runs beside it).
+fn general_lu(
+    pattern: &Arc<SparsityPattern>,
+    precision: FactorPrecision,
+    values: &[f64],
+    sequential: bool,
+) -> Result<SparseLu> {
+    let mut lu = SparseLu::with_precision(pattern.clone(), precision)?;
+    lu.set_sequential(sequential);
+    lu.factorize(values)?;
+    Ok(lu)
+}
+
 /// One block's factors: [`Factorization::General`] or [`Factorization::Envelope`].
 pub enum BlockLu {
     General(Box<SparseLu>),
@@ -153,10 +167,7 @@ impl BlockLu {
             BlockLu::Envelope(lu) => match lu.factorize(values) {
                 Ok(()) => Ok(()),
                 Err(FemError::LinearSolver(_)) => {
-                    let mut general =
-                        SparseLu::with_precision(lu.pattern().clone(), lu.precision())?;
-                    general.set_sequential(true);
-                    general.factorize(values)?;
+                    let general = general_lu(lu.pattern(), lu.precision(), values, true)?;
                     *self = BlockLu::General(Box::new(general));
                     Ok(())
                 }
@@ -657,8 +668,7 @@ impl AnyLu {
             AnyLu::Split(s) => match s.factorize(values) {
                 Ok(()) => Ok(()),
                 Err(FemError::LinearSolver(_)) => {
-                    let mut lu = SparseLu::with_precision(s.pattern().clone(), s.precision())?;
-                    lu.factorize(values)?;
+                    let lu = general_lu(s.pattern(), s.precision(), values, false)?;
                     *self = AnyLu::Whole(Box::new(BlockLu::General(Box::new(lu))));
                     Ok(())
                 }

@@ -736,17 +736,14 @@ impl FlowSolver {
         let (flat, offsets) = dofmap.cell_dofs(&mesh);
         let assembler = Assembler::new(dofmap.n_dofs(), &flat, &offsets, &[]).map_err(fem)?;
         let pattern = assembler.pattern().clone();
-        let precision = match opts.effective_linear_solver() {
-            LinearSolverMode::Direct => FactorPrecision::Double,
-            _ => opts.factor_precision,
+        // Direct Newton factors in double precision with the general (pivoting) LU.
+        let (precision, kind) = match opts.effective_linear_solver() {
+            LinearSolverMode::Direct => (FactorPrecision::Double, Factorization::General),
+            _ => (opts.factor_precision, opts.factorization),
         };
         let key = opts
             .split_factorization
             .then(|| principal_axis_key(mesh.nodes(), 3));
-        let kind = match opts.effective_linear_solver() {
-            LinearSolverMode::Direct => Factorization::General,
-            _ => opts.factorization,
-        };
         let lu = AnyLu::with_factorization(pattern.clone(), precision, key.as_deref(), kind)
             .map_err(fem)?;
         let mut natural_edges = Vec::new();

@@ -430,8 +430,7 @@ impl PyFlowSimulation {
             factor_precision,
             gmres_guess_steps,
             split_factorization,
-            factorization: Factorization::parse(&factorization)
-                .map_err(|e| InputError::new_err(e.to_string()))?,
+            factorization: Factorization::parse(&factorization).map_err(fem_err)?,
             max_iterations,
             rtol,
             atol,
