@@ -46,6 +46,10 @@ _EXPORTS = {
     "plot_deformed": "voxrs.solid",
     "plot_modes": "voxrs.solid",
     "rayleigh_coefficients": "voxrs.solid",
+    "sweep": "voxrs.sweeps",
+    "open_sweep": "voxrs.sweeps",
+    "SweepResult": "voxrs.sweeps",
+    "SweepError": "voxrs.sweeps",
 }
 
 _SUBMODULES = (
@@ -60,6 +64,7 @@ _SUBMODULES = (
     "results",
     "simulation",
     "solid",
+    "sweeps",
 )
 
 __all__ = [
@@ -98,6 +103,11 @@ __all__ = [
     "read_gmsh",
     "num_threads",
     "set_num_threads",
+    "sweep",
+    "open_sweep",
+    "SweepResult",
+    "SweepError",
+    "sweeps",
     "__version__",
 ]
 

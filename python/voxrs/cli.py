@@ -403,6 +403,77 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    """Many runs of a case as Dask tasks (docs/sweeps.md)."""
+    import json
+
+    from voxrs import sweeps
+
+    swept, fixed = {}, []
+    for item in args.set:
+        if "=" not in item:
+            raise UsageError(f"--set {item!r}: allowed: table.key=values")
+        key, value = (x.strip() for x in item.split("=", 1))
+        if value.startswith(("[", '"', "'")) or not (":" in value or "," in value):
+            fixed.append(f"{key}={value}")
+        elif key in swept:
+            raise UsageError(f"--set: {key} is swept twice")
+        else:
+            swept[key] = value
+    if not swept:
+        raise UsageError("--set: no swept field (give one as start:stop:step or a,b,c)")
+    flows = args.flow or []
+    if "both" in flows:
+        flows = list(sweeps.FLOWS)
+    if args.checkpoint_every < 1:
+        raise UsageError(
+            f"--checkpoint-every: got {args.checkpoint_every}; allowed: a step count >= 1"
+        )
+    if not flows:
+        import voxrs
+
+        flows = [voxrs.load_case(args.case).config["flow"]["model"]]
+    try:
+        res = sweeps.sweep(
+            args.case,
+            swept,
+            flows=list(dict.fromkeys(flows)),
+            out=args.out,
+            duration=args.duration,
+            fixed=fixed,
+            coupling=args.coupling,
+            predictor=args.predictor,
+            seal=args.seal,
+            scheduler=args.scheduler,
+            n_workers=args.workers,
+            threads_per_worker=args.threads_per_worker,
+            checkpoint_every=args.checkpoint_every,
+            retry_failed=args.retry_failed,
+            progress=sweeps.print_row,
+        )
+    except sweeps.SweepError as e:
+        raise UsageError(str(e)) from None
+    key = next(iter(res.parameters))
+    figure = None
+    try:
+        [float(v) for v in res.parameters[key]]
+        figure = os.path.join(res.directory, "sweep.png")
+        res.plot(key, figure)
+    except ValueError:
+        pass  # a field of words: no figure against it
+    failed = sum(r["state"] != "done" for r in res.rows)
+    if args.json:
+        print(json.dumps({"timing": res.timing, "rows": res.rows, "figure": figure}, default=str))
+    else:
+        print(
+            f"wrote {os.path.join(res.directory, sweeps.SUMMARY_CSV)}"
+            + (f" and {figure}" if figure else "")
+            + f": {len(res.rows)} runs, {failed} failed, {res.wall_s:.1f} s on "
+            f"{res.workers} workers"
+        )
+    return 0
+
+
 def _cmd_report(args) -> int:
     """Figures, sound and the metrics table of a finished or interrupted run."""
     import json
@@ -681,6 +752,61 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--out", default=None, help="directory for compare_*.png/pdf")
     cmp_.add_argument("--json", action="store_true", help="print one JSON object")
     cmp_.set_defaults(func=_cmd_compare)
+    sw = sub.add_parser(
+        "sweep",
+        help="many runs of a case over a grid of fields, as tasks on Dask",
+        description=(
+            "Runs a case over a grid of case fields (each --set with start:stop:step or "
+            "a,b,c is swept; with one value it is fixed) and flow models, each point one "
+            "`voxrs run` in --out/runs/NAME, as independent tasks on Dask (a LocalCluster of "
+            "--workers processes, or the scheduler at --scheduler). Failed runs are recorded "
+            "and do not stop the sweep; called again on the same --out it skips the runs that "
+            "ended and resumes the others from their checkpoints. Writes --out/summary.csv, "
+            "summary.json and, for a numeric first field, sweep.png (docs/sweeps.md). "
+            'Needs pip install "dask[distributed]".'
+        ),
+    )
+    sw.add_argument("case", help="case file (TOML)")
+    sw.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="TABLE.KEY=VALUES",
+        help="a swept field (boundary.lung_pressure_pa=200:1000:100, or a comma list) or, "
+        "with one value, a field fixed for every run (repeatable)",
+    )
+    sw.add_argument(
+        "--flow",
+        action="append",
+        choices=["compressible", "incompressible", "both"],
+        default=None,
+        help="air model(s) (repeatable, or both; default: the case's [flow] model)",
+    )
+    sw.add_argument("--duration", type=float, default=None, help="simulated time of each run [s]")
+    sw.add_argument("--out", default="sweep", help="directory of the sweep (default: sweep)")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a running Dask scheduler")
+    sw.add_argument(
+        "--workers", type=int, default=2, help="worker processes of the local cluster (2)"
+    )
+    sw.add_argument(
+        "--threads-per-worker", type=int, default=1, help="voxrs threads of each run (1)"
+    )
+    sw.add_argument("--coupling", choices=["explicit", "implicit"], default=None)
+    sw.add_argument("--predictor", choices=["previous", "linear"], default=None)
+    sw.add_argument("--seal", choices=["downstream", "whole", "valve"], default=None)
+    sw.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=100,
+        metavar="STEPS",
+        help="checkpoint of each run every STEPS steps (a run whose worker died resumes "
+        "from it; default 100)",
+    )
+    sw.add_argument(
+        "--retry-failed", action="store_true", help="run again the points that failed before"
+    )
+    sw.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    sw.set_defaults(func=_cmd_sweep)
     cases = sub.add_parser("cases", help="the case files shipped with voxrs")
     cases.add_argument("--json", action="store_true", help="print one JSON array")
     cases.set_defaults(func=_cmd_cases)
