@@ -455,7 +455,10 @@ def sweep(
     runs = plan_runs(params, list(flows))
     base = case if isinstance(case, Case) else load_case(str(case))
     if fixed:
-        base = with_overrides(base, list(fixed))
+        try:
+            base = with_overrides(base, list(fixed))
+        except Exception as e:
+            raise SweepError(f"fixed fields: {e}") from None
     # Every point must be a valid case: check them all before starting anything.
     for r in runs:
         try:
@@ -535,7 +538,7 @@ def _run_tasks(tasks, scheduler, client, n_workers, threads_per_worker, progress
                 n_workers=n_workers,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                dashboard_address=":0",  # any free port: several sweeps may run at once
                 env={"RAYON_NUM_THREADS": str(threads_per_worker)},
             )
             client = own_client = Client(own_cluster)
