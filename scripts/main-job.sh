@@ -25,7 +25,7 @@ rm -rf "$root/dist"
 maturin build --release --locked -o "$root/dist"
 stage "4/5 installing the wheel"
 python -m pip install -q --force-reinstall --no-deps "$root"/dist/voxrs-*.whl
-stage "5/5 running cases/vowel_i.toml: modal analysis, the model figure, then the coupled simulation on the case's defaults (0.2 s of compressible air, about 6 minutes on 2 cores)"
+stage "5/5 running cases/vowel_i.toml: modal analysis, the model figure, then the coupled simulation on the case's defaults (0.2 s of compressible air, about 3 minutes on 2 cores: 174 s measured on 2026-12-17)"
 mkdir -p out
 voxrs modal cases/vowel_i.toml
 voxrs modal cases/vowel_i.toml --json > out/vowel_i_modal.json
