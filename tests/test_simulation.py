@@ -89,6 +89,7 @@ def test_result_roundtrip(runs, tmp_path):
         ({"dt": -1e-4}, ["dt"]),
         ({"tolerance": 0.0}, ["tolerance"]),
         ({"max_subiterations": 0}, ["max_subiterations"]),
+        ({"acceleration": "broyden"}, ["acceleration", "iqn-ils"]),
     ],
 )
 def test_bad_options_are_refused(kw, words):
@@ -116,6 +117,31 @@ def test_implicit_coupling_agrees_with_explicit_over_a_few_steps(runs):
     for k in ("p_s_pa", "right_superior_ux_m"):
         a, b = ex.record[k], im.record[k]
         assert np.abs(a - b).max() <= 0.1 * np.ptp(a) + 1e-12, k
+
+
+def test_iqn_ils_agrees_with_aitken_and_resumes_bit_for_bit(tmp_path):
+    """The implicit coupling with IQN-ILS: the same converged steps as Aitken (both to
+    the interface tolerance), and, since its model keeps columns of earlier steps, a
+    run resumed from a checkpoint continues bit for bit."""
+    kw = dict(flow="incompressible", coupling="implicit", predictor="linear")
+    ait = voxrs.Simulation(CASE, **kw).run(8e-4)
+    sim = voxrs.Simulation(CASE, acceleration="iqn-ils", **kw)
+    assert sim.options["acceleration"] == "iqn-ils"
+    sim.step(4)
+    ck = str(tmp_path / "iqn.vxck")
+    sim.save_checkpoint(ck)
+    sim.step(4)
+    iqn = sim.result()
+    for k in ("p_s_pa", "right_superior_ux_m"):
+        a, b = ait.record[k], iqn.record[k]
+        assert np.abs(a - b).max() <= 0.02 * np.ptp(a) + 1e-12, k
+    again = voxrs.Simulation.resume(CASE, ck, acceleration="iqn-ils", **kw)
+    again.step(4)
+    for k in ("p_s_pa", "right_superior_ux_m", "subiterations"):
+        np.testing.assert_array_equal(again.result().record[k], iqn.record[k], err_msg=k)
+    # A checkpoint of one acceleration does not resume the other.
+    with pytest.raises(voxrs.CheckpointError, match="acceleration"):
+        voxrs.Simulation.resume(CASE, ck, **kw)
 
 
 def test_result_to_wav_resamples_a_tone_without_images(tmp_path):

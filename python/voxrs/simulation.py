@@ -101,7 +101,11 @@ class Simulation(_LevelQueries):
     times its step increment, at most ``max_subiterations``). ``predictor`` says where
     the fluid mesh is taken at the new time level: "previous" (the solid's last
     position, as the paper) or "linear" (``u + dt v``); default: the case's ``[time]
-    predictor``, itself "previous" when absent. ``seal`` says which glottal
+    predictor``, itself "previous" when absent. ``acceleration`` says how the
+    implicit sub-iterations find the next interface position: "aitken" (relaxation)
+    or "iqn-ils" (interface quasi-Newton, for strong added mass: incompressible air
+    in a nearly closed glottis); default: the case's ``[time] acceleration``, itself
+    "aitken" when absent. ``seal`` says which glottal
     rows below the closure gap stop the flow (default: the case's
     ``[boundary] closure_seal``, itself "downstream" when absent): "downstream" (the two rows on the
     supraglottal side; the air below them keeps the subglottal pressure on the
@@ -138,6 +142,7 @@ class Simulation(_LevelQueries):
         max_subiterations: int = 20,
         seal: Optional[str] = None,
         checkpoint: Union[str, os.PathLike, None] = None,
+        acceleration: Optional[str] = None,
     ):
         self.case = _as_case(case)
         if checkpoint is not None:
@@ -162,6 +167,7 @@ class Simulation(_LevelQueries):
             max_subiterations=max_subiterations,
             seal=seal,
             checkpoint=checkpoint,
+            acceleration=acceleration,
         )
         self.options = {
             "flow": self._sim.flow_model,
@@ -173,6 +179,7 @@ class Simulation(_LevelQueries):
             "tolerance": tolerance,
             "max_subiterations": max_subiterations,
             "seal": self._sim.seal,
+            "acceleration": self._sim.acceleration,
         }
 
     @classmethod

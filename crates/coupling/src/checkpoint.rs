@@ -32,11 +32,11 @@
 //! between steps through [`Phonation::simulation_mut`] (a boundary condition, a
 //! load) are not in a checkpoint.
 //!
-//! # File format (version 2: version 1 plus the mesh motion's base), little-endian
+//! # File format (version 3: version 2 plus the IQN-ILS columns), little-endian
 //!
 //! ```text
 //!   0   8 bytes  magic "VOXRSCKP"
-//!   8   u32      format version (2)
+//!   8   u32      format version (3)
 //!  12   u32      reserved (0)
 //!  16   u64      body length B
 //!  24   B bytes  body, a voxrs_fem::stateio stream:
@@ -85,7 +85,7 @@ use voxrs_phonation::case::Case;
 /// The first bytes of a checkpoint file.
 pub const MAGIC: &[u8; 8] = b"VOXRSCKP";
 /// The layout this version writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// Bytes of the fixed header (magic, version, reserved, body length) and the checksum.
 const HEADER_BYTES: usize = 24;
 const CHECKSUM_BYTES: usize = 8;
@@ -162,8 +162,10 @@ pub(crate) fn case_fields(case: &Case, o: &PhonationOptions) -> Result<Vec<(Stri
         tolerance,
         tolerance_m,
         initial_relaxation,
+        acceleration,
+        reuse_steps,
     } = coupling;
-    let options: [(&str, String); 17] = [
+    let options: [(&str, String); 19] = [
         ("flow_model", format!("{flow_model:?}")),
         ("coupling", scheme.name().to_string()),
         ("predictor", format!("{predictor:?}")),
@@ -171,6 +173,8 @@ pub(crate) fn case_fields(case: &Case, o: &PhonationOptions) -> Result<Vec<(Stri
         ("tolerance", format!("{tolerance:?}")),
         ("tolerance_m", format!("{tolerance_m:?}")),
         ("initial_relaxation", format!("{initial_relaxation:?}")),
+        ("acceleration", acceleration.name().to_string()),
+        ("reuse_steps", reuse_steps.to_string()),
         ("hht_alpha", format!("{hht_alpha:?}")),
         (
             "preadduction_load_steps",

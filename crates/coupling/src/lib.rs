@@ -24,4 +24,6 @@ pub use closure::{ClosureOptions, ClosureState, GlottalClosure, Seal};
 pub use error::{CouplingError, Result};
 pub use interface::InterfaceMap;
 pub use phonation::{History, Phonation, PhonationOptions};
-pub use simulation::{CoupledReport, CouplingOptions, InterfacePredictor, Scheme, Simulation};
+pub use simulation::{
+    Acceleration, CoupledReport, CouplingOptions, InterfacePredictor, Scheme, Simulation,
+};

@@ -5,7 +5,9 @@
 use crate::closure::{ClosureOptions, GlottalClosure, Seal};
 use crate::error::{CouplingError, Result};
 use crate::interface::InterfaceMap;
-use crate::simulation::{CoupledReport, CouplingOptions, InterfacePredictor, Scheme, Simulation};
+use crate::simulation::{
+    Acceleration, CoupledReport, CouplingOptions, InterfacePredictor, Scheme, Simulation,
+};
 use std::sync::Arc;
 use voxrs_contact::ContactPair;
 use voxrs_fem::newton::NewtonOptions;
@@ -63,6 +65,7 @@ impl PhonationOptions {
             coupling: CouplingOptions {
                 scheme: Scheme::parse(&case.time.coupling)?,
                 predictor: InterfacePredictor::parse(&case.time.predictor)?,
+                acceleration: Acceleration::parse(&case.time.acceleration)?,
                 ..CouplingOptions::default()
             },
             hht_alpha: -0.05,

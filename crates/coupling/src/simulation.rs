@@ -93,6 +93,39 @@ impl InterfacePredictor {
     }
 }
 
+/// How the implicit coupling finds the next interface position from the last ones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Acceleration {
+    /// Relaxation by Aitken's dynamic factor (Irons-Tuck), from `initial_relaxation`.
+    Aitken,
+    /// Interface quasi-Newton with an inverse Jacobian from a least-squares model
+    /// (IQN-ILS, Degroote et al. 2009), built from the sub-iterations of this step.
+    IqnIls,
+}
+
+impl Acceleration {
+    /// Parses "aitken" / "iqn-ils".
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "aitken" => Ok(Acceleration::Aitken),
+            "iqn-ils" | "iqn_ils" => Ok(Acceleration::IqnIls),
+            o => Err(CouplingError::input(
+                "acceleration",
+                format!("'{o}'"),
+                "\"aitken\" or \"iqn-ils\"",
+            )),
+        }
+    }
+
+    /// The name `parse` reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            Acceleration::Aitken => "aitken",
+            Acceleration::IqnIls => "iqn-ils",
+        }
+    }
+}
+
 /// Options of the coupling.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CouplingOptions {
@@ -105,8 +138,14 @@ pub struct CouplingOptions {
     pub tolerance: f64,
     /// ... or below this length [m].
     pub tolerance_m: f64,
-    /// Implicit: the first relaxation factor of each step (Aitken after that).
+    /// Implicit: the first relaxation factor of each step (Aitken or IQN-ILS after
+    /// that).
     pub initial_relaxation: f64,
+    /// Implicit: how the sub-iterations are accelerated.
+    pub acceleration: Acceleration,
+    /// IQN-ILS: the sub-iterations of this many earlier steps are kept in its model
+    /// (IQN-ILS(q)); 0 builds it from the current step only.
+    pub reuse_steps: usize,
 }
 
 impl Default for CouplingOptions {
@@ -118,6 +157,8 @@ impl Default for CouplingOptions {
             tolerance: 1e-3,
             tolerance_m: 1e-10,
             initial_relaxation: 0.5,
+            acceleration: Acceleration::Aitken,
+            reuse_steps: 8,
         }
     }
 }
@@ -140,6 +181,13 @@ impl CouplingOptions {
                 "tolerance_m",
                 self.tolerance_m,
                 "finite and >= 0 [m]",
+            ));
+        }
+        if self.reuse_steps > 100 {
+            return Err(CouplingError::input(
+                "reuse_steps",
+                self.reuse_steps,
+                "0 to 100",
             ));
         }
         if !(self.initial_relaxation > 0.0 && self.initial_relaxation <= 1.0) {
@@ -267,6 +315,8 @@ pub struct Simulation {
     /// The solid dofs of the interface (fixed for the run; shared, so that a step
     /// reads them while it changes the rest).
     interface_dofs: std::sync::Arc<[usize]>,
+    /// IQN-ILS: the difference columns of the last `reuse_steps` steps.
+    iqn_history: IqnHistory,
 }
 
 impl Simulation {
@@ -335,6 +385,7 @@ impl Simulation {
             last: CoupledReport::default(),
             interface_work_j_per_m: 0.0,
             interface_dofs,
+            iqn_history: IqnHistory::default(),
         };
         let u0 = sim.solid.state().u.clone();
         // An incremental motion reaches a first mesh far from the reference (the
@@ -414,6 +465,13 @@ impl Simulation {
         let iface = self.interface_dofs.clone();
         let mut prev_r: Option<Vec<f64>> = None;
         let mut omega = self.options.initial_relaxation;
+        let iqn_on = self.options.scheme == Scheme::Implicit
+            && self.options.acceleration == Acceleration::IqnIls;
+        let mut iqn = IqnIls::new(if iqn_on {
+            self.iqn_history.clone()
+        } else {
+            IqnHistory::default()
+        });
         let passes = match self.options.scheme {
             Scheme::Explicit => 1,
             Scheme::Implicit => self.options.max_subiterations,
@@ -498,6 +556,9 @@ impl Simulation {
                 .iter()
                 .fold(0.0f64, |a, &i| a.max((u_new[i] - u_n[i]).abs()));
             rep.interface_residual = if inc > 0.0 { r_max / inc } else { 0.0 };
+            if iqn_on {
+                iqn.push(iface.iter().map(|&i| u_new[i]).collect(), r.clone());
+            }
             if r_max <= self.options.tolerance * inc || r_max <= self.options.tolerance_m {
                 break;
             }
@@ -512,22 +573,35 @@ impl Simulation {
                     },
                 ));
             }
-            if let Some(pr) = &prev_r {
-                // Aitken: omega_k = -omega_{k-1} r_{k-1}·(r_k - r_{k-1}) / |r_k - r_{k-1}|^2
-                let (mut num, mut den) = (0.0, 0.0);
-                for (a, b) in pr.iter().zip(&r) {
-                    num += a * (b - a);
-                    den += (b - a) * (b - a);
+            match self.options.acceleration {
+                Acceleration::Aitken => {
+                    if let Some(pr) = &prev_r {
+                        // Aitken: omega_k = -omega_{k-1} r_{k-1}·(r_k - r_{k-1}) / |r_k - r_{k-1}|^2
+                        let (mut num, mut den) = (0.0, 0.0);
+                        for (a, b) in pr.iter().zip(&r) {
+                            num += a * (b - a);
+                            den += (b - a) * (b - a);
+                        }
+                        if den > 0.0 {
+                            omega = (-omega * num / den).clamp(-2.0, 2.0);
+                        }
+                    }
+                    // The whole solid displacement follows; only the interface dofs matter.
+                    for (k, &i) in iface.iter().enumerate() {
+                        d[i] += omega * r[k];
+                    }
                 }
-                if den > 0.0 {
-                    omega = (-omega * num / den).clamp(-2.0, 2.0);
+                Acceleration::IqnIls => {
+                    let next = iqn.next(self.options.initial_relaxation);
+                    for (k, &i) in iface.iter().enumerate() {
+                        d[i] = next[k];
+                    }
                 }
-            }
-            // The whole solid displacement follows; only the interface dofs matter.
-            for (k, &i) in iface.iter().enumerate() {
-                d[i] += omega * r[k];
             }
             prev_r = Some(r);
+        }
+        if iqn_on {
+            self.iqn_history = iqn.finish(self.options.reuse_steps);
         }
         // The work of the fluid on the solid over the step: F · (u_{n+1} - u_n).
         let u_new = &self.solid.state().u;
@@ -622,8 +696,8 @@ impl Simulation {
     /// ([`FlowSolver::save_state`]), the structure with its contact
     /// ([`HhtIntegrator::save_state`]), the closure state, the interface forces of the
     /// last step, the step count, the accumulated phase times, the last report and
-    /// the interface work. (Sub-iterations of the implicit coupling start afresh each
-    /// step: their Aitken factor and residuals are not carried across steps.) The
+    /// the interface work, and the IQN-ILS columns kept from earlier steps. (Aitken's
+    /// factor and residuals start afresh each step.) The
     /// file around it is [`crate::Phonation::save_checkpoint`].
     pub fn save_state(&self, w: &mut StateWriter) -> Result<()> {
         w.section("coupling");
@@ -665,6 +739,15 @@ impl Simulation {
         w.f64(r.interface_residual);
         w.f64(r.interface_work_j_per_m);
         write_times(w, &r.times);
+        w.section("iqn_history");
+        w.usize(self.iqn_history.steps.len());
+        for (v, wcols) in &self.iqn_history.steps {
+            w.usize(v.len());
+            for (a, b) in v.iter().zip(wcols) {
+                w.f64s(a);
+                w.f64s(b);
+            }
+        }
         Ok(())
     }
 
@@ -718,6 +801,31 @@ impl Simulation {
             min_gap_m,
             row_gaps_m,
         };
+        r.section("iqn_history")?;
+        let n_iface = self.interface_dofs.len();
+        let groups = r.usize("iqn_history.steps")?;
+        if groups > 100 {
+            return Err(CouplingError::Interface(format!(
+                "checkpoint: iqn_history.steps = {groups}; allowed: at most 100"
+            )));
+        }
+        let mut hist = IqnHistory::default();
+        for _ in 0..groups {
+            let cols = r.usize("iqn_history.columns")?;
+            if cols > 1000 {
+                return Err(CouplingError::Interface(format!(
+                    "checkpoint: iqn_history.columns = {cols}; allowed: at most 1000"
+                )));
+            }
+            let mut v = Vec::with_capacity(cols);
+            let mut wc = Vec::with_capacity(cols);
+            for _ in 0..cols {
+                v.push(r.f64s_exact("iqn_history.v", n_iface)?);
+                wc.push(r.f64s_exact("iqn_history.w", n_iface)?);
+            }
+            hist.steps.push_back((v, wc));
+        }
+        self.iqn_history = hist;
         Ok(())
     }
 
@@ -784,5 +892,241 @@ impl Simulation {
     /// Quality of the worst fluid cell now `(cell, quality)`.
     pub fn worst_fluid_cell(&self) -> (usize, f64) {
         self.motion.worst_cell(self.flow.coordinates())
+    }
+}
+
+/// The IQN-ILS columns of earlier steps: for each step (newest first) its residual
+/// differences `V` and output differences `W`.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct IqnHistory {
+    steps: std::collections::VecDeque<(Vec<Vec<f64>>, Vec<Vec<f64>>)>,
+}
+
+/// The interface quasi-Newton update with a least-squares inverse Jacobian (IQN-ILS,
+/// Degroote, Bathe and Vierendeels 2009), over the sub-iterations of one step and
+/// those kept from earlier steps (IQN-ILS(q)).
+///
+/// With `x~_k` the structure's interface displacement for the input `x_k` and the
+/// residual `r_k = x~_k - x_k`, the columns `V = [r_k - r_i]` and `W = [x~_k - x~_i]`
+/// (i < k, then the kept columns of earlier steps) give `c` minimizing `|V c + r_k|`,
+/// and `x_{k+1} = x~_k + W c`. Without any column (the first pass of a run) it
+/// relaxes: `x_1 = x_0 + omega_0 r_0`. Columns close to linearly dependent on the
+/// newer ones are dropped (QR filtering), which keeps the least-squares problem well
+/// posed when the iteration stagnates or old columns repeat new ones.
+#[derive(Debug, Default)]
+pub(crate) struct IqnIls {
+    /// The structure's outputs and residuals of every pass of this step, oldest first.
+    outputs: Vec<Vec<f64>>,
+    residuals: Vec<Vec<f64>>,
+    history: IqnHistory,
+}
+
+/// Columns whose part orthogonal to the newer ones is below this fraction of their
+/// norm are dropped.
+const IQN_FILTER: f64 = 1e-2;
+
+impl IqnIls {
+    /// A step's update, with the columns kept from earlier steps.
+    pub(crate) fn new(history: IqnHistory) -> Self {
+        IqnIls {
+            history,
+            ..Default::default()
+        }
+    }
+
+    /// Records the pass just made: the structure's interface output and its residual.
+    pub(crate) fn push(&mut self, u_tilde: Vec<f64>, r: Vec<f64>) {
+        self.outputs.push(u_tilde);
+        self.residuals.push(r);
+    }
+
+    /// This step's difference columns, newest first.
+    fn current_columns(&self) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let k = self.residuals.len() - 1;
+        let (r, u) = (&self.residuals[k], &self.outputs[k]);
+        let mut v = Vec::with_capacity(k);
+        let mut w = Vec::with_capacity(k);
+        for i in (0..k).rev() {
+            v.push(
+                r.iter()
+                    .zip(&self.residuals[i])
+                    .map(|(a, b)| a - b)
+                    .collect(),
+            );
+            w.push(u.iter().zip(&self.outputs[i]).map(|(a, b)| a - b).collect());
+        }
+        (v, w)
+    }
+
+    /// The next input after the last pass pushed.
+    pub(crate) fn next(&self, omega0: f64) -> Vec<f64> {
+        let k = self.residuals.len() - 1;
+        let (r, u_tilde) = (&self.residuals[k], &self.outputs[k]);
+        let (mut v, mut w) = self.current_columns();
+        for (hv, hw) in &self.history.steps {
+            v.extend(hv.iter().cloned());
+            w.extend(hw.iter().cloned());
+        }
+        if v.is_empty() {
+            // x_k = x~_k - r_k; relax.
+            return u_tilde
+                .iter()
+                .zip(r)
+                .map(|(u, r)| u - r + omega0 * r)
+                .collect();
+        }
+        // Modified Gram-Schmidt QR of V with filtering: q columns, R upper triangular.
+        let mut q: Vec<Vec<f64>> = Vec::new();
+        let mut rr: Vec<Vec<f64>> = Vec::new(); // rr[col] = coefficients on q[0..=col]
+        let mut kept: Vec<usize> = Vec::new();
+        for (c, col) in v.iter().enumerate() {
+            let norm0 = dot(col, col).sqrt();
+            if norm0 == 0.0 {
+                continue;
+            }
+            let mut x = col.clone();
+            let mut coef = Vec::with_capacity(q.len() + 1);
+            for qi in &q {
+                let h = dot(qi, &x);
+                for (xj, qj) in x.iter_mut().zip(qi) {
+                    *xj -= h * qj;
+                }
+                coef.push(h);
+            }
+            let norm = dot(&x, &x).sqrt();
+            if norm <= IQN_FILTER * norm0 {
+                continue;
+            }
+            x.iter_mut().for_each(|xj| *xj /= norm);
+            coef.push(norm);
+            q.push(x);
+            rr.push(coef);
+            kept.push(c);
+        }
+        let mut next: Vec<f64> = u_tilde.to_vec();
+        if q.is_empty() {
+            return next;
+        }
+        // R c = -Q^T r, by back substitution (rr[col][row]).
+        let m = q.len();
+        let rhs: Vec<f64> = q.iter().map(|qi| -dot(qi, r)).collect();
+        let mut cvec = vec![0.0; m];
+        for row in (0..m).rev() {
+            let mut s = rhs[row];
+            for col in row + 1..m {
+                s -= rr[col][row] * cvec[col];
+            }
+            cvec[row] = s / rr[row][row];
+        }
+        for (ci, &col) in cvec.iter().zip(&kept) {
+            for (nj, wj) in next.iter_mut().zip(&w[col]) {
+                *nj += ci * wj;
+            }
+        }
+        next
+    }
+
+    /// The columns to keep after a converged step: this step's in front, at most
+    /// `reuse` steps.
+    pub(crate) fn finish(mut self, reuse: usize) -> IqnHistory {
+        if reuse == 0 {
+            return IqnHistory::default();
+        }
+        if self.residuals.len() > 1 {
+            let cols = self.current_columns();
+            self.history.steps.push_front(cols);
+        }
+        self.history.steps.truncate(reuse);
+        self.history
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn affine(a: [[f64; 3]; 3], b: [f64; 3]) -> impl Fn(&[f64]) -> Vec<f64> {
+        move |x: &[f64]| {
+            (0..3)
+                .map(|i| (0..3).map(|j| a[i][j] * x[j]).sum::<f64>() + b[i])
+                .collect()
+        }
+    }
+
+    fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    }
+
+    /// On an affine map H(x) = A x + b the update is a secant method: it solves the
+    /// fixed point x = H(x) exactly within n + 1 passes in n unknowns, also where plain
+    /// iteration diverges (spectral radius of A above 1), as strong added mass does.
+    /// With the columns kept, the next step (another b) is solved in one update.
+    #[test]
+    fn iqn_ils_solves_an_affine_fixed_point_that_plain_iteration_does_not() {
+        let a = [[1.8, 0.3, 0.0], [-0.2, -1.5, 0.4], [0.1, 0.0, 0.9]];
+        let h = affine(a, [0.3, -0.2, 0.5]);
+        let mut x = vec![0.0; 3];
+        let mut iqn = IqnIls::default();
+        let mut res = f64::INFINITY;
+        for _ in 0..6 {
+            let u = h(&x);
+            res = max_abs_diff(&u, &x);
+            let r: Vec<f64> = u.iter().zip(&x).map(|(u, x)| u - x).collect();
+            iqn.push(u, r);
+            if res < 1e-12 {
+                break;
+            }
+            x = iqn.next(0.5);
+        }
+        assert!(res < 1e-12, "residual {res:e}");
+        // Plain fixed-point iteration from the same start grows.
+        let mut y = vec![0.0; 3];
+        for _ in 0..20 {
+            y = h(&y);
+        }
+        assert!(y.iter().any(|v| v.abs() > 10.0));
+        // The next step with the kept columns.
+        let h2 = affine(a, [0.6, -0.4, 1.0]);
+        let mut iqn = IqnIls::new(iqn.finish(4));
+        let x0 = vec![0.0; 3];
+        let u = h2(&x0);
+        let r: Vec<f64> = u.iter().zip(&x0).map(|(u, x)| u - x).collect();
+        iqn.push(u, r);
+        let x1 = iqn.next(0.5);
+        let res1 = max_abs_diff(&h2(&x1), &x1);
+        assert!(res1 < 1e-10, "with kept columns: residual {res1:e}");
+        // Without reuse nothing is kept.
+        assert!(IqnIls::new(IqnHistory::default())
+            .finish(0)
+            .steps
+            .is_empty());
+    }
+
+    #[test]
+    fn iqn_ils_drops_dependent_columns() {
+        // The same pass twice: the difference is zero and is dropped, and the update is
+        // the plain fixed-point one.
+        let mut iqn = IqnIls::default();
+        let u = vec![1.0, 2.0];
+        let r = vec![0.1, -0.1];
+        iqn.push(u.clone(), r.clone());
+        let _ = iqn.next(0.5);
+        iqn.push(u.clone(), r.clone());
+        let x = iqn.next(0.5);
+        assert_eq!(x, u);
+    }
+
+    #[test]
+    fn acceleration_names_round_trip() {
+        for a in [Acceleration::Aitken, Acceleration::IqnIls] {
+            assert_eq!(Acceleration::parse(a.name()).unwrap(), a);
+        }
+        assert!(Acceleration::parse("broyden").is_err());
     }
 }

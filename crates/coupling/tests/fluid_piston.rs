@@ -11,10 +11,13 @@
 //!
 //! With the added mass five times the block's mass the explicit staggered scheme is
 //! unstable (the classic added-mass instability); the implicit scheme with Aitken
-//! relaxation converges and reproduces both numbers.
+//! relaxation or with IQN-ILS converges and reproduces both numbers (IQN-ILS in fewer
+//! sub-iterations).
 
 use std::sync::Arc;
-use voxrs_coupling::{CouplingOptions, InterfaceMap, InterfacePredictor, Scheme, Simulation};
+use voxrs_coupling::{
+    Acceleration, CouplingOptions, InterfaceMap, InterfacePredictor, Scheme, Simulation,
+};
 use voxrs_fem::mesh::structured_rectangle;
 use voxrs_fem::solid::{
     HhtIntegrator, HhtOptions, MaterialModel, SolidMaterial, SolidModel, SolidState,
@@ -36,7 +39,7 @@ const NU: f64 = 0.3;
 const P: f64 = 100.0;
 const DT: f64 = 1e-4;
 
-fn piston(scheme: Scheme) -> (Simulation, usize) {
+fn piston(scheme: Scheme, acceleration: Acceleration) -> (Simulation, usize) {
     let fluid =
         Arc::new(structured_rectangle(40, 4, [0.0, 0.0], [LF, H], CellKind::Quad4).unwrap());
     let solid_mesh = structured_rectangle(10, 4, [LF, 0.0], [LS, H], CellKind::Quad4).unwrap();
@@ -84,6 +87,7 @@ fn piston(scheme: Scheme) -> (Simulation, usize) {
         tolerance: 1e-6,
         tolerance_m: 1e-14,
         max_subiterations: 50,
+        acceleration,
         ..Default::default()
     };
     let sim = Simulation::new(flow, solid, motion, interface, "right", None, options).unwrap();
@@ -109,10 +113,10 @@ fn exact() -> (f64, f64) {
     (u_static, omega / (2.0 * std::f64::consts::PI))
 }
 
-#[test]
-fn implicit_coupling_gives_the_static_deflection_and_the_added_mass_frequency() {
-    let (u_static, f_exact) = exact();
-    let (mut sim, probe) = piston(Scheme::Implicit);
+/// Runs the implicit piston: its frequency, mean deflection and sub-iterations a step.
+fn implicit_piston(acceleration: Acceleration) -> (f64, f64, f64) {
+    let (u_static, _) = exact();
+    let (mut sim, probe) = piston(Scheme::Implicit, acceleration);
     let mut t = Vec::new();
     let mut u = Vec::new();
     let mut sub = 0;
@@ -133,26 +137,48 @@ fn implicit_coupling_gives_the_static_deflection_and_the_added_mass_frequency() 
     }
     assert!(ups.len() >= 3, "{} crossings", ups.len());
     let period = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
-    let f = 1.0 / period;
     let mean: f64 = u.iter().sum::<f64>() / u.len() as f64;
-    println!(
-        "fluid piston: f = {f:.3} Hz (exact {f_exact:.3}), mean u = {mean:.4e} m (static {u_static:.4e}), {:.2} sub-iterations a step",
-        sub as f64 / steps as f64
-    );
-    assert!((f / f_exact - 1.0).abs() < 0.02, "f = {f}, exact {f_exact}");
-    assert!(
-        (mean / u_static - 1.0).abs() < 0.05,
-        "mean {mean}, static {u_static}"
-    );
     // The force balance: the liquid pushes the block with p h at rest.
     let fx: f64 = sim.interface_forces().iter().step_by(2).sum();
     assert!(fx > 0.0);
+    (1.0 / period, mean, sub as f64 / steps as f64)
+}
+
+#[test]
+fn implicit_coupling_gives_the_static_deflection_and_the_added_mass_frequency() {
+    let (u_static, f_exact) = exact();
+    let mut subs = Vec::new();
+    for acc in [Acceleration::Aitken, Acceleration::IqnIls] {
+        let (f, mean, sub) = implicit_piston(acc);
+        println!(
+            "fluid piston, {}: f = {f:.3} Hz (exact {f_exact:.3}), mean u = {mean:.4e} m (static {u_static:.4e}), {sub:.2} sub-iterations a step",
+            acc.name()
+        );
+        assert!(
+            (f / f_exact - 1.0).abs() < 0.02,
+            "{}: f = {f}, exact {f_exact}",
+            acc.name()
+        );
+        assert!(
+            (mean / u_static - 1.0).abs() < 0.05,
+            "{}: mean {mean}, static {u_static}",
+            acc.name()
+        );
+        subs.push(sub);
+    }
+    // The quasi-Newton model of the interface needs fewer passes than relaxation.
+    assert!(
+        subs[1] < subs[0],
+        "sub-iterations: Aitken {}, IQN-ILS {}",
+        subs[0],
+        subs[1]
+    );
 }
 
 #[test]
 fn explicit_coupling_shows_the_added_mass_instability() {
     let (u_static, _) = exact();
-    let (mut sim, probe) = piston(Scheme::Explicit);
+    let (mut sim, probe) = piston(Scheme::Explicit, Acceleration::Aitken);
     let mut worst: f64 = 0.0;
     let mut failed = false;
     for _ in 0..200 {

@@ -199,6 +199,10 @@ pub struct Time {
     /// `linear` (`u + dt v`: no one-step lag, docs/coupling.md).
     #[serde(default = "default_predictor")]
     pub predictor: String,
+    /// How the implicit coupling's sub-iterations are accelerated: `aitken` (the
+    /// default) or `iqn-ils` (interface quasi-Newton, docs/coupling.md).
+    #[serde(default = "default_acceleration")]
+    pub acceleration: String,
 }
 
 fn default_coupling() -> String {
@@ -207,6 +211,10 @@ fn default_coupling() -> String {
 
 fn default_predictor() -> String {
     "previous".into()
+}
+
+fn default_acceleration() -> String {
+    "aitken".into()
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -598,6 +606,11 @@ impl Case {
             "time.predictor",
             &self.time.predictor,
             &["previous", "linear"],
+        );
+        c.one_of(
+            "time.acceleration",
+            &self.time.acceleration,
+            &["aitken", "iqn-ils"],
         );
         c.one_of(
             "flow.mesh_motion",

@@ -188,7 +188,7 @@ impl PySimulation {
     /// and these options continues from that checkpoint file instead (refused, with
     /// ``CheckpointError``, if it was written for another case or other options).
     #[new]
-    #[pyo3(signature = (case, flow=None, coupling=None, predictor=None, dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal=None, checkpoint=None))]
+    #[pyo3(signature = (case, flow=None, coupling=None, predictor=None, dt=None, rho_inf=0.8, hht_alpha=-0.05, tolerance=1e-3, max_subiterations=20, preadduction_load_steps=4, seal=None, checkpoint=None, acceleration=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -204,6 +204,7 @@ impl PySimulation {
         #[pyo3(from_py_with = crate::convert::non_negative)] preadduction_load_steps: usize,
         #[pyo3(from_py_with = crate::convert::text_or_none)] seal: Option<String>,
         #[pyo3(from_py_with = crate::convert::text_or_none)] checkpoint: Option<String>,
+        #[pyo3(from_py_with = crate::convert::text_or_none)] acceleration: Option<String>,
     ) -> PyResult<Self> {
         let c = case.inner.clone();
         let mut opts = PhonationOptions::from_case(&c).map_err(coupling_err)?;
@@ -225,6 +226,10 @@ impl PySimulation {
         }
         opts.coupling.tolerance = tolerance;
         opts.coupling.max_subiterations = max_subiterations;
+        if let Some(a) = acceleration {
+            opts.coupling.acceleration =
+                voxrs_coupling::Acceleration::parse(&a).map_err(coupling_err)?;
+        }
         if let Some(seal) = seal {
             opts.seal = voxrs_coupling::Seal::parse(&seal).map_err(coupling_err)?;
         }
@@ -294,6 +299,11 @@ impl PySimulation {
     #[getter]
     fn predictor(&self) -> &'static str {
         self.inner.options().coupling.predictor.name()
+    }
+    /// How the implicit coupling is accelerated, "aitken" or "iqn-ils".
+    #[getter]
+    fn acceleration(&self) -> &'static str {
+        self.inner.options().coupling.acceleration.name()
     }
     /// How the closed glottis stops the flow: "downstream", "whole" or "valve".
     #[getter]
@@ -466,7 +476,7 @@ pub struct PyFsiSimulation {
 #[pymethods]
 impl PyFsiSimulation {
     #[new]
-    #[pyo3(signature = (fluid_mesh, conditions, solid, interface, model="incompressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, hht_alpha=-0.05, coupling="implicit".to_string(), predictor="linear".to_string(), tolerance=1e-4, max_subiterations=30, linear_solver="direct".to_string(), interface_tolerance_m=1e-9))]
+    #[pyo3(signature = (fluid_mesh, conditions, solid, interface, model="incompressible".to_string(), dt=1e-4, rho_inf=0.8, air=None, hht_alpha=-0.05, coupling="implicit".to_string(), predictor="linear".to_string(), tolerance=1e-4, max_subiterations=30, linear_solver="direct".to_string(), interface_tolerance_m=1e-9, acceleration="aitken".to_string()))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -485,6 +495,7 @@ impl PyFsiSimulation {
         #[pyo3(from_py_with = crate::convert::non_negative)] max_subiterations: usize,
         #[pyo3(from_py_with = crate::convert::text)] linear_solver: String,
         #[pyo3(from_py_with = crate::convert::real)] interface_tolerance_m: f64,
+        #[pyo3(from_py_with = crate::convert::text)] acceleration: String,
     ) -> PyResult<Self> {
         use std::sync::Arc;
         use voxrs_fem::solid::{HhtIntegrator, HhtOptions, SolidState};
@@ -514,6 +525,8 @@ impl PyFsiSimulation {
             tolerance,
             tolerance_m: 0.0,
             max_subiterations,
+            acceleration: voxrs_coupling::Acceleration::parse(&acceleration)
+                .map_err(coupling_err)?,
             ..Default::default()
         };
         let inner = interruptible(py, "building the FSI simulation", move || {
