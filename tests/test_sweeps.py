@@ -138,6 +138,14 @@ def _killer(run_dir, done, killed):
         time.sleep(0.02)
 
 
+# Four points of 5 ms of the shipped case, one of which fails in its pre-adduction.
+TINY = dict(
+    parameters={"adduction.lateral_displacement_mm": "0.2,0.25,0.3,2"},
+    duration=0.005,
+    checkpoint_every=5,
+)
+
+
 @pytest.fixture(scope="module")
 def tiny_sweep(tmp_path_factory):
     """Three runs of the shipped case (5 ms each) and one that fails in its set-up, on a
@@ -152,12 +160,10 @@ def tiny_sweep(tmp_path_factory):
     try:
         res = voxrs.sweep(
             CASE,
-            {"adduction.lateral_displacement_mm": "0.2,0.25,0.3,2"},
             out=out,
-            duration=0.005,
             n_workers=2,
-            checkpoint_every=5,
             progress=rows.append,
+            **TINY,
         )
     finally:
         done.set()
@@ -218,14 +224,7 @@ def test_sweep_summary_files_and_resume(tiny_sweep):
     assert t["sum_task_wall_s"] > 0
     # Called again: nothing is run again, the table is the same.
     before = {r["run"]: r["attempts"] for r in res.rows}
-    again = voxrs.sweep(
-        CASE,
-        {"adduction.lateral_displacement_mm": "0.2,0.25,0.3,2"},
-        out=out,
-        duration=0.005,
-        n_workers=1,
-        checkpoint_every=5,
-    )
+    again = voxrs.sweep(CASE, out=out, n_workers=1, **TINY)
     assert {r["run"]: r["attempts"] for r in again.rows} == before
     assert again.timing["runs_ran"] == 0
     assert voxrs.open_sweep(out).rows == again.rows
