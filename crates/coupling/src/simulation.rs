@@ -895,11 +895,13 @@ impl Simulation {
     }
 }
 
-/// The IQN-ILS columns of earlier steps: for each step (newest first) its residual
-/// differences `V` and output differences `W`.
+/// The difference columns of one step: residual differences `V`, output differences `W`.
+type IqnColumns = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+/// The IQN-ILS columns of earlier steps, newest step first.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct IqnHistory {
-    steps: std::collections::VecDeque<(Vec<Vec<f64>>, Vec<Vec<f64>>)>,
+    steps: std::collections::VecDeque<IqnColumns>,
 }
 
 /// The interface quasi-Newton update with a least-squares inverse Jacobian (IQN-ILS,
@@ -941,7 +943,7 @@ impl IqnIls {
     }
 
     /// This step's difference columns, newest first.
-    fn current_columns(&self) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    fn current_columns(&self) -> IqnColumns {
         let k = self.residuals.len() - 1;
         let (r, u) = (&self.residuals[k], &self.outputs[k]);
         let mut v = Vec::with_capacity(k);
