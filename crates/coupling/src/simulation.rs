@@ -268,6 +268,9 @@ pub struct CoupledReport {
     pub solid_factorizations: usize,
     /// Structural sub-steps the step needed (1, or 2 or 4 after a failed whole step).
     pub solid_substeps: usize,
+    /// Coupled sub-steps the step was taken in: 1, or 2 or 4 after implicit
+    /// sub-iterations that did not converge (not kept in checkpoints' last report).
+    pub coupled_substeps: usize,
     /// Rows closed and zero-velocity nodes at the new time level.
     pub closed_rows: usize,
     pub zero_velocity_nodes: usize,
@@ -413,7 +416,31 @@ impl Simulation {
         let solid_cp = self.solid.checkpoint();
         let closure_cp = self.closure_state.clone();
         let start = Instant::now();
-        match self.advance(&flow_cp, &solid_cp) {
+        let outcome = match self.advance(&flow_cp, &solid_cp) {
+            Ok(rep) => Ok(rep),
+            Err((phase, e)) => {
+                // Back to t_n, as it was.
+                self.flow.restore(&flow_cp)?;
+                self.solid.restore(&solid_cp)?;
+                self.closure_state = closure_cp.clone();
+                // Implicit sub-iterations that did not converge: the same step as 2,
+                // then 4 coupled sub-steps (each to the tolerance).
+                let mut retried = Err((phase, e));
+                if phase == "coupling" {
+                    for parts in [2usize, 4] {
+                        match self.advance_in_parts(parts, &flow_cp, &solid_cp, &closure_cp) {
+                            Ok(rep) => {
+                                retried = Ok(rep);
+                                break;
+                            }
+                            Err(_) => continue,
+                        }
+                    }
+                }
+                retried
+            }
+        };
+        match outcome {
             Ok(mut rep) => {
                 rep.times.total_s = start.elapsed().as_secs_f64();
                 self.times.add(&rep.times);
@@ -422,18 +449,90 @@ impl Simulation {
                 self.last = rep.clone();
                 Ok(rep)
             }
-            Err((phase, e)) => {
-                // Back to t_n, as it was.
-                self.flow.restore(&flow_cp)?;
-                self.solid.restore(&solid_cp)?;
-                self.closure_state = closure_cp;
-                Err(CouplingError::StepFailed {
-                    t_s: t_n,
-                    phase,
-                    source: Box::new(e),
-                })
+            Err((phase, e)) => Err(CouplingError::StepFailed {
+                t_s: t_n,
+                phase,
+                source: Box::new(e),
+            }),
+        }
+    }
+
+    /// The step from the checkpoints as `parts` coupled sub-steps of `dt / parts`
+    /// (flow and structure both), each converged on its own. On failure everything
+    /// is put back at the checkpoints and the time step restored. The IQN-ILS model
+    /// starts afresh for the sub-steps (its columns belong to the other step size).
+    fn advance_in_parts(
+        &mut self,
+        parts: usize,
+        flow_cp: &voxrs_flow::solver::FlowCheckpoint,
+        solid_cp: &voxrs_fem::solid::HhtCheckpoint,
+        closure_cp: &ClosureState,
+    ) -> std::result::Result<CoupledReport, (&'static str, CouplingError)> {
+        let dt = self.flow.options().dt;
+        let dt_solid = self.solid.options().dt_s;
+        let history = std::mem::take(&mut self.iqn_history);
+        let base = self.motion.base().map(|b| b.to_vec());
+        let rebases = self.motion.rebases();
+        let set = |sim: &mut Self, a: f64, b: f64| -> Result<()> {
+            sim.flow.set_dt(a)?;
+            sim.solid.set_time_step(b)?;
+            Ok(())
+        };
+        set(self, dt / parts as f64, dt_solid / parts as f64).map_err(|e| ("coupling", e))?;
+        let mut total = CoupledReport::default();
+        let mut result = Ok(());
+        for _ in 0..parts {
+            let fcp = self.flow.checkpoint();
+            let scp = self.solid.checkpoint();
+            match self.advance(&fcp, &scp) {
+                Ok(r) => {
+                    total.subiterations += r.subiterations;
+                    total.interface_residual = total.interface_residual.max(r.interface_residual);
+                    total.flow_iterations += r.flow_iterations;
+                    total.flow_gmres_iterations += r.flow_gmres_iterations;
+                    total.flow_substeps += r.flow_substeps;
+                    total.solid_iterations += r.solid_iterations;
+                    total.solid_solves += r.solid_solves;
+                    total.solid_factorizations += r.solid_factorizations;
+                    total.solid_substeps = total.solid_substeps.max(r.solid_substeps * parts);
+                    total.closed_rows = r.closed_rows;
+                    total.zero_velocity_nodes = r.zero_velocity_nodes;
+                    total.interface_work_j_per_m += r.interface_work_j_per_m;
+                    total.times.add(&r.times);
+                    total.coupled_substeps = parts;
+                }
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
             }
         }
+        let reset = set(self, dt, dt_solid);
+        if let Err(e) = result {
+            self.flow
+                .restore(flow_cp)
+                .map_err(|e| ("fluid", e.into()))?;
+            self.solid
+                .restore(solid_cp)
+                .map_err(|e| ("structure", e.into()))?;
+            self.closure_state = closure_cp.clone();
+            self.iqn_history = history;
+            // The mesh motion as it was (a sub-step may have rebased it).
+            match &base {
+                Some(b) => self
+                    .motion
+                    .rebase(b)
+                    .map_err(|e| ("mesh motion", e.into()))?,
+                None => self.motion.return_to_reference(),
+            }
+            self.motion.set_rebases(rebases);
+            reset.map_err(|e| ("coupling", e))?;
+            return Err(e);
+        }
+        reset.map_err(|e| ("coupling", e))?;
+        // The columns of the sub-steps belong to their step size.
+        self.iqn_history = IqnHistory::default();
+        Ok(total)
     }
 
     /// The time step of the paper's Fig. 2 (see the module docs). Errors carry the
@@ -545,6 +644,7 @@ impl Simulation {
             rep.solid_factorizations += sr.factorizations;
             rep.solid_substeps = rep.solid_substeps.max(sr.substeps);
             rep.subiterations = pass + 1;
+            rep.coupled_substeps = 1;
             if self.options.scheme == Scheme::Explicit {
                 break;
             }
@@ -791,6 +891,7 @@ impl Simulation {
             solid_substeps: c[7],
             closed_rows: c[8],
             zero_velocity_nodes: c[9],
+            coupled_substeps: 1,
             interface_residual,
             interface_work_j_per_m,
             times,

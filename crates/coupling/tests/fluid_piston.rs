@@ -40,6 +40,15 @@ const P: f64 = 100.0;
 const DT: f64 = 1e-4;
 
 fn piston(scheme: Scheme, acceleration: Acceleration) -> (Simulation, usize) {
+    piston_with(scheme, acceleration, 50, 1e-14)
+}
+
+fn piston_with(
+    scheme: Scheme,
+    acceleration: Acceleration,
+    max_subiterations: usize,
+    tolerance_m: f64,
+) -> (Simulation, usize) {
     let fluid =
         Arc::new(structured_rectangle(40, 4, [0.0, 0.0], [LF, H], CellKind::Quad4).unwrap());
     let solid_mesh = structured_rectangle(10, 4, [LF, 0.0], [LS, H], CellKind::Quad4).unwrap();
@@ -85,8 +94,8 @@ fn piston(scheme: Scheme, acceleration: Acceleration) -> (Simulation, usize) {
         scheme,
         predictor: InterfacePredictor::Linear,
         tolerance: 1e-6,
-        tolerance_m: 1e-14,
-        max_subiterations: 50,
+        tolerance_m,
+        max_subiterations,
         acceleration,
         ..Default::default()
     };
@@ -207,4 +216,36 @@ fn explicit_coupling_shows_the_added_mass_instability() {
         failed || worst > 10.0 * u_static,
         "explicit stayed bounded: {worst:.3e}"
     );
+}
+
+/// Implicit sub-iterations capped below what some steps need: those steps are taken
+/// again as 2 (or 4) coupled sub-steps, each converged, and the run goes on with the
+/// same physics.
+#[test]
+fn steps_whose_sub_iterations_do_not_converge_are_taken_in_parts() {
+    let (u_static, f_exact) = exact();
+    let (mut sim, probe) = piston_with(Scheme::Implicit, Acceleration::Aitken, 3, 1e-12);
+    let mut cut = 0;
+    let mut t = Vec::new();
+    let mut u = Vec::new();
+    for _ in 0..300 {
+        let r = sim.step().unwrap();
+        if r.coupled_substeps > 1 {
+            cut += 1;
+        }
+        t.push(sim.time());
+        u.push(sim.solid().state().u[2 * probe]);
+    }
+    assert!(cut > 0, "no step was cut");
+    assert!((sim.time() - 300.0 * DT).abs() < 1e-12);
+    let mut ups = Vec::new();
+    for k in 1..u.len() {
+        let (a, b) = (u[k - 1] - u_static, u[k] - u_static);
+        if a < 0.0 && b >= 0.0 {
+            ups.push(t[k - 1] + DT * a / (a - b));
+        }
+    }
+    let f = (ups.len() - 1) as f64 / (ups[ups.len() - 1] - ups[0]);
+    println!("fluid piston, 3 sub-iterations at most: {cut} of 300 steps cut, f = {f:.3} Hz (exact {f_exact:.3})");
+    assert!((f / f_exact - 1.0).abs() < 0.02, "f = {f}, exact {f_exact}");
 }
