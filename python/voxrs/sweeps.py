@@ -686,7 +686,7 @@ def plot_sweep(result: SweepResult, key: str, path: Optional[str] = None):
     colors = {"compressible": "tab:blue", "incompressible": "tab:orange"}
     flows = [f for f in FLOWS if any(r["flow"] == f for r in result.rows)]
     for ax, (col, label) in zip(axes.flat, PANELS):
-        for flow in flows:
+        for i, flow in enumerate(flows):
             rs = sorted((r for r in result.rows if r["flow"] == flow), key=lambda r: float(r[key]))
             scale = 1e3 if col == "mean_glottal_flow_m2_s" else 1.0
             osc = [
@@ -695,7 +695,7 @@ def plot_sweep(result: SweepResult, key: str, path: Optional[str] = None):
                 if r.get("regime") == "oscillating" and r.get(col) is not None
             ]
             if osc:
-                ax.plot(*zip(*osc), "o-", color=colors[flow], label=flow, ms=5)
+                ax.plot(*zip(*osc), "o-", color=colors[flow], ms=5)
             low = [
                 (float(r[key]), r[col] * scale)
                 for r in rs
@@ -706,9 +706,10 @@ def plot_sweep(result: SweepResult, key: str, path: Optional[str] = None):
                 ax.plot(*zip(*low), "o", mfc="none", color=colors[flow], ms=5)
             bad = [float(r[key]) for r in rs if r.get("regime") == "failed"]
             if bad:
+                # On the axis, one row per air model (x in data, y in axes units).
                 ax.plot(
                     bad,
-                    [0.0] * len(bad),
+                    [0.03 + 0.06 * i] * len(bad),
                     "x",
                     color=colors[flow],
                     ms=7,
@@ -722,8 +723,14 @@ def plot_sweep(result: SweepResult, key: str, path: Optional[str] = None):
         ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel(key)
-    if axes[0, 0].get_legend_handles_labels()[0]:
-        axes[0, 0].legend(fontsize=8)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=colors[f], marker="o", label=f) for f in flows]
+    handles += [
+        Line2D([], [], color="0.4", marker="o", mfc="none", ls="none", label="below threshold"),
+        Line2D([], [], color="0.4", marker="x", ls="none", label="failed"),
+    ]
+    axes[0, 0].legend(handles=handles, fontsize=7)
     fig.suptitle(
         f"sweep of {key}: filled = oscillating, open = below threshold or not settled, "
         "x = failed; band = threshold",
