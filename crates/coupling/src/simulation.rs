@@ -279,6 +279,27 @@ pub struct CoupledReport {
     pub times: PhaseTimes,
 }
 
+impl CoupledReport {
+    /// Adds one of `parts` coupled sub-steps: work and times summed, the worst
+    /// residual, the closure state of the last.
+    fn add_substep(&mut self, r: &CoupledReport, parts: usize) {
+        self.subiterations += r.subiterations;
+        self.interface_residual = self.interface_residual.max(r.interface_residual);
+        self.flow_iterations += r.flow_iterations;
+        self.flow_gmres_iterations += r.flow_gmres_iterations;
+        self.flow_substeps += r.flow_substeps;
+        self.solid_iterations += r.solid_iterations;
+        self.solid_solves += r.solid_solves;
+        self.solid_factorizations += r.solid_factorizations;
+        self.solid_substeps = self.solid_substeps.max(r.solid_substeps * parts);
+        self.closed_rows = r.closed_rows;
+        self.zero_velocity_nodes = r.zero_velocity_nodes;
+        self.interface_work_j_per_m += r.interface_work_j_per_m;
+        self.times.add(&r.times);
+        self.coupled_substeps = parts;
+    }
+}
+
 /// Newton work of one structural step, over its sub-steps.
 #[derive(Debug, Clone, Copy, Default)]
 struct SolidStepReport {
@@ -485,22 +506,7 @@ impl Simulation {
             let fcp = self.flow.checkpoint();
             let scp = self.solid.checkpoint();
             match self.advance(&fcp, &scp) {
-                Ok(r) => {
-                    total.subiterations += r.subiterations;
-                    total.interface_residual = total.interface_residual.max(r.interface_residual);
-                    total.flow_iterations += r.flow_iterations;
-                    total.flow_gmres_iterations += r.flow_gmres_iterations;
-                    total.flow_substeps += r.flow_substeps;
-                    total.solid_iterations += r.solid_iterations;
-                    total.solid_solves += r.solid_solves;
-                    total.solid_factorizations += r.solid_factorizations;
-                    total.solid_substeps = total.solid_substeps.max(r.solid_substeps * parts);
-                    total.closed_rows = r.closed_rows;
-                    total.zero_velocity_nodes = r.zero_velocity_nodes;
-                    total.interface_work_j_per_m += r.interface_work_j_per_m;
-                    total.times.add(&r.times);
-                    total.coupled_substeps = parts;
-                }
+                Ok(r) => total.add_substep(&r, parts),
                 Err(e) => {
                     result = Err(e);
                     break;
