@@ -228,6 +228,8 @@ def test_sweep_summary_files_and_resume(tiny_sweep):
     assert {r["run"]: r["attempts"] for r in again.rows} == before
     assert again.timing["runs_ran"] == 0
     assert voxrs.open_sweep(out).rows == again.rows
+    # The table rebuilt from the run directories alone is the same.
+    assert sweeps.collect(out).rows == again.rows
     # Another duration on the same directory is another sweep: refused.
     with pytest.raises(sweeps.SweepError, match="duration"):
         voxrs.sweep(CASE, {"adduction.lateral_displacement_mm": "0.2"}, out=out, duration=0.01)

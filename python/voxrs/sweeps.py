@@ -197,6 +197,9 @@ def run_point(task: Dict[str, Any]) -> Dict[str, Any]:
     if status and status.get("state") in ("done", "failed"):
         if status["state"] == "done" or not task.get("retry_failed"):
             return {**summary_row(task, d, status), "ran": False}
+    if status is not None:
+        # A failed run tried again: its old end is not its end any more.
+        os.remove(status_path)
     attempts = _read_json(os.path.join(d, ATTEMPTS_FILE)) or []
     attempts.append({"host": socket.gethostname(), "pid": os.getpid(), "started": time.time()})
     _write_json(os.path.join(d, ATTEMPTS_FILE), attempts)
@@ -643,6 +646,42 @@ def _commit() -> Optional[str]:
     from voxrs import _core
 
     return getattr(_core, "__commit__", None)
+
+
+def collect(directory: str) -> SweepResult:
+    """The table of a sweep as its run directories hold it now, without running
+    anything: ended runs as they ended, the others (running, interrupted, not started)
+    with ``state = "incomplete"``. Writes ``summary.csv`` and ``summary.json`` (keeping
+    the timing of the last call that ran the sweep)."""
+    plan = _read_json(os.path.join(directory, PLAN_FILE))
+    if plan is None:
+        raise SweepError(f"'{directory}' holds no {PLAN_FILE} (not a sweep)")
+    params = plan["parameters"]
+    by_name = {r.name: r for r in plan_runs(params, plan["flows"])}
+    rows = []
+    for name in plan["runs"]:
+        r = by_name.get(name)
+        if r is None:
+            continue
+        task = {"name": name, "flow": r.flow, "settings": list(r.settings),
+                "duration_s": plan.get("duration_s")}  # fmt: skip
+        d = os.path.join(directory, "runs", name)
+        status = _read_json(os.path.join(d, STATUS_FILE)) or {"state": "incomplete"}
+        if status.get("attempts") is None:
+            status["attempts"] = len(_read_json(os.path.join(d, ATTEMPTS_FILE)) or [])
+        rows.append(summary_row(task, d, status))
+    old = _read_json(os.path.join(directory, SUMMARY_JSON)) or {}
+    t = old.get("timing") or {}
+    res = SweepResult(
+        os.path.abspath(directory),
+        params,
+        rows,
+        float(t.get("sweep_wall_s") or 0.0),
+        int(t.get("workers") or 1),
+        t,
+    )
+    write_summary(res)
+    return res
 
 
 def open_sweep(directory: str) -> SweepResult:
