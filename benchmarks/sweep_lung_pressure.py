@@ -11,10 +11,11 @@ NAME is one of the sweeps in SWEEPS:
   scheme is unstable in incompressible air with these pressed folds).
 
 `run` is the sweep (resumable: run it again to finish an interrupted one). `report`
-copies what is small from DIR (summary.csv, summary.json, each run's metrics.json and
+rebuilds the table from the run directories (`voxrs.sweeps.collect`), copies what is
+small from DIR (summary.csv, summary.json, each run's metrics.json and
 sweep_status.json) into benchmarks/results/sweep_lung_pressure/NAME/, draws
-docs/figures/sweep_lung_pressure_NAME.png and writes the table between the markers of
-docs/sweeps.md. The runs' result.h5 and checkpoints stay in DIR.
+docs/figures/sweep_lung_pressure_NAME.png and writes the table between the markers
+of docs/sweeps.md. The runs' result.h5 and checkpoints stay in DIR.
 
 The case: cases/vowel_i_phonating.toml (plane stress, neo-Hookean, the valve closure)
 with the paper's 0.3 mm adduction per side and the incremental air-mesh motion with the
@@ -111,6 +112,8 @@ def table(rows) -> list:
     ]
     for r in rows:
         note = short_error(r.get("error")).replace("|", "/")
+        if r.get("state") not in ("done", "failed"):
+            note = f"{r.get('state')}: stopped before its end"
         failed = r.get("regime") == "failed"
         u = None if failed else r.get("mean_glottal_flow_m2_s")
         spl = None if failed else r.get("mouth_spl_db")
@@ -129,7 +132,7 @@ def table(rows) -> list:
 def report(name: str, out: str) -> None:
     from voxrs import sweeps
 
-    res = sweeps.open_sweep(out)
+    res = sweeps.collect(out)  # as the run directories are (a stopped sweep too)
     results = os.path.join(RESULTS, name)
     figure = os.path.join(ROOT, "docs", "figures", f"sweep_lung_pressure_{name}.png")
     marker = f"<!-- sweep_lung_pressure {name}"
@@ -163,9 +166,9 @@ def report(name: str, out: str) -> None:
         + "; ".join(f"{f}: {v}" for f, v in th.items())
         + ".",
         "",
-        f"Engine: {t.get('runs')} runs on {t.get('workers')} workers; the last call ran "
-        f"{t.get('runs_ran')} of them in {_fmt(t.get('sweep_wall_s'), '.0f')} s, their tasks "
-        f"summing {_fmt(t.get('sum_task_wall_s'), '.0f')} s (parallel efficiency "
+        f"Engine: {t.get('runs')} runs on {t.get('workers')} workers; the last call that "
+        f"finished ran {t.get('runs_ran')} of them in {_fmt(t.get('sweep_wall_s'), '.0f')} s, "
+        f"their tasks summing {_fmt(t.get('sum_task_wall_s'), '.0f')} s (parallel efficiency "
         f"{_fmt(t.get('parallel_efficiency'), '.2f')}).",
         "",
         f"![The lung-pressure sweep, {name}](figures/sweep_lung_pressure_{name}.png)",

@@ -307,7 +307,7 @@ def summary_row(task: Dict[str, Any], d: str, status: Dict[str, Any]) -> Dict[st
     row.update(dict(task["settings"]))
     row.update(
         state=status.get("state"),
-        regime="failed" if status.get("state") != "done" else None,
+        regime="failed" if status.get("state") == "failed" else None,
         error=status.get("error"),
         attempts=status.get("attempts"),
         task_wall_s=status.get("task_wall_s"),
@@ -324,9 +324,12 @@ def summary_row(task: Dict[str, Any], d: str, status: Dict[str, Any]) -> Dict[st
     row["psd_peaks_hz"] = " ".join(f"{p:.1f}" for p in peaks) if peaks else None
     row["mouth_spl_db"] = row["mean_glottal_flow_m2_s"] = None
     row["max_glottal_width_mm"] = summary.get("max_glottal_width_mm")
+    row["commit"] = summary.get("commit")
     rec = _record(d)
     if rec is not None:
         t, w = rec["t"], rec["glottal_width_m"]
+        if row["simulated_s"] is None:  # a run still going or stopped: its last save
+            row["simulated_s"] = float(t[-1])
         sel = _analysis_window(t, w, ok="error" not in metrics)
         if "p_m_pa" in rec and sel.any():
             p = rec["p_m_pa"][sel] - np.mean(rec["p_m_pa"][sel])
@@ -636,16 +639,20 @@ def write_summary(result: SweepResult) -> Tuple[str, str]:
             "timing": result.timing,
             "thresholds": thresholds,
             "rows": rows,
-            "commit": _commit(),
+            # The build of the runs (one, or each of several after a retry).
+            "commit": _run_commits(rows),
         },
     )
     return csv_path, json_path
 
 
-def _commit() -> Optional[str]:
-    from voxrs import _core
+def _run_commits(rows) -> Union[str, List[str], None]:
+    found = sorted({r["commit"] for r in rows if r.get("commit")})
+    if not found:
+        from voxrs import _core
 
-    return getattr(_core, "__commit__", None)
+        return getattr(_core, "__commit__", None)
+    return found[0] if len(found) == 1 else found
 
 
 def collect(directory: str) -> SweepResult:
