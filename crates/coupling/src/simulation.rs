@@ -446,19 +446,13 @@ impl Simulation {
                 self.closure_state = closure_cp.clone();
                 // Implicit sub-iterations that did not converge: the same step as 2,
                 // then 4 coupled sub-steps (each to the tolerance).
-                let mut retried = Err((phase, e));
-                if phase == "coupling" {
-                    for parts in [2usize, 4] {
-                        match self.advance_in_parts(parts, &flow_cp, &solid_cp, &closure_cp) {
-                            Ok(rep) => {
-                                retried = Ok(rep);
-                                break;
-                            }
-                            Err(_) => continue,
-                        }
-                    }
-                }
-                retried
+                let parts = (phase == "coupling").then(|| {
+                    [2usize, 4].into_iter().find_map(|parts| {
+                        self.advance_in_parts(parts, &flow_cp, &solid_cp, &closure_cp)
+                            .ok()
+                    })
+                });
+                parts.flatten().ok_or((phase, e))
             }
         };
         match outcome {
