@@ -295,6 +295,53 @@ def test_ctrl_c_stops_the_run_within_a_second_and_keeps_the_data(tmp_path):
     print(f"Ctrl-C: exited {waited:.2f} s later, after {res.steps} steps")
 
 
+def test_sigterm_stops_the_run_like_ctrl_c_and_it_resumes(tmp_path):
+    # kill, timeout and batch schedulers stop a job with SIGTERM: the run writes what it
+    # computed, says so, exits 143 (128 + 15) and continues from its checkpoint.
+    out = tmp_path / "terminated"
+    p = _start_run(out)
+    _wait_for(out / "checkpoint.vxck", p)
+    time.sleep(0.5)
+    p.send_signal(signal.SIGTERM)
+    sent = time.monotonic()
+    _, err = p.communicate(timeout=60)
+    waited = time.monotonic() - sent
+    assert p.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "voxrs: terminated", err
+    assert "terminated (SIGTERM) at t = " in err and "--resume" in err
+    assert waited < 5.0
+    res = voxrs.open_result(out)
+    assert res.meta["error"].startswith("terminated (SIGTERM) at t = ")
+    assert res.steps >= 2 and len(res.record["t"]) == res.steps + 1
+    at = voxrs.checkpoint_info(out / "checkpoint.vxck")["steps"]
+    r = voxrs_cli("run", "--resume", out, "--duration", f"{(at + 2) * 1e-4:.6g}")
+    assert r.returncode == 0, r.stderr
+    assert voxrs.open_result(out).steps == at + 2
+    print(f"SIGTERM: exited {waited:.2f} s later, after {res.steps} steps; resumed at {at}")
+
+
+def test_sigterm_handler_is_the_main_threads_alone_and_restored():
+    import threading
+
+    from voxrs import cli
+
+    before = signal.getsignal(signal.SIGTERM)
+    with cli._SigtermAsInterrupt():
+        assert signal.getsignal(signal.SIGTERM) is cli._on_sigterm
+        seen = []
+
+        def in_worker():
+            with cli._SigtermAsInterrupt() as c:
+                seen.append(c.previous)
+
+        t = threading.Thread(target=in_worker)
+        t.start()
+        t.join()
+        assert seen == [None]  # a sweep's worker thread leaves the handler alone
+        assert signal.getsignal(signal.SIGTERM) is cli._on_sigterm
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
 def test_kill_9_mid_run_leaves_the_last_saved_result_readable(tmp_path):
     out = tmp_path / "killed"
     p = _start_run(out)

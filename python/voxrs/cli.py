@@ -2,8 +2,10 @@
 
 Every failure a user can cause ends in one line on stderr and exit status 2, naming the
 argument, the value and what is allowed (like the case-file errors); Ctrl-C ends in
-``voxrs: interrupted`` and status 130. Arguments and output paths are checked before
-any work starts. ``VOXRS_DEBUG=1`` shows the Python traceback of an internal error.
+``voxrs: interrupted`` and status 130, and SIGTERM (``kill``, ``timeout``, a batch
+scheduler's time limit) stops a command the same way, ending in ``voxrs: terminated`` and
+status 143: ``voxrs run`` then writes what it computed. Arguments and output paths are
+checked before any work starts. ``VOXRS_DEBUG=1`` shows the Python traceback of an internal error.
 """
 
 from __future__ import annotations
@@ -15,10 +17,50 @@ import sys
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a command killed by it
 
 
 class UsageError(Exception):
     """A bad command-line argument (reported as one line, exit 2)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: the command stops as it does on Ctrl-C (a ``KeyboardInterrupt``,
+    so every path that keeps the work done on Ctrl-C keeps it here too)."""
+
+
+def _on_sigterm(signum, frame):
+    import signal
+
+    # One-shot: a second SIGTERM while the run writes its results must not cut that off
+    # (a scheduler that insists sends SIGKILL).
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    raise Terminated()
+
+
+class _SigtermAsInterrupt:
+    """Within it (in the main thread only: Python sets handlers nowhere else, and a
+    sweep runs ``voxrs run`` in worker threads), SIGTERM raises :class:`Terminated`;
+    the earlier handler comes back afterwards."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            try:
+                self.previous = signal.signal(signal.SIGTERM, _on_sigterm)
+            except (ValueError, OSError):
+                self.previous = None
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.previous is not None:
+            signal.signal(signal.SIGTERM, self.previous)
+        return False
 
 
 def _modal_count(option: str, value):
@@ -322,7 +364,7 @@ def _cmd_run(args) -> int:
     capture = report.PhaseCapture(sim, total * sim.dt)
     progress = _Progress(total, sim.dt)
     start = time.perf_counter()
-    error = interrupted = None
+    error = interrupted = stop = None
     done = sim.steps
     last_save = done
     every = args.checkpoint_every
@@ -347,8 +389,10 @@ def _cmd_run(args) -> int:
                 last_save = done
     except voxrs.VoxrsError as e:
         error = f"at t = {sim.time:.6g} s (step {sim.steps + 1}): {e}"
-    except KeyboardInterrupt:
-        interrupted = f"interrupted at t = {sim.time:.6g} s (step {sim.steps})"
+    except KeyboardInterrupt as e:
+        stop = e
+        how = "terminated (SIGTERM)" if isinstance(e, Terminated) else "interrupted"
+        interrupted = f"{how} at t = {sim.time:.6g} s (step {sim.steps})"
         error = interrupted
     except OSError as e:  # a full disk, a vanished directory: say it, keep what is there
         raise UsageError(_disk_error(e, out, sim, last_save)) from None
@@ -370,7 +414,7 @@ def _cmd_run(args) -> int:
             at = voxrs.checkpoint_info(ckpt_path)["steps"]
             again = f"; `voxrs run --resume {out}` continues it from step {at}"
         print(f"voxrs: {interrupted}; the run so far is in {h5}{again}", file=sys.stderr)
-        raise KeyboardInterrupt
+        raise stop
     try:
         capture.write(os.path.join(out, report.PHASE_FILE), capture.select(res.record))
     except analysis.AnalysisInputError:
@@ -828,7 +872,8 @@ def main(argv=None) -> int:
         from voxrs import VoxrsError
 
         try:
-            return int(args.func(args) or 0)
+            with _SigtermAsInterrupt():
+                return int(args.func(args) or 0)
         except (UsageError, VoxrsError) as e:
             _error(str(e))
             return EXIT_USAGE
@@ -836,6 +881,10 @@ def main(argv=None) -> int:
             # Writing an output that passed the checks can still fail (disk full).
             _error(f"{e.strerror or e}: {e.filename or ''}".rstrip(": "))
             return EXIT_USAGE
+    except Terminated:
+        _ignore_further_interrupts()
+        print("voxrs: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         _ignore_further_interrupts()
         print("voxrs: interrupted", file=sys.stderr)
