@@ -83,6 +83,19 @@ def test_threshold_from_rows():
     res = sweeps.SweepResult("/tmp", {"p": ["200", "300", "400", "500"]}, rows, 1.0, 2)
     assert res.threshold("p", "compressible") == (300.0, 400.0)
     assert res.threshold("p", "incompressible") == (200.0, None)
+    # Failed runs inside the interval: the threshold could lie there too.
+    assert res.threshold_failures("p", "compressible") == []
+    assert res.threshold_failures("p", "incompressible") == [300.0]
+    # Every run below the one that oscillates failed: the threshold is at most 500, and
+    # the failed runs say where it may be.
+    rows = [{"flow": "incompressible", "p": str(v), "regime": "failed"} for v in (200, 300, 400)]
+    rows += [
+        {"flow": "incompressible", "p": "500", "regime": "not settled"},
+        {"flow": "incompressible", "p": "600", "regime": "failed"},
+    ]
+    res = sweeps.SweepResult("/tmp", {"p": ["200", "300", "400", "500", "600"]}, rows, 1.0, 2)
+    assert res.threshold("p", "incompressible") == (None, 500.0)
+    assert res.threshold_failures("p", "incompressible") == [200.0, 300.0, 400.0]
 
 
 def test_sweep_refuses_bad_plans_before_running(tmp_path):

@@ -395,9 +395,11 @@ class SweepResult:
 
     def threshold(self, key: str, flow: str) -> Optional[Tuple[Optional[float], Optional[float]]]:
         """The phonation threshold along the numeric field ``key`` for ``flow`` as
-        ``(highest value below it, lowest value that oscillates)``: ``(None, v)`` when
-        the lowest value already oscillates, ``(v, None)`` when none does; None when no
-        run of that flow ended."""
+        ``(highest value below it, lowest value that oscillates)``, from the runs that
+        ended (failed runs say nothing about it): ``(None, v)`` when no ended run below
+        ``v`` is below threshold (the threshold is at most ``v``), ``(v, None)`` when no
+        ended run oscillates; None when no run of that flow ended. Runs that failed
+        inside that interval: :meth:`threshold_failures`."""
         pts = sorted(
             (float(r[key]), r["regime"])
             for r in self.rows
@@ -408,6 +410,21 @@ class SweepResult:
         above = next((v for v, g in pts if g in ("oscillating", "not settled")), None)
         below = [v for v, g in pts if g in ("decaying", "static") and (above is None or v < above)]
         return (below[-1] if below else None, above)
+
+    def threshold_failures(self, key: str, flow: str) -> List[float]:
+        """The values of ``key`` whose ``flow`` runs failed inside the interval
+        :meth:`threshold` gives (open at an unknown end): where the threshold could
+        be but is not known to lie. Empty when no failed run is inside it."""
+        th = self.threshold(key, flow)
+        lo, hi = th if th is not None else (None, None)
+        return sorted(
+            float(r[key])
+            for r in self.rows
+            if r["flow"] == flow
+            and r.get("regime") == "failed"
+            and (lo is None or float(r[key]) > lo)
+            and (hi is None or float(r[key]) < hi)
+        )
 
     def plot(self, key: Optional[str] = None, path: Optional[str] = None):
         """The classic figure of a sweep (see :func:`plot_sweep`)."""
@@ -622,7 +639,7 @@ def write_summary(result: SweepResult) -> Tuple[str, str]:
         for r in rows:
             w.writerow({k: "" if r.get(k) is None else r.get(k) for k in cols})
     os.replace(csv_path + ".tmp", csv_path)
-    thresholds = {}
+    thresholds, unknown = {}, {}
     for key in result.parameters:
         for flow in sorted({r["flow"] for r in rows}):
             try:
@@ -631,6 +648,9 @@ def write_summary(result: SweepResult) -> Tuple[str, str]:
                 th = None  # not a numeric field
             if th is not None:
                 thresholds.setdefault(key, {})[flow] = list(th)
+                failed = result.threshold_failures(key, flow)
+                if failed:
+                    unknown.setdefault(key, {})[flow] = failed
     json_path = os.path.join(result.directory, SUMMARY_JSON)
     _write_json(
         json_path,
@@ -638,6 +658,8 @@ def write_summary(result: SweepResult) -> Tuple[str, str]:
             "parameters": result.parameters,
             "timing": result.timing,
             "thresholds": thresholds,
+            # Failed runs inside a threshold interval: it could lie there too.
+            "threshold_failed_runs": unknown,
             "rows": rows,
             # The build of the runs (one, or each of several after a retry).
             "commit": _run_commits(rows),
