@@ -270,3 +270,25 @@ def test_incremental_mesh_motion_from_the_case():
     assert np.allclose(w_inc, w_ref, rtol=0, atol=1e-3 * np.abs(w_ref).max() + 1e-12)
     with pytest.raises(voxrs.CaseError, match="flow.mesh_motion"):
         with_overrides(base, ["flow.mesh_motion=bogus"])
+
+
+def test_closing_case_starts_pressed_and_runs_both_air_models():
+    # cases/vowel_i_closing.toml (the paper's 0.3 mm adduction at 700 Pa, incremental
+    # mesh motion): the folds start pressed over all 24 medial elements, the first air
+    # mesh is valid, and a few steps run in both air models
+    # with the couplings the case file names (docs/validation.md has the 0.2 s runs).
+    case = os.path.join(ROOT, "cases", "vowel_i_closing.toml")
+    comp = voxrs.Simulation(case)
+    assert (comp.flow_model, comp.coupling, comp.predictor) == (
+        "compressible",
+        "explicit",
+        "linear",
+    )
+    assert comp.preadduction()["contact_elements"] == 24
+    inc = voxrs.Simulation(case, flow="incompressible", coupling="implicit")
+    assert inc.options["acceleration"] == "iqn-ils"
+    for sim in (comp, inc):
+        r = sim.run(5 * sim.dt).record
+        assert r["contact_elements"][0] == 24
+        assert np.all(np.isfinite(r["p_s_pa"])) and abs(r["p_s_pa"][-1] - 700) < 700
+        assert np.all(r["worst_cell_quality"] > 0.1)

@@ -48,12 +48,28 @@ def commit():
     return r.stdout.strip() or "unknown"
 
 
-# The settings reported: the paper's (the shipped case) and the closest found at which our
-# model self-oscillates (benchmarks/studies/phonation_onset.md).
+# The settings reported: the paper's (the shipped case), the closest found at which our
+# model self-oscillates (benchmarks/studies/phonation_onset.md), and the paper's adduction
+# at the lung pressure where our folds close in every cycle.
 SETTINGS = {
     "paper": os.path.join(ROOT, "cases", "vowel_i.toml"),
     "phonating": os.path.join(ROOT, "cases", "vowel_i_phonating.toml"),
+    "closing": os.path.join(ROOT, "cases", "vowel_i_closing.toml"),
 }
+# How each setting is named in the report.
+TITLES = {
+    "paper": "the paper's settings",
+    "phonating": "phonating settings",
+    "closing": "the paper's adduction at 700 Pa (closing)",
+}
+# Options of a run beside its case file: incompressible air at the pressed folds of the
+# closing case needs the implicit coupling (the case's IQN-ILS acceleration); the
+# explicit scheme is unstable there (added mass, docs/coupling.md).
+RUN_OPTIONS = {("closing", "incompressible"): {"coupling": "implicit"}}
+
+
+def lung_pressure(setting):
+    return voxrs.load_case(SETTINGS[setting]).config["boundary"]["lung_pressure_pa"]
 
 
 # The figures `voxrs run` draws of a run, kept in docs/figures/ for the report.
@@ -69,8 +85,8 @@ def record_path(setting, model):
     return os.path.join(RESULTS, f"validation_{tag}{model}.npz")
 
 
-def run_model(case_path, model, duration, path):
-    sim = voxrs.Simulation(case_path, flow=model)
+def run_model(case_path, model, duration, path, options=None):
+    sim = voxrs.Simulation(case_path, flow=model, **(options or {}))
     built_from = commit()  # at the start: the tree may move on during a long run
     start = time.perf_counter()
     try:
@@ -484,18 +500,21 @@ def report(results, formants):
         + ", ".join(f"{f:.0f} Hz" for f in formants)
         + f"; the paper's 2D modal analysis: {PAPER_FORMANTS_HZ[0]:.0f}, {PAPER_FORMANTS_HZ[1]:.0f} Hz.",
         "",
-        "Two settings are reported. **The paper's** (`cases/vowel_i.toml`): our model does not",
+        "Three settings are reported. **The paper's** (`cases/vowel_i.toml`): our model does not",
         "self-oscillate there. **Phonating** (`cases/vowel_i_phonating.toml`): the closest settings found at",
         "which it does (plane stress, neo-Hookean layers, 0.15 mm adduction per side, 400 Pa, the",
-        "valve closure, implicit coupling); the case file says why each differs, and",
-        "`benchmarks/studies/phonation_onset.md` has the runs behind it.",
+        "valve closure, implicit coupling); it never closes. **Closing** (`cases/vowel_i_closing.toml`):",
+        "the paper's 0.3 mm adduction per side at 700 Pa, where our folds close with contact in (nearly)",
+        "every cycle (plane stress, neo-Hookean, the valve closure, the incremental air-mesh motion with",
+        "interpolated rows; compressible air with the explicit scheme and the linear predictor,",
+        "incompressible air with the implicit coupling and IQN-ILS). The case files say why each",
+        "differs, and `benchmarks/studies/phonation_onset.md` has the runs behind them.",
         "",
     ]
     for setting, o in out.items():
-        title = "the paper's settings" if setting == "paper" else "phonating settings"
-        lines += [f"## Table 4, ours at {title} (the paper's in brackets)", "", *table(o)]
+        lines += [f"## Table 4, ours at {TITLES[setting]} (the paper's in brackets)", "", *table(o)]
     for setting, o in out.items():
-        title = "The paper's settings" if setting == "paper" else "Phonating settings"
+        title = TITLES[setting][0].upper() + TITLES[setting][1:]
         lines += [f"## {title}: the runs", "", *details(o)]
     lines += [
         "## Differences and their likely causes",
@@ -510,20 +529,25 @@ def report(results, formants):
         lines += [
             f"- No self-oscillation at the paper's settings ({', '.join(silent)}): the folds stay in (partial) "
             "contact and the glottis never opens beyond the closure gap, so no glottal flow starts and there is "
-            "nothing periodic to measure. Under a steady lung pressure the plane-strain fold's medial surface moves "
-            "far less than the closure gap (16 um at 270 Pa; 153 um in plane stress).",
+            "nothing periodic to measure. Pressed together by the 0.3 mm adduction, the folds lift as one under "
+            "270 Pa; a quasi-static computation puts the opening of this adduction at 350-470 Pa "
+            "(benchmarks/studies/phonation_onset.md, sixth session), and the closing setting shows the model "
+            "closing in every cycle above it.",
         ]
     for setting, o in out.items():
         for model, x in o.items():
             mm = x["metrics"]
+            name = setting[0].upper() + setting[1:]
             if mm and setting != "paper":
                 p = PAPER[model]
                 lines.append(
-                    f"- Phonating, {model}: f0 {mm['f0_hz']:.0f} Hz against the paper's {p['f0_hz']:.0f} Hz "
+                    f"- {name}, {model}: f0 {mm['f0_hz']:.0f} Hz against the paper's {p['f0_hz']:.0f} Hz "
                     f"({100 * (mm['f0_hz'] / p['f0_hz'] - 1):+.0f}%), OQ {mm['oq']:.2f} against {p['oq']}, "
-                    f"Wg_max {mm['wg_max_mm']:.2f} mm against {p['wg_max_mm']} mm, at 400 Pa instead of 270 Pa"
+                    f"Wg_max {mm['wg_max_mm']:.2f} mm against {p['wg_max_mm']} mm, at "
+                    f"{lung_pressure(setting):.0f} Pa instead of 270 Pa"
                     + (
-                        "."
+                        f" (closed in {x['cycles_closed']} and with contact in {x['cycles_with_contact']} of "
+                        f"{x['cycles_after_20ms']} cycles after 20 ms)."
                         if mm.get("closes")
                         else "; the glottis never closes in the settled cycles (no medial contact in "
                         f"{x['cycles_with_contact']} of {x['cycles_after_20ms']} cycles after 20 ms), so OQ is 1 "
@@ -533,7 +557,7 @@ def report(results, formants):
             if not mm and setting != "paper":
                 it = x["flow_iterations_early_late"]
                 lines.append(
-                    f"- Phonating, {model}: no settled oscillation in the {x['duration_s']:.3f} s simulated"
+                    f"- {name}, {model}: no settled oscillation in the {x['duration_s']:.3f} s simulated"
                     + (f" (the run stopped: {x['run_error']})" if x["run_error"] else "")
                     + f". The flow's Newton iterations a step grew from {it[0]:.1f} over the first 20 ms to "
                     f"{it[1]:.1f} over the last 15 ms, and the largest speed reached {x['max_speed_m_s']:.0f} m/s "
@@ -643,7 +667,13 @@ def main():
             wanted = not args.report_only and (args.run is None or f"{setting}:{model}" in args.run)
             if wanted:
                 print(f"{setting} {model}: {args.duration} s", file=sys.stderr, flush=True)
-                results[setting][model] = run_model(SETTINGS[setting], model, args.duration, path)
+                results[setting][model] = run_model(
+                    SETTINGS[setting],
+                    model,
+                    args.duration,
+                    path,
+                    RUN_OPTIONS.get((setting, model)),
+                )
             elif os.path.exists(path):
                 results[setting][model] = voxrs.load_result(path)
     if args.run is not None and len(args.run) > 0 and not args.report_only:
