@@ -276,48 +276,45 @@ def _wait_for(path, p, timeout=120.0):
         time.sleep(0.1)
 
 
-def test_ctrl_c_stops_the_run_within_a_second_and_keeps_the_data(tmp_path):
+def _stop_run(out, sig):
+    """Starts a run, sends ``sig`` once it has a checkpoint, and returns its stderr, the
+    seconds it took to exit and the result it left."""
+    p = _start_run(out)
+    _wait_for(out / "checkpoint.vxck", p)
+    time.sleep(0.5)
+    p.send_signal(sig)
+    sent = time.monotonic()
+    _, err = p.communicate(timeout=60)
+    waited = time.monotonic() - sent
+    return p.returncode, err, waited, voxrs.open_result(out)
+
+
+# Ctrl-C, and SIGTERM (kill, timeout, batch schedulers): the run writes what it computed,
+# says so and which step --resume continues from, and exits 130 or 143 (128 + 15).
+@pytest.mark.parametrize(
+    "sig, status, last_line, said",
+    [
+        (signal.SIGINT, 130, "voxrs: interrupted", "interrupted at t = "),
+        (signal.SIGTERM, 143, "voxrs: terminated", "terminated (SIGTERM) at t = "),
+    ],
+    ids=["ctrl-c", "sigterm"],
+)
+def test_a_stopped_run_ends_within_a_second_keeps_the_data_and_resumes(
+    tmp_path, sig, status, last_line, said
+):
     out = tmp_path / "stopped"
-    p = _start_run(out)
-    _wait_for(out / "checkpoint.vxck", p)
-    time.sleep(0.5)
-    p.send_signal(signal.SIGINT)
-    sent = time.monotonic()
-    _, err = p.communicate(timeout=60)
-    waited = time.monotonic() - sent
-    assert p.returncode == 130, err
-    assert err.strip().splitlines()[-1] == "voxrs: interrupted", err
-    assert "interrupted at t = " in err and "--resume" in err
+    code, err, waited, res = _stop_run(out, sig)
+    assert code == status, err
+    assert err.strip().splitlines()[-1] == last_line, err
+    assert said in err and "--resume" in err
     assert waited < 5.0  # measured well under a second; loose for a busy machine
-    res = voxrs.open_result(out)
-    assert res.meta["error"].startswith("interrupted at t = ")
-    assert res.steps >= 2 and len(res.record["t"]) == res.steps + 1
-    print(f"Ctrl-C: exited {waited:.2f} s later, after {res.steps} steps")
-
-
-def test_sigterm_stops_the_run_like_ctrl_c_and_it_resumes(tmp_path):
-    # kill, timeout and batch schedulers stop a job with SIGTERM: the run writes what it
-    # computed, says so, exits 143 (128 + 15) and continues from its checkpoint.
-    out = tmp_path / "terminated"
-    p = _start_run(out)
-    _wait_for(out / "checkpoint.vxck", p)
-    time.sleep(0.5)
-    p.send_signal(signal.SIGTERM)
-    sent = time.monotonic()
-    _, err = p.communicate(timeout=60)
-    waited = time.monotonic() - sent
-    assert p.returncode == 143, err
-    assert err.strip().splitlines()[-1] == "voxrs: terminated", err
-    assert "terminated (SIGTERM) at t = " in err and "--resume" in err
-    assert waited < 5.0
-    res = voxrs.open_result(out)
-    assert res.meta["error"].startswith("terminated (SIGTERM) at t = ")
+    assert res.meta["error"].startswith(said)
     assert res.steps >= 2 and len(res.record["t"]) == res.steps + 1
     at = voxrs.checkpoint_info(out / "checkpoint.vxck")["steps"]
     r = voxrs_cli("run", "--resume", out, "--duration", f"{(at + 2) * 1e-4:.6g}")
     assert r.returncode == 0, r.stderr
     assert voxrs.open_result(out).steps == at + 2
-    print(f"SIGTERM: exited {waited:.2f} s later, after {res.steps} steps; resumed at {at}")
+    print(f"{last_line}: exited {waited:.2f} s later, after {res.steps} steps; resumed at {at}")
 
 
 def test_sigterm_handler_is_the_main_threads_alone_and_restored():
