@@ -421,6 +421,110 @@ def adducted_section():
     return lines
 
 
+# The closing case with the implicit coupling (IQN-ILS, interface tolerance 1e-3), kept
+# beside the explicit validation run: (air, record).
+CLOSING_IMPLICIT_RECORDS = [
+    ("compressible", os.path.join(RESULTS, "closing_implicit-0.05s_compressible.npz")),
+]
+
+
+def first_part(res, n):
+    """The first ``n`` recorded levels of a result (the per-level signals cut)."""
+    levels = len(res.record["t"])
+    cut = {
+        k: (v[:n] if getattr(v, "shape", ())[:1] == (levels,) else v) for k, v in res.record.items()
+    }
+    return voxrs.Result(cut, dict(res.meta))
+
+
+def mach_note(model, exp, imp):
+    """How the largest Mach numbers of two runs come about: a one-step peak or not."""
+    parts = []
+    for name, res in (("explicit", exp), ("implicit", imp)):
+        mach, t = res.record["mach"], res.record["t"]
+        k = int(np.argmax(mach))
+        beside = max(mach[max(k - 1, 0)], mach[min(k + 1, len(mach) - 1)])
+        late = mach[t >= 0.01]
+        parts.append(
+            f"{name} {mach[k]:.3f} at {1e3 * t[k]:.1f} ms (the steps beside it {beside:.3f}, "
+            f"glottal width {1e3 * res.record['glottal_width_m'][k]:.3f} mm; 99th percentile "
+            f"after 10 ms {np.percentile(late, 99):.3f})"
+        )
+    return (
+        f"- {model}, the largest Mach number: " + "; ".join(parts) + ". Peaks that the steps "
+        "beside them do not share are single-step spikes of the largest air speed over the "
+        "mesh, which the cycle quantities above do not see."
+    )
+
+
+def closing_coupling_section():
+    """Explicit against implicit coupling on the closing case, over the implicit run's
+    duration (the explicit validation record cut to it)."""
+    lines = []
+    for model, path in CLOSING_IMPLICIT_RECORDS:
+        explicit_path = record_path("closing", model)
+        if not (os.path.exists(path) and os.path.exists(explicit_path)):
+            continue
+        imp = voxrs.load_result(path)
+        exp_full = voxrs.load_result(explicit_path)
+        n = len(imp.record["t"])
+        if len(exp_full.record["t"]) < n or not np.allclose(
+            exp_full.record["t"][:n], imp.record["t"], rtol=0, atol=1e-9
+        ):
+            continue
+        exp = first_part(exp_full, n)
+        mi, _ = metrics_of(imp)
+        me, _ = metrics_of(exp)
+        if not (mi and me):
+            continue
+        if not lines:
+            lines = [
+                "## Explicit against implicit coupling (closing, the paper's adduction at 700 Pa)",
+                "",
+                "The closing case run with the implicit coupling (`--coupling implicit`: sub-iterations",
+                "with IQN-ILS to an interface tolerance of 1e-3 of the step's increment), against the",
+                "first part of the explicit validation run above (the same case, the explicit scheme",
+                "with the linear predictor), over the implicit run's duration. Record",
+                "`benchmarks/results/closing_implicit-0.05s_compressible.npz`.",
+                "",
+                "| air | coupling | simulated [s] | f0 [Hz] | Wg_max [mm] | OQ | ClQ | SQ | cycles with contact | largest Mach | wall [s] |",
+                "|---|---|---|---|---|---|---|---|---|---|---|",
+            ]
+        for name, res, m, wall in (
+            ("explicit, linear predictor", exp, me, None),
+            ("implicit, IQN-ILS", imp, mi, imp.meta.get("wall_s")),
+        ):
+            nc, ncon, _ = cycles_with_contact(res.record)
+            lines.append(
+                f"| {model} | {name} | {res.duration_s:.3f} | {fmt(m.get('f0_hz'))} | "
+                f"{fmt(m.get('wg_max_mm'))} | {fmt(m.get('oq'))} | {fmt(m.get('clq'))} | "
+                f"{fmt(m.get('sq'))} | {ncon} of {nc} | {float(res.record['mach'].max()):.3f} | "
+                + (f"{wall:.0f}" if isinstance(wall, (int, float)) else "–")
+                + " |"
+            )
+        d = {
+            k: 100 * (me[k] - mi[k]) / mi[k]
+            for k in ("f0_hz", "wg_max_mm", "oq", "sq")
+            if me.get(k) and mi.get(k)
+        }
+        dw = 1e3 * np.abs(exp.record["glottal_width_m"] - imp.record["glottal_width_m"])
+        t = imp.record["t"]
+        early, late = dw[t <= t[0] + 0.01].max(), dw[t >= t[-1] - 0.01].max()
+        lines += [
+            "",
+            f"- {model}: the explicit scheme against the implicit one: f0 {d.get('f0_hz', float('nan')):+.2f}%, "
+            f"Wg_max {d.get('wg_max_mm', float('nan')):+.2f}%, OQ {d.get('oq', float('nan')):+.2f}%, "
+            f"SQ {d.get('sq', float('nan')):+.2f}%; point by point the glottal widths differ by at most "
+            f"{early:.3f} mm over the first 10 ms and {late:.3f} mm over the last 10 ms (the two "
+            "oscillations drift apart in phase as f0 differs).",
+            mach_note(model, exp, imp),
+            "- The implicit run's wall time was taken with other runs on the cores; the explicit "
+            "run's is in the run list above (for 0.2 s).",
+            "",
+        ]
+    return lines
+
+
 SOUND = os.path.join(RESULTS, "sound_analysis.json")
 
 
@@ -577,6 +681,9 @@ def report(results, formants):
                 )
     lines += ["", *coupling_comparison(results.get("phonating", {}))]
     lines += ["", *adducted_section()]
+    closing = closing_coupling_section()
+    if closing:
+        lines += ["", *closing]
     lines += sound_section(formants)
     lines += ["", "## Figures", ""]
     captions = {
