@@ -228,6 +228,37 @@ def summarize(res):
         "mean_p_e_pa": float(r["p_e_pa"].mean()),
         "max_mach": float(r["mach"].max()),
         "worst_cell_quality": float(r["worst_cell_quality"].min()),
+        "p_g_pa": glottal_pressure_levels(res),
+    }
+
+
+def alpha_f(res):
+    """alpha_f of the flow's generalized-alpha scheme of a run (Jansen, Whiting and
+    Hulbert: 1 / (1 + rho_inf))."""
+    rho_inf = (res.meta.get("options") or {}).get("rho_inf", 0.8)
+    return 1.0 / (1.0 + rho_inf)
+
+
+def glottal_pressure_levels(res, after_s=0.02):
+    """The glottal probe pressure after ``after_s``: its range as recorded (the end of
+    each step) and at the steps' alpha levels, ``p_n + alpha_f (p_{n+1} - p_n)``, where
+    the discrete equations hold (reconstructed from the recorded values at the probe's
+    point), with the amplitude of the two-step mode ``|p_{n+1} - 2 p_n + p_{n-1}| / 4``
+    (99th percentile) of each."""
+    r = res.record
+    t, p = r["t"], r["p_g_pa"]
+    m = t >= after_s
+    if m.sum() < 4:
+        return None
+    p = p[m]
+    pa = p[:-1] + alpha_f(res) * (p[1:] - p[:-1])
+
+    def mode(x):
+        return float(np.percentile(np.abs(x[2:] - 2 * x[1:-1] + x[:-2]) / 4, 99))
+
+    return {
+        "end_of_step": [float(p.min()), float(p.max()), mode(p)],
+        "alpha_level": [float(pa.min()), float(pa.max()), mode(pa)],
     }
 
 
@@ -268,6 +299,16 @@ def details(out):
             f"closed (width 0) {o['cycles_closed']}",
             f"- mean p_s {o['mean_p_s_pa']:.1f} Pa, mean p_e {o['mean_p_e_pa']:.1f} Pa, largest Mach {o['max_mach']:.4f}",
             f"- worst fluid cell quality over the run {o['worst_cell_quality']:.3f} (1 = as built, 0 = degenerate)",
+            *(
+                [
+                    "- glottal pressure p_g after 20 ms: {:.0f} to {:.0f} Pa at the steps' ends as recorded "
+                    "(two-step mode {:.0f} Pa), {:.0f} to {:.0f} Pa at their alpha levels (mode {:.0f} Pa)".format(
+                        *o["p_g_pa"]["end_of_step"], *o["p_g_pa"]["alpha_level"]
+                    )
+                ]
+                if o.get("p_g_pa")
+                else []
+            ),
             "- energy over the run [J/m]: air work {air_work_j_per_m:.3e}, damping {damping_j_per_m:.3e}, "
             "friction {friction_j_per_m:.3e}, change of the folds' energy {mechanical_energy_change_j_per_m:.3e}, "
             "residual {residual_j_per_m:.3e}".format(**o["energy"]),
@@ -678,6 +719,16 @@ def report(results, formants):
                 lines.append(
                     f"- Energy balance ({setting}, {model}): the air's work on the folds is matched by damping, "
                     f"friction and the change of their energy to {100 * rel:.1f}% of it ({why})."
+                )
+            pg = x.get("p_g_pa")
+            if pg and pg["end_of_step"][2] > 2 * max(pg["alpha_level"][2], 1.0):
+                lines.append(
+                    f"- Glottal pressure ({setting}, {model}): the recorded values (the steps' ends) carry the "
+                    f"two-step mode of the generalized-alpha scheme, {pg['end_of_step'][2]:.0f} Pa (99th percentile) "
+                    f"against {pg['alpha_level'][2]:.0f} Pa at the steps' alpha levels, where the discrete equations "
+                    f"hold; there p_g spans {pg['alpha_level'][0]:.0f} to {pg['alpha_level'][1]:.0f} Pa instead of "
+                    f"{pg['end_of_step'][0]:.0f} to {pg['end_of_step'][1]:.0f} Pa. The forces on the folds are taken "
+                    "at the alpha levels (docs/coupling.md), so only the recorded signal rings."
                 )
     lines += ["", *coupling_comparison(results.get("phonating", {}))]
     lines += ["", *adducted_section()]
