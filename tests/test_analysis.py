@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 import pytest
+import voxrs
 from voxrs import analysis as va
 
 
@@ -399,3 +400,34 @@ def test_imports_without_the_extension():
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "100"
+
+
+def test_at_alpha_levels_recovers_the_levels_where_the_scheme_holds():
+    # End-of-step values of a generalized-alpha step, p_{n+1} = (a_n - (1 - af) p_n) / af,
+    # for a smooth alpha-level signal a_n and an inconsistent start: the end values
+    # carry the two-step mode (-rho_inf)^n, the alpha levels do not.
+    rho_inf, dt = 0.8, 1e-4
+    af = 1.0 / (1.0 + rho_inf)
+    n = 400
+    t = dt * np.arange(n + 1)
+    t_alpha = t[:-1] + af * dt
+    a = 300.0 + 200.0 * np.sin(2 * np.pi * 137.0 * t_alpha)
+    p = np.empty(n + 1)
+    p[0] = 800.0  # far from the alpha-level signal: a strong mode
+    for k in range(n):
+        p[k + 1] = (a[k] - (1.0 - af) * p[k]) / af
+    res = voxrs.Result({"t": t, "p_g_pa": p}, {"options": {"rho_inf": rho_inf}})
+    ta, pa = res.at_alpha_levels("p_g_pa")
+    np.testing.assert_allclose(ta, t_alpha, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(pa, a, rtol=0, atol=1e-9)
+
+    def mode(x):
+        return np.abs(x[2:] - 2 * x[1:-1] + x[:-2]).max() / 4
+
+    assert mode(p[:20]) > 100 * mode(pa[:20])
+
+    with pytest.raises(voxrs.InputError, match="no 'p_x_pa'"):
+        res.at_alpha_levels("p_x_pa")
+    for bad in ({}, {"options": {"rho_inf": 1.5}}, {"options": {"rho_inf": "0.8"}}):
+        with pytest.raises(voxrs.InputError, match="rho_inf"):
+            voxrs.Result({"t": t, "p_g_pa": p}, bad).at_alpha_levels("p_g_pa")

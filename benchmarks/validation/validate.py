@@ -232,18 +232,10 @@ def summarize(res):
     }
 
 
-def alpha_f(res):
-    """alpha_f of the flow's generalized-alpha scheme of a run (Jansen, Whiting and
-    Hulbert: 1 / (1 + rho_inf))."""
-    rho_inf = (res.meta.get("options") or {}).get("rho_inf", 0.8)
-    return 1.0 / (1.0 + rho_inf)
-
-
 def glottal_pressure_levels(res, after_s=0.02):
     """The glottal probe pressure after ``after_s``: its range as recorded (the end of
-    each step) and at the steps' alpha levels, ``p_n + alpha_f (p_{n+1} - p_n)``, where
-    the discrete equations hold (reconstructed from the recorded values at the probe's
-    point), with the amplitude of the two-step mode ``|p_{n+1} - 2 p_n + p_{n-1}| / 4``
+    each step) and at the steps' alpha levels (``Result.at_alpha_levels``), where the
+    discrete equations hold (rebuilt from the recorded values at the probe's point), with the amplitude of the two-step mode ``|p_{n+1} - 2 p_n + p_{n-1}| / 4``
     (99th percentile) of each."""
     r = res.record
     t, p = r["t"], r["p_g_pa"]
@@ -251,7 +243,8 @@ def glottal_pressure_levels(res, after_s=0.02):
     if m.sum() < 4:
         return None
     p = p[m]
-    pa = p[:-1] + alpha_f(res) * (p[1:] - p[:-1])
+    ta, pa = res.at_alpha_levels("p_g_pa")
+    pa = pa[ta >= after_s]
 
     def mode(x):
         return float(np.percentile(np.abs(x[2:] - 2 * x[1:-1] + x[:-2]) / 4, 99))

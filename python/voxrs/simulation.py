@@ -416,6 +416,35 @@ class Result(_LevelQueries):
         t = self.record["t"]
         return float(t[-1] - t[0]) if len(t) else 0.0
 
+    def at_alpha_levels(self, key: str):
+        """A recorded signal at the air's alpha levels: ``(t, values)`` with
+        ``t_{n+alpha_f} = t_n + alpha_f (t_{n+1} - t_n)`` and
+        ``x_n + alpha_f (x_{n+1} - x_n)``, one entry per step, ``alpha_f = 1 / (1 +
+        rho_inf)`` of the run's flow scheme (``meta["options"]["rho_inf"]``).
+
+        The air's discrete equations hold there, and the forces on the folds are
+        taken there; the recorded values are those at the steps' ends, where the
+        pressures carry the generalized-alpha scheme's two-step mode (strongly in
+        incompressible air after a sudden closure; docs/results.md). For a probe in a
+        moving part of the air mesh (g) the values are those at the probe's point,
+        not at the nodes' alpha-level positions."""
+        x = self.record.get(key)
+        if x is None:
+            raise _core.InputError(
+                f"Result.at_alpha_levels: the record has no '{key}'; allowed: "
+                + ", ".join(sorted(self.record))
+            )
+        rho_inf = (self.meta.get("options") or {}).get("rho_inf")
+        if not isinstance(rho_inf, (int, float)) or not 0.0 <= rho_inf <= 1.0:
+            raise _core.InputError(
+                f"Result.at_alpha_levels: the run's rho_inf is {rho_inf!r} "
+                "(meta['options']['rho_inf']); allowed: a number in [0, 1]"
+            )
+        af = 1.0 / (1.0 + float(rho_inf))
+        x = np.asarray(x, dtype=float)
+        t = np.asarray(self.record["t"], dtype=float)
+        return t[:-1] + af * np.diff(t), x[:-1] + af * np.diff(x)
+
     def _analysis_record(self) -> Dict[str, np.ndarray]:
         r = self.record
         out = {k: r[k] for k in ("t", "glottal_width_m") if k in r}
