@@ -68,6 +68,11 @@ TITLES = {
 RUN_OPTIONS = {("closing", "incompressible"): {"coupling": "implicit"}}
 
 
+def capitalized(text):
+    """``text`` with its first letter upper case (the rest as it is)."""
+    return text[:1].upper() + text[1:]
+
+
 def lung_pressure(setting):
     return voxrs.load_case(SETTINGS[setting]).config["boundary"]["lung_pressure_pa"]
 
@@ -235,8 +240,9 @@ def summarize(res):
 def glottal_pressure_levels(res, after_s=0.02):
     """The glottal probe pressure after ``after_s``: its range as recorded (the end of
     each step) and at the steps' alpha levels (``Result.at_alpha_levels``), where the
-    discrete equations hold (rebuilt from the recorded values at the probe's point), with the amplitude of the two-step mode ``|p_{n+1} - 2 p_n + p_{n-1}| / 4``
-    (99th percentile) of each."""
+    discrete equations hold (rebuilt from the recorded values at the probe's point),
+    with the amplitude of the two-step mode ``|p_{n+1} - 2 p_n + p_{n-1}| / 4`` (99th
+    percentile) of each."""
     r = res.record
     t, p = r["t"], r["p_g_pa"]
     m = t >= after_s
@@ -652,7 +658,7 @@ def report(results, formants):
     for setting, o in out.items():
         lines += [f"## Table 4, ours at {TITLES[setting]} (the paper's in brackets)", "", *table(o)]
     for setting, o in out.items():
-        title = TITLES[setting][0].upper() + TITLES[setting][1:]
+        title = capitalized(TITLES[setting])
         lines += [f"## {title}: the runs", "", *details(o)]
     lines += [
         "## Differences and their likely causes",
@@ -675,7 +681,7 @@ def report(results, formants):
     for setting, o in out.items():
         for model, x in o.items():
             mm = x["metrics"]
-            name = setting[0].upper() + setting[1:]
+            name = capitalized(setting)
             if mm and setting != "paper":
                 p = PAPER[model]
                 lines.append(
